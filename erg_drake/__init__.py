@@ -1,0 +1,26 @@
+"""Safe human–robot coexistence controllers for a Franka Emika Panda as Drake diagrams.
+
+Public systems and helpers; see the README for a hand-wired example.
+"""
+
+from erg_drake.diagram import build_diagram
+from erg_drake.geometry import ObstacleSet
+from erg_drake.obstacles import StaticObstacleSource
+from erg_drake.pd_gravity import PdGravityController, lyapunov_energy, pd_gravity_torque
+from erg_drake.robot import (
+    PandaLimits,
+    Segments,
+    add_panda,
+    default_segments,
+    make_panda_plant,
+    panda_limits,
+)
+from erg_drake.runlog import run_scenario
+from erg_drake.scenario import Scenario, ScenarioError, load_scenario, load_scenario_text
+
+__all__ = [
+    "ObstacleSet", "PandaLimits", "PdGravityController", "Scenario", "ScenarioError",
+    "Segments", "StaticObstacleSource", "add_panda", "build_diagram", "default_segments",
+    "load_scenario", "load_scenario_text", "lyapunov_energy", "make_panda_plant",
+    "panda_limits", "pd_gravity_torque", "run_scenario",
+]

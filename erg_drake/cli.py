@@ -1,0 +1,74 @@
+"""erg-drake: run safe human–robot coexistence controllers for the Panda on Drake.
+
+  erg-drake run SCENARIO.yaml [--duration S] [--html OUT.html] [--log OUT.npz] [--quiet]
+  erg-drake bench erg
+
+SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_hold).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from erg_drake.resources import resolve_scenario_path
+
+
+def _run(args) -> int:
+    import logging
+
+    if args.quiet:
+        logging.getLogger("drake").setLevel(logging.WARNING)
+    from erg_drake.runlog import run_scenario
+    from erg_drake.scenario import ScenarioError, load_scenario
+
+    path = resolve_scenario_path(args.scenario)
+    try:
+        scenario = load_scenario(path)
+        if args.duration is not None and not args.duration > 0:
+            raise ScenarioError(str(path), "--duration", f"must be > 0, got {args.duration}")
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    result = run_scenario(scenario, duration=args.duration, html=args.html, log=args.log,
+                          quiet=args.quiet)
+    if not args.quiet:
+        print(f"{scenario.name}: {result.sim_time_s:.2f} s simulated in "
+              f"{result.wall_time_s:.2f} s (real-time factor {result.realtime_factor:.2f})")
+        if result.log_path:
+            print(f"log: {result.log_path}")
+        if result.html_path:
+            print(f"recording: {result.html_path} ({result.html_bytes / 1e6:.1f} MB)")
+    return 0
+
+
+def _bench(args) -> int:
+    from erg_drake import bench
+
+    return bench.main(args.what)
+
+
+def make_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="erg-drake", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="simulate a scenario headless")
+    run.add_argument("scenario", help="scenario YAML file, or a shipped scenario's name")
+    run.add_argument("--duration", type=float, help="simulated time [s] (default: the scenario's)")
+    run.add_argument("--html", help="write the Meshcat recording to this self-contained HTML file")
+    run.add_argument("--log", help="write the run log to this .npz file")
+    run.add_argument("--quiet", action="store_true", help="print only errors")
+    run.set_defaults(func=_run)
+    bench = sub.add_parser("bench", help="time controller updates")
+    bench.add_argument("what", choices=["erg"])
+    bench.set_defaults(func=_bench)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = make_parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

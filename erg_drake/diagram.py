@@ -1,0 +1,126 @@
+"""Builds the Drake diagram of a scenario: Panda plant, controller, references, obstacles."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+from pydrake.trajectories import PiecewisePolynomial
+
+from erg_drake.geometry import ObstacleSet
+from erg_drake.obstacles import StaticObstacleSource
+from erg_drake.pd_gravity import PdGravityController
+from erg_drake.robot import add_panda, make_panda_plant
+from erg_drake.scenario import Scenario
+from erg_drake import visualization
+
+# Names of the subsystems that tools look up (run log, tests).
+PLANT = "plant"
+CONTROLLER = "pd_gravity"
+REFERENCES = "references"
+OBSTACLES = "obstacles"
+VISUALIZER = "meshcat_visualizer"
+LOG_STATE = "log_state"
+LOG_ACTUATION = "log_actuation"
+LOG_Q_APPLIED = "log_q_applied"
+LOG_OBSTACLES = "log_obstacles"
+
+
+def reference_trajectory(scenario: Scenario) -> PiecewisePolynomial:
+    """The joint references as a zero-order hold: robot.initial_q until the first step."""
+    times = [0.0]
+    values = [np.asarray(scenario.robot.initial_q, float)]
+    for ref in scenario.references:
+        q = np.asarray(ref.q, float)
+        if ref.t <= times[-1] + 1e-12:
+            values[-1] = q
+        else:
+            times.append(float(ref.t))
+            values.append(q)
+    # The last value holds to the end (and beyond).
+    times.append(max(times[-1], scenario.duration) + 1.0)
+    values.append(values[-1])
+    return PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(values))
+
+
+def controller_plant_for(scenario: Scenario) -> MultibodyPlant:
+    """The controller's own model: the simulated payload unless the scenario says otherwise."""
+    r = scenario.robot
+    if r.controller_payload is None:
+        payload, payload_kg = r.payload, (r.controller_payload_kg
+                                          if r.controller_payload_kg is not None else r.payload_kg)
+    else:
+        payload, payload_kg = r.controller_payload, r.controller_payload_kg
+    return make_panda_plant(payload=payload, payload_kg=payload_kg)
+
+
+def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
+    """The scenario's diagram; Meshcat visualization (robot, ghost, obstacles) if given."""
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=scenario.plant.time_step), builder)
+    plant.set_name(PLANT)
+    arm = add_panda(plant, payload=scenario.robot.payload, payload_kg=scenario.robot.payload_kg,
+                    position_limits=scenario.plant.position_limits)
+    plant.Finalize()
+    plant.SetDefaultPositions(arm, np.asarray(scenario.robot.initial_q, float))
+
+    references = builder.AddNamedSystem(REFERENCES, TrajectorySource(reference_trajectory(scenario)))
+    obstacle_set = ObstacleSet.from_config(scenario.obstacles)
+    obstacles = builder.AddNamedSystem(OBSTACLES, StaticObstacleSource(obstacles=obstacle_set))
+
+    controller_plant = controller_plant_for(scenario)
+    pd = builder.AddNamedSystem(CONTROLLER, PdGravityController(
+        controller_plant=controller_plant, kp=scenario.controller.kp, kd=scenario.controller.kd))
+    builder.Connect(plant.get_state_output_port(arm), pd.get_state_input_port())
+    builder.Connect(pd.GetOutputPort("actuation"), plant.get_actuation_input_port(arm))
+
+    if scenario.controller.type == "pd":
+        q_applied = references.get_output_port()
+    else:  # validated in scenario.validate
+        raise NotImplementedError(scenario.controller.type)
+    builder.Connect(q_applied, pd.get_q_applied_input_port())
+
+    step = scenario.plant.time_step
+    LogVectorOutput(plant.get_state_output_port(arm), builder, publish_period=step).set_name(LOG_STATE)
+    LogVectorOutput(pd.GetOutputPort("actuation"), builder, publish_period=step).set_name(LOG_ACTUATION)
+    LogVectorOutput(q_applied, builder, publish_period=step).set_name(LOG_Q_APPLIED)
+    if obstacle_set.flat().size:
+        LogVectorOutput(obstacles.GetOutputPort("obstacles_vector"), builder,
+                        publish_period=scenario.visualization.publish_period).set_name(LOG_OBSTACLES)
+
+    builder.ExportOutput(plant.get_state_output_port(arm), "state")
+    builder.ExportOutput(pd.GetOutputPort("actuation"), "actuation")
+    builder.ExportOutput(q_applied, "q_applied")
+    builder.ExportOutput(references.get_output_port(), "q_reference")
+    builder.ExportOutput(obstacles.GetOutputPort("obstacles"), "obstacles")
+
+    if meshcat is not None:
+        _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set)
+
+    diagram = builder.Build()
+    diagram.set_name(scenario.name or "erg_drake")
+    return diagram
+
+
+def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set):
+    period = scenario.visualization.publish_period
+    if scenario.visualization.ghost:
+        # A visual-only second Panda posed by q_v: recorded with everything else.
+        ghost = MultibodyPlant(time_step=0.0)
+        ghost.set_name("ghost")
+        ghost.RegisterAsSourceForSceneGraph(scene_graph)
+        add_panda(ghost, payload=scenario.robot.payload, model_name_prefix="ghost",
+                  alpha=visualization.GHOST_ALPHA)
+        ghost.Finalize()
+        to_pose = builder.AddNamedSystem("ghost_pose", MultibodyPositionToGeometryPose(ghost))
+        builder.Connect(q_applied, to_pose.get_input_port())
+        builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(ghost.get_source_id()))
+    params = MeshcatVisualizerParams(publish_period=period, role=Role.kIllustration)
+    visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+    visualizer.set_name(VISUALIZER)
+    visualization.draw_obstacles(meshcat, obstacle_set)
+    visualization.set_default_camera(meshcat)

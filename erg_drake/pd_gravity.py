@@ -1,0 +1,81 @@
+"""PD control with gravity compensation, the pre-stabilizing layer of seed 000 (eq. 9)."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import LeafSystem
+
+
+def pd_gravity_torque(q, v, q_applied, kp, kd, gravity):
+    """τ = K_P (q_v − q) − K_D q̇ + g(q) (seed 000 eq. 9) [N·m].
+
+    `gravity` is g(q), the generalized force gravity needs to be held against
+    (−CalcGravityGeneralizedForces in Drake's sign convention).
+    """
+    return kp * (q_applied - q) - kd * v + gravity
+
+
+def lyapunov_energy(v, mass_matrix, q, q_applied, kp):
+    """V = ½ q̇ᵀ M(q) q̇ + ½ (q_v − q)ᵀ K_P (q_v − q) (seed 000 eq. 11) [J]."""
+    e = q_applied - q
+    return 0.5 * v @ mass_matrix @ v + 0.5 * e @ (kp * e)
+
+
+class PdGravityController(LeafSystem):
+    """Joint-space PD+g (seed 000 eq. 9) on the controller's own plant model.
+
+    .. pydrake_system::
+
+        name: PdGravityController
+        input_ports:
+        - state
+        - q_applied
+        output_ports:
+        - actuation
+
+    `state` is [q; q̇] (2n), `q_applied` the reference q_v (n), `actuation` τ (n). The output
+    is computed from the sampled inputs whenever the plant asks; driving a discrete plant of
+    period `period`, τ is therefore held for one period (zero-order hold) without delay.
+    Gravity comes from `controller_plant`, which may carry a different payload than the
+    simulated plant. Non-finite inputs never reach the actuators: a non-finite `q_applied`
+    is replaced by q (a damped hold, τ = −K_D q̇ + g(q)); a non-finite state gives τ = 0.
+    """
+
+    def __init__(self, *, controller_plant: MultibodyPlant, kp, kd):
+        super().__init__()
+        self._plant = controller_plant
+        n = controller_plant.num_velocities()
+        self._kp = np.array(kp, dtype=float)
+        self._kd = np.array(kd, dtype=float)
+        if self._kp.shape != (n,) or self._kd.shape != (n,):
+            raise ValueError(f"kp and kd need {n} values, got {self._kp.size}, {self._kd.size}")
+        # Scratch context for g(q): overwritten on every evaluation, so it carries no state.
+        self._plant_context = controller_plant.CreateDefaultContext()
+        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
+        self._q_applied_port = self.DeclareVectorInputPort(name="q_applied", size=n)
+        self.DeclareVectorOutputPort(name="actuation", size=n, calc=self._calc_actuation)
+
+    def get_state_input_port(self):
+        return self._state_port
+
+    def get_q_applied_input_port(self):
+        return self._q_applied_port
+
+    def gravity(self, q) -> np.ndarray:
+        """g(q) of the controller's model [N·m]."""
+        self._plant.SetPositions(self._plant_context, q)
+        return -self._plant.CalcGravityGeneralizedForces(self._plant_context)
+
+    def _calc_actuation(self, context, output):
+        x = self._state_port.Eval(context)
+        n = self._kp.size
+        q, v = x[:n], x[n:]
+        if not np.all(np.isfinite(x)):
+            output.SetFromVector(np.zeros(n))
+            return
+        q_applied = self._q_applied_port.Eval(context)
+        if not np.all(np.isfinite(q_applied)):
+            q_applied = q
+        output.SetFromVector(
+            pd_gravity_torque(q, v, q_applied, self._kp, self._kd, self.gravity(q)))

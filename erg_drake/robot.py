@@ -1,0 +1,176 @@
+"""The Panda model: plant loading, limits read from the model files, link segments.
+
+Joint position, velocity and effort limits come from the URDF (via the plant); acceleration,
+jerk and Cartesian limits and the link segments come from models/panda_parameters.yaml.
+No other module repeats these numbers.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
+
+from erg_drake.resources import models_dir
+
+NUM_JOINTS = 7
+BASE_FRAME = "panda_link0"
+FLANGE_FRAME = "panda_link8"
+NO_PAYLOAD = "none"
+
+
+@functools.cache
+def model_parameters() -> dict:
+    """The parsed models/panda_parameters.yaml (read once)."""
+    return yaml.safe_load((models_dir() / "panda_parameters.yaml").read_text())
+
+
+def payload_names() -> list[str]:
+    """Payload variants shipped in models/payloads/ (plus "none")."""
+    return sorted(p.stem for p in (models_dir() / "payloads").glob("*.urdf")) + [NO_PAYLOAD]
+
+
+@dataclass(frozen=True)
+class PandaLimits:
+    """Hardware limits. Units: rad, rad/s, rad/s², rad/s³, N·m, m/s, rad/s."""
+
+    q_min: np.ndarray
+    q_max: np.ndarray
+    qd_max: np.ndarray
+    tau_max: np.ndarray
+    qdd_max: np.ndarray
+    qddd_max: np.ndarray
+    ee_linear_speed: float
+    ee_angular_speed: float
+
+    def __post_init__(self):
+        for name in ("q_min", "q_max", "qd_max", "tau_max", "qdd_max", "qddd_max"):
+            getattr(self, name).setflags(write=False)
+
+
+def panda_limits(plant: MultibodyPlant, model: ModelInstanceIndex | None = None) -> PandaLimits:
+    """Limits of the arm in `plant` (parsed with position limits) and the data file."""
+    q_min = plant.GetPositionLowerLimits()[:NUM_JOINTS].copy()
+    q_max = plant.GetPositionUpperLimits()[:NUM_JOINTS].copy()
+    if not (np.all(np.isfinite(q_min)) and np.all(np.isfinite(q_max))):
+        raise ValueError("panda_limits needs a plant parsed with its joint position limits")
+    data = model_parameters()["limits"]
+    return PandaLimits(
+        q_min=q_min,
+        q_max=q_max,
+        qd_max=plant.GetVelocityUpperLimits()[:NUM_JOINTS].copy(),
+        tau_max=plant.GetEffortUpperLimits()[:NUM_JOINTS].copy(),
+        qdd_max=np.array(data["qdd_max"], float),
+        qddd_max=np.array(data["qddd_max"], float),
+        ee_linear_speed=float(data["cartesian"]["velocity"][0]),
+        ee_angular_speed=float(data["cartesian"]["velocity"][1]),
+    )
+
+
+@dataclass(frozen=True)
+class Segments:
+    """Robot links as capsules between frame origins (seed 000 models them with radius 0).
+
+    `frames[i]` and `frames[i + 1]` are the end points of segment i; `radii[i]` its radius [m].
+    """
+
+    frames: tuple[str, ...]
+    radii: np.ndarray
+
+    def __post_init__(self):
+        if len(self.radii) != len(self.frames) - 1:
+            raise ValueError(
+                f"{len(self.frames)} segment frames need {len(self.frames) - 1} radii, "
+                f"got {len(self.radii)}")
+        self.radii.setflags(write=False)
+
+
+def default_segments(radii=None) -> Segments:
+    """The segment chain of the data file, with its radii or the given ones."""
+    data = model_parameters()["segments"]
+    radii = data["radii"] if radii is None else radii
+    return Segments(frames=tuple(data["frames"]), radii=np.array(radii, float))
+
+
+def _payload_urdf_text(payload: str, payload_kg: float | None) -> str:
+    path = models_dir() / "payloads" / f"{payload}.urdf"
+    if not path.exists():
+        raise ValueError(f"unknown payload {payload!r}; known: {payload_names()}")
+    text = path.read_text()
+    if payload_kg is None:
+        return text
+    nominal = float(re.search(r'<mass value="([^"]+)"', text).group(1))
+    scale = payload_kg / nominal
+    # Same shape and density distribution, scaled mass: the inertia scales with the mass.
+    text = re.sub(r'<mass value="[^"]+"', f'<mass value="{payload_kg:.10g}"', text)
+    return re.sub(
+        r'(i[xyz]{2})="([^"]+)"',
+        lambda m: f'{m.group(1)}="{float(m.group(2)) * scale:.10g}"', text)
+
+
+def _with_alpha(urdf_text: str, alpha: float) -> str:
+    return re.sub(r'rgba="([^ ]+) ([^ ]+) ([^ ]+) [^"]+"', rf'rgba="\1 \2 \3 {alpha:g}"', urdf_text)
+
+
+def add_panda(
+    plant: MultibodyPlant,
+    *,
+    payload: str = NO_PAYLOAD,
+    payload_kg: float | None = None,
+    position_limits: bool = True,
+    model_name_prefix: str = "",
+    alpha: float | None = None,
+) -> ModelInstanceIndex:
+    """Adds the Panda, welded at its base, and a payload welded to the flange.
+
+    With `position_limits=False` the joints get no position limits, so a simulated plant
+    shows a joint-range violation instead of hiding it behind a hard stop (SAP) or a
+    spring (TAMSI). `alpha` overrides the visual opacity (a translucent "ghost").
+    Returns the arm's model instance.
+    """
+    parser = Parser(plant=plant, model_name_prefix=model_name_prefix)
+    parser.package_map().AddPackageXml(str(models_dir() / "package.xml"))
+    if alpha is None:
+        (arm,) = parser.AddModels(str(urdf_path()))
+    else:
+        (arm,) = parser.AddModelsFromString(_with_alpha(urdf_path().read_text(), alpha), "urdf")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_FRAME, arm))
+    if payload != NO_PAYLOAD:
+        text = _payload_urdf_text(payload, payload_kg)
+        (load,) = parser.AddModelsFromString(
+            text if alpha is None else _with_alpha(text, alpha), "urdf")
+        plant.WeldFrames(
+            plant.GetFrameByName(FLANGE_FRAME, arm),
+            plant.GetBodyByName(payload, load).body_frame())
+    elif payload_kg:
+        raise ValueError("payload_kg needs a payload variant")
+    if not position_limits:
+        for index in plant.GetJointIndices(arm):
+            joint = plant.get_joint(index)
+            if joint.num_positions() == 1:
+                joint.set_position_limits([-np.inf], [np.inf])
+    return arm
+
+
+def make_panda_plant(
+    *,
+    payload: str = NO_PAYLOAD,
+    payload_kg: float | None = None,
+    time_step: float = 0.0,
+) -> MultibodyPlant:
+    """A finalized plant holding only the Panda: a controller's internal model."""
+    plant = MultibodyPlant(time_step=time_step)
+    add_panda(plant, payload=payload, payload_kg=payload_kg)
+    plant.Finalize()
+    return plant
+
+
+def urdf_path() -> Path:
+    return models_dir() / "panda_arm.urdf"

@@ -1,0 +1,157 @@
+"""Runs a scenario headless, collects the run log (.npz) and the Meshcat recording (.html).
+
+Run log fields (DESIGN.md contract): t, q, v, tau (plant rate; tau is the torque the
+controller commanded, before the plant clamps it), q_applied; erg_t, q_v, q_r, dsm,
+dsm_terms, dsm_names, erg_compute_s (when the ERG runs); walls [Nw,4], spheres [K,Ns,4],
+cylinders [K,Nc,7] sampled at obstacle_t; segment_frames, segment_radii; scenario_yaml.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+
+from erg_drake import diagram as names
+from erg_drake.diagram import build_diagram
+from erg_drake.robot import NUM_JOINTS, default_segments
+from erg_drake.scenario import Scenario, dump_scenario
+
+HTML_MARKER = "data:application/octet-binary;base64"
+PROGRESS_MIN_DURATION = 3.0  # [s] of simulated time before a progress line is shown
+
+
+@dataclass
+class RunResult:
+    log: dict[str, np.ndarray]
+    wall_time_s: float
+    sim_time_s: float
+    html_path: Path | None = None
+    log_path: Path | None = None
+    html_bytes: int = 0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+
+def _sink_data(diagram, context, name):
+    sink = diagram.GetSubsystemByName(name)
+    log = sink.FindLog(context)
+    return log.sample_times().copy(), log.data().T.copy()
+
+
+def collect_log(diagram, context, scenario: Scenario) -> dict[str, np.ndarray]:
+    """The run log of a simulated diagram built by build_diagram."""
+    t, x = _sink_data(diagram, context, names.LOG_STATE)
+    _, tau = _sink_data(diagram, context, names.LOG_ACTUATION)
+    _, q_applied = _sink_data(diagram, context, names.LOG_Q_APPLIED)
+    n = NUM_JOINTS
+    segments = default_segments(scenario.robot.segment_radii)
+    out = {
+        "t": t, "q": x[:, :n], "v": x[:, n:], "tau": tau, "q_applied": q_applied,
+        "segment_frames": np.array(segments.frames),
+        "segment_radii": np.array(segments.radii),
+        "scenario_yaml": np.array(dump_scenario(scenario)),
+    }
+    out.update(_obstacle_log(diagram, context, scenario))
+    for system_name in _CONTROLLER_LOGS:
+        if diagram.HasSubsystemNamed(system_name):
+            out.update(_CONTROLLER_LOGS[system_name](diagram, context))
+    return out
+
+
+# Controllers that log more fields register a collector under their subsystem name.
+_CONTROLLER_LOGS: dict = {}
+
+
+def _obstacle_log(diagram, context, scenario):
+    nw, ns, nc = (len(scenario.obstacles.walls), len(scenario.obstacles.spheres),
+                  len(scenario.obstacles.cylinders))
+    if diagram.HasSubsystemNamed(names.LOG_OBSTACLES):
+        obstacle_t, flat = _sink_data(diagram, context, names.LOG_OBSTACLES)
+    else:
+        obstacle_t, flat = np.zeros(1), np.zeros((1, 0))
+    k = len(obstacle_t)
+    walls = flat[:, : 4 * nw].reshape(k, nw, 4)
+    spheres = flat[:, 4 * nw: 4 * (nw + ns)].reshape(k, ns, 4)
+    cylinders = flat[:, 4 * (nw + ns):].reshape(k, nc, 7)
+    return {"obstacle_t": obstacle_t, "walls": walls[0], "spheres": spheres, "cylinders": cylinders}
+
+
+def _atomic_write(path: Path, write) -> int:
+    """Writes through a temporary file in the same folder, so no partial file is left."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return path.stat().st_size
+
+
+def save_log(path: Path, log: dict[str, np.ndarray]) -> None:
+    _atomic_write(Path(path), lambda f: np.savez_compressed(f, **log))
+
+
+def run_scenario(
+    scenario: Scenario,
+    *,
+    duration: float | None = None,
+    html: str | Path | None = None,
+    log: str | Path | None = None,
+    quiet: bool = False,
+    stream: TextIO = sys.stderr,
+) -> RunResult:
+    """Simulates the scenario; writes the log and the HTML recording only on success."""
+    duration = scenario.duration if duration is None else duration
+    meshcat = Meshcat() if html is not None else None
+    diagram = build_diagram(scenario, meshcat=meshcat)
+    simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(0.0)
+    visualizer = None
+    if meshcat is not None:
+        visualizer = diagram.GetSubsystemByName(names.VISUALIZER)
+        visualizer.StartRecording(set_transforms_while_recording=False)
+    start = time.perf_counter()
+    simulator.Initialize()
+    show_progress = not quiet and duration >= PROGRESS_MIN_DURATION
+    chunk = max(duration / 20, 0.1)
+    t = 0.0
+    while t < duration - 1e-12:
+        t = min(t + chunk, duration)
+        simulator.AdvanceTo(t)
+        if show_progress:
+            wall = time.perf_counter() - start
+            print(f"\r{scenario.name}: simulated {t:6.2f} / {duration:.2f} s "
+                  f"(real-time factor {t / wall:5.2f})", end="", file=stream, flush=True)
+    wall = time.perf_counter() - start
+    if show_progress:
+        print(file=stream)
+    context = simulator.get_context()
+    diagram.ForcedPublish(context)  # the loggers' sample at t = duration
+    result = RunResult(log=collect_log(diagram, context, scenario), wall_time_s=wall,
+                       sim_time_s=duration)
+    if log is not None:
+        result.log_path = Path(log)
+        save_log(result.log_path, result.log)
+    if visualizer is not None:
+        visualizer.StopRecording()
+        visualizer.PublishRecording()
+        text = meshcat.StaticHtml().encode()
+        result.html_path = Path(html)
+        result.html_bytes = _atomic_write(result.html_path, lambda f: f.write(text))
+    return result

@@ -1,0 +1,399 @@
+"""Scenario schema: dataclasses loaded with Drake's `yaml_load_typed`, then validated.
+
+Every error names the file, the field and the problem in one line, e.g.
+``diagrams/x.yaml: robot.initial_q: expected 7 values, got 6``.
+"""
+
+
+import dataclasses as dc
+import math
+import typing
+from pathlib import Path
+
+import numpy as np
+import yaml
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from erg_drake.robot import NUM_JOINTS, NO_PAYLOAD, payload_names
+
+# Seed 000 §V-C: the initial configuration of every experiment.
+PAPER_Q0 = [0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4]
+CONTROLLER_TYPES = ("pd", "erg", "braking_qp")
+
+
+class ScenarioError(ValueError):
+    """A bad scenario: `str()` is the one-line "file: field: problem" message."""
+
+    def __init__(self, source: str, field: str, problem: str):
+        self.source, self.field, self.problem = source, field, problem
+        super().__init__(f"{source}: {field}: {problem}" if field else f"{source}: {problem}")
+
+
+@dc.dataclass
+class RobotConfig:
+    # Payload variant welded to the flange (models/payloads/*.urdf, or "none").
+    payload: str = "flange_mass_2p5kg"
+    # Overrides the variant's mass [kg] (inertia scaled with it).
+    payload_kg: typing.Optional[float] = None
+    # The controller's model of the payload; None: the same as the simulated one.
+    controller_payload: typing.Optional[str] = None
+    controller_payload_kg: typing.Optional[float] = None
+    initial_q: list[float] = dc.field(default_factory=lambda: list(PAPER_Q0))
+    # Capsule radius per link segment [m]; None: the model file's radii; zeros: the paper.
+    segment_radii: typing.Optional[list[float]] = None
+
+
+@dc.dataclass
+class ControllerConfig:
+    type: str = "pd"
+    # PD+g gains of seed 000 §V-B (eq. 9) [N·m/rad], [N·m·s/rad].
+    kp: list[float] = dc.field(default_factory=lambda: [120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])
+    kd: list[float] = dc.field(default_factory=lambda: [8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0])
+    period: float = 0.001
+
+
+@dc.dataclass
+class ErgTerms:
+    """Which margins enter the dynamic safety margin (seed 000 eqs. 33, 41)."""
+
+    torque: bool = True
+    joint_range: bool = True
+    joint_speed: bool = True
+    ee_speed: bool = True
+    wall: bool = True
+    sphere: bool = True
+    cylinder: bool = True
+    terminal_energy: bool = True
+
+
+@dc.dataclass
+class ErgConfig:
+    """Trajectory-based ERG parameters (seed 000 §IV-B, §V-B..E defaults)."""
+
+    period: float = 0.01
+    # Multiplies every κ. The authors' code advanced q_v by ρΔ·1 ms once per 10 ms tick, so
+    # the printed κ assume q̇_v = ρΔ/10: the paper experiments set 0.1 here.
+    kappa_scale: float = 1.0
+    eta: float = 0.05
+    prediction_dt: float = 0.002
+    prediction_steps: int = 100
+    e_term: float = 12.0
+    kappa_tau: float = 9.0
+    delta_q: float = 0.1
+    zeta_q: float = 0.15
+    kappa_q: float = 115.0
+    kappa_qd: float = 70.0
+    kappa_ee: float = 70.0
+    kappa_e: float = 7.5
+    eta_w: float = 1e-3
+    delta_w: float = 0.01
+    zeta_w: float = 0.25
+    kappa_w: float = 100.0
+    eta_s: float = 1e-3
+    delta_s: float = 0.01
+    zeta_s: float = 0.40
+    kappa_s: float = 150.0
+    eta_c: float = 1e-3
+    delta_c: float = 0.01
+    zeta_c: float = 0.40
+    kappa_c: float = 150.0
+    terms: ErgTerms = dc.field(default_factory=ErgTerms)
+    # Accept a step of q_v only if the rollout from the new q_v keeps every margin >= 0
+    # (halving the step up to `max_step_halvings` times, else holding q_v).
+    step_guard: bool = True
+    max_step_halvings: int = 4
+
+
+@dc.dataclass
+class Pose:
+    xyz: list[float] = dc.field(default_factory=lambda: [0.4, 0.0, 0.4])
+    rpy_deg: list[float] = dc.field(default_factory=lambda: [180.0, 0.0, 0.0])
+
+
+@dc.dataclass
+class Reference:
+    """A step of the reference at time t [s]: a joint configuration q or an EE pose."""
+
+    t: float = 0.0
+    q: typing.Optional[list[float]] = None
+    pose: typing.Optional[Pose] = None
+
+
+@dc.dataclass
+class Wall:
+    """Half-space c·p <= d allowed (seed 000 eq. 6); c the unit normal into the wall."""
+
+    normal: list[float] = dc.field(default_factory=lambda: [1.0, 0.0, 0.0])
+    offset: float = 0.5
+
+
+@dc.dataclass
+class Sphere:
+    center: list[float] = dc.field(default_factory=lambda: [0.5, 0.0, 0.5])
+    radius: float = 0.1
+
+
+@dc.dataclass
+class Cylinder:
+    """A capsule-ended cylinder from p0 to p1 (seed 000 eq. 8)."""
+
+    p0: list[float] = dc.field(default_factory=lambda: [0.5, 0.0, 0.3])
+    p1: list[float] = dc.field(default_factory=lambda: [0.5, 0.0, 0.7])
+    radius: float = 0.05
+
+
+@dc.dataclass
+class Obstacles:
+    walls: list[Wall] = dc.field(default_factory=list)
+    spheres: list[Sphere] = dc.field(default_factory=list)
+    cylinders: list[Cylinder] = dc.field(default_factory=list)
+
+
+@dc.dataclass
+class PlantConfig:
+    time_step: float = 0.001
+    # Joint position limits in the simulated plant: off so that a violation shows in the
+    # log instead of being hidden behind a hard stop (see DESIGN.md).
+    position_limits: bool = False
+
+
+@dc.dataclass
+class VisualizationConfig:
+    # Publish period of the Meshcat recording [s].
+    publish_period: float = 0.02
+    ghost: bool = True
+
+
+@dc.dataclass
+class Scenario:
+    name: str = "scenario"
+    description: str = ""
+    duration: float = 5.0
+    robot: RobotConfig = dc.field(default_factory=RobotConfig)
+    controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
+    erg: ErgConfig = dc.field(default_factory=ErgConfig)
+    references: list[Reference] = dc.field(default_factory=list)
+    obstacles: Obstacles = dc.field(default_factory=Obstacles)
+    plant: PlantConfig = dc.field(default_factory=PlantConfig)
+    visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
+
+
+# ---------------------------------------------------------------------------------------
+# Structural check of the raw YAML against the schema, for errors that name the field.
+
+
+def _type_name(tp) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _check_node(node, schema, field: str, source: str) -> None:
+    origin = typing.get_origin(schema)
+    if origin is typing.Union:
+        options = [a for a in typing.get_args(schema) if a is not type(None)]
+        if node is None:
+            return
+        _check_node(node, options[0], field, source)
+        return
+    if dc.is_dataclass(schema):
+        if not isinstance(node, dict):
+            raise ScenarioError(source, field or "(top level)",
+                                f"expected a mapping, got {type(node).__name__}")
+        hints = typing.get_type_hints(schema)
+        for key, value in node.items():
+            sub = f"{field}.{key}" if field else str(key)
+            if key not in hints:
+                known = ", ".join(hints)
+                raise ScenarioError(source, sub, f"unknown key (known: {known})")
+            _check_node(value, hints[key], sub, source)
+        return
+    if origin is list:
+        if not isinstance(node, list):
+            raise ScenarioError(source, field, f"expected a list, got {node!r}")
+        (item,) = typing.get_args(schema)
+        for i, value in enumerate(node):
+            _check_node(value, item, f"{field}[{i}]", source)
+        return
+    if schema is float:
+        if isinstance(node, bool) or not isinstance(node, (int, float)):
+            raise ScenarioError(source, field, f"expected a number, got {node!r}")
+        if not math.isfinite(node):
+            raise ScenarioError(source, field, f"must be finite, got {node!r}")
+        return
+    if schema is int:
+        if isinstance(node, bool) or not isinstance(node, int):
+            raise ScenarioError(source, field, f"expected an integer, got {node!r}")
+        return
+    if schema is bool:
+        if not isinstance(node, bool):
+            raise ScenarioError(source, field, f"expected true or false, got {node!r}")
+        return
+    if schema is str:
+        if not isinstance(node, str):
+            raise ScenarioError(source, field, f"expected a string, got {node!r}")
+        return
+    raise TypeError(f"unsupported schema type {_type_name(schema)} at {field}")
+
+
+# ---------------------------------------------------------------------------------------
+# Semantic validation.
+
+
+def _vector(source, field, values, size=None, positive=False, nonnegative=False):
+    array = np.asarray(values, dtype=float)
+    if size is not None and array.shape != (size,):
+        raise ScenarioError(source, field, f"expected {size} values, got {array.size}")
+    if not np.all(np.isfinite(array)):
+        raise ScenarioError(source, field, "values must be finite")
+    if positive and np.any(array <= 0):
+        raise ScenarioError(source, field, f"values must be > 0, got {list(values)}")
+    if nonnegative and np.any(array < 0):
+        raise ScenarioError(source, field, f"values must be >= 0, got {list(values)}")
+    return array
+
+
+def _positive(source, field, value):
+    if not value > 0:
+        raise ScenarioError(source, field, f"must be > 0, got {value!r}")
+
+
+def validate(scenario: Scenario, source: str = "<scenario>") -> None:
+    """Raises ScenarioError on values a simulation cannot run with."""
+    from erg_drake.robot import default_segments, make_panda_plant, panda_limits
+
+    s = scenario
+    _positive(source, "duration", s.duration)
+    r = s.robot
+    known = payload_names()
+    for field, name in (("robot.payload", r.payload),
+                        ("robot.controller_payload", r.controller_payload)):
+        if name is not None and name not in known:
+            raise ScenarioError(source, field, f"unknown payload {name!r} (known: {known})")
+    for field, kg, name in (("robot.payload_kg", r.payload_kg, r.payload),
+                            ("robot.controller_payload_kg", r.controller_payload_kg,
+                             r.controller_payload or r.payload)):
+        if kg is not None:
+            _positive(source, field, kg)
+            if name == NO_PAYLOAD:
+                raise ScenarioError(source, field, "set, but the payload is 'none'")
+    q0 = _vector(source, "robot.initial_q", r.initial_q, NUM_JOINTS)
+    segments = default_segments()
+    if r.segment_radii is not None:
+        _vector(source, "robot.segment_radii", r.segment_radii, len(segments.radii),
+                nonnegative=True)
+
+    c = s.controller
+    if c.type not in CONTROLLER_TYPES:
+        raise ScenarioError(source, "controller.type",
+                            f"unknown type {c.type!r} (known: {', '.join(CONTROLLER_TYPES)})")
+    if c.type == "braking_qp":
+        raise ScenarioError(source, "controller.type", "'braking_qp' is not implemented yet")
+    _vector(source, "controller.kp", c.kp, NUM_JOINTS, positive=True)
+    _vector(source, "controller.kd", c.kd, NUM_JOINTS, positive=True)
+    _positive(source, "controller.period", c.period)
+    _positive(source, "plant.time_step", s.plant.time_step)
+    _positive(source, "visualization.publish_period", s.visualization.publish_period)
+
+    limits = panda_limits(make_panda_plant())
+    inside = (q0 >= limits.q_min) & (q0 <= limits.q_max)
+    if not np.all(inside):
+        j = int(np.argmin(inside))
+        raise ScenarioError(source, "robot.initial_q",
+                            f"joint {j + 1} = {q0[j]:.4g} rad is outside "
+                            f"[{limits.q_min[j]:.4g}, {limits.q_max[j]:.4g}]")
+
+    last_t = -math.inf
+    for i, ref in enumerate(s.references):
+        field = f"references[{i}]"
+        if ref.t < 0 or ref.t < last_t:
+            raise ScenarioError(source, f"{field}.t",
+                                f"times must be >= 0 and non-decreasing, got {ref.t!r}")
+        last_t = ref.t
+        if (ref.q is None) == (ref.pose is None):
+            raise ScenarioError(source, field, "give exactly one of q or pose")
+        if ref.pose is not None:
+            raise ScenarioError(source, f"{field}.pose", "pose references are not implemented yet")
+        q = _vector(source, f"{field}.q", ref.q, NUM_JOINTS)
+        if c.type == "pd":
+            # Without a governor the reference goes straight to the PD+g layer.
+            outside = (q < limits.q_min) | (q > limits.q_max)
+            if np.any(outside):
+                j = int(np.argmax(outside))
+                raise ScenarioError(
+                    source, f"{field}.q",
+                    f"joint {j + 1} = {q[j]:.4g} rad is outside the joint range "
+                    f"[{limits.q_min[j]:.4g}, {limits.q_max[j]:.4g}] (controller 'pd' has "
+                    "no governor to keep it admissible)")
+
+    for i, wall in enumerate(s.obstacles.walls):
+        n = _vector(source, f"obstacles.walls[{i}].normal", wall.normal, 3)
+        if np.linalg.norm(n) < 1e-9:
+            raise ScenarioError(source, f"obstacles.walls[{i}].normal", "must not be zero")
+    for i, sphere in enumerate(s.obstacles.spheres):
+        _vector(source, f"obstacles.spheres[{i}].center", sphere.center, 3)
+        _positive(source, f"obstacles.spheres[{i}].radius", sphere.radius)
+    for i, cyl in enumerate(s.obstacles.cylinders):
+        _vector(source, f"obstacles.cylinders[{i}].p0", cyl.p0, 3)
+        _vector(source, f"obstacles.cylinders[{i}].p1", cyl.p1, 3)
+        _positive(source, f"obstacles.cylinders[{i}].radius", cyl.radius)
+
+    if c.type == "erg":
+        _validate_erg(s.erg, source)
+
+
+def _validate_erg(e: ErgConfig, source: str) -> None:
+    for name in ("period", "kappa_scale", "eta", "prediction_dt", "e_term", "kappa_tau",
+                 "kappa_q", "kappa_qd", "kappa_ee", "kappa_e", "eta_w", "kappa_w", "eta_s",
+                 "kappa_s", "eta_c", "kappa_c"):
+        _positive(source, f"erg.{name}", getattr(e, name))
+    if e.prediction_steps < 1:
+        raise ScenarioError(source, "erg.prediction_steps", f"must be >= 1, got {e.prediction_steps}")
+    if e.max_step_halvings < 0:
+        raise ScenarioError(source, "erg.max_step_halvings", "must be >= 0")
+    for kind in ("q", "w", "s", "c"):
+        delta, zeta = getattr(e, f"delta_{kind}"), getattr(e, f"zeta_{kind}")
+        if delta < 0:
+            raise ScenarioError(source, f"erg.delta_{kind}", f"must be >= 0, got {delta!r}")
+        if not zeta > delta:
+            raise ScenarioError(source, f"erg.zeta_{kind}",
+                                f"the influence margin must exceed delta_{kind} = {delta!r}, "
+                                f"got {zeta!r}")
+
+
+# ---------------------------------------------------------------------------------------
+
+
+def load_scenario_text(text: str, source: str = "<string>") -> Scenario:
+    """Parses and validates scenario YAML text; raises ScenarioError."""
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise ScenarioError(source, "", f"YAML syntax error: {where}{problem}") from None
+    if raw is None:
+        raw = {}
+    _check_node(raw, Scenario, "", source)
+    try:
+        scenario = yaml_load_typed(schema=Scenario, data=text)
+    except Exception as e:  # structural errors are caught above; keep any other one short
+        raise ScenarioError(source, "", str(e).splitlines()[0]) from None
+    validate(scenario, source)
+    return scenario
+
+
+def load_scenario(path) -> Scenario:
+    """Loads a scenario file; raises ScenarioError naming the file, field and problem."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ScenarioError(str(path), "", "file not found") from None
+    except OSError as e:
+        raise ScenarioError(str(path), "", f"cannot read: {e.strerror}") from None
+    return load_scenario_text(text, source=str(path))
+
+
+def dump_scenario(scenario: Scenario) -> str:
+    """The resolved scenario as YAML (every field, defaults included)."""
+    return yaml_dump_typed(scenario)

@@ -1,0 +1,126 @@
+"""The shipped Panda model: kinematics, inertias, limits, payloads, generated files."""
+
+import numpy as np
+import pytest
+import yaml
+from pydrake.multibody.plant import MultibodyPlant
+
+from erg_drake.resources import models_dir
+from erg_drake.robot import (
+    FLANGE_FRAME, add_panda, default_segments, make_panda_plant, model_parameters,
+    panda_limits, payload_names)
+
+
+def test_flange_at_zero_configuration():
+    plant = make_panda_plant()
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.zeros(7))
+    p = plant.GetFrameByName(FLANGE_FRAME).CalcPoseInWorld(context).translation()
+    np.testing.assert_allclose(p, [0.088, 0.0, 0.926], atol=1e-9)
+
+
+def test_dh_table_gives_the_same_flange_pose_at_random_configurations(rng):
+    """Craig (modified) DH of the data file vs. the URDF joint origins."""
+    dh = model_parameters()["dh"]
+    plant = make_panda_plant()
+    context = plant.CreateDefaultContext()
+    for _ in range(5):
+        q = rng.uniform(-2, 2, 7)
+        T = np.eye(4)
+        for (a, d, alpha), theta in zip(dh, list(q) + [0.0]):
+            ca, sa, ct, st = np.cos(alpha), np.sin(alpha), np.cos(theta), np.sin(theta)
+            T = T @ np.array([[ct, -st, 0, a], [st * ca, ct * ca, -sa, -d * sa],
+                              [st * sa, ct * sa, ca, d * ca], [0, 0, 0, 1]])
+        plant.SetPositions(context, q)
+        X = plant.GetFrameByName(FLANGE_FRAME).CalcPoseInWorld(context)
+        np.testing.assert_allclose(X.GetAsMatrix4(), T, atol=1e-9)
+
+
+def test_arm_mass_matches_identified_set():
+    plant = make_panda_plant()
+    context = plant.CreateDefaultContext()
+    # Gaz et al. 2019 feasible set, links 0..7 (sum of the published masses).
+    assert plant.CalcTotalMass(context) == pytest.approx(16.691901, abs=1e-9)
+
+
+def test_link_inertias_are_the_published_ones():
+    plant = make_panda_plant()
+    context = plant.CreateDefaultContext()
+    links = model_parameters()["links"]
+    for i in range(8):
+        body = plant.GetBodyByName(f"panda_link{i}")
+        M = body.CalcSpatialInertiaInBodyFrame(context)
+        published = links[f"link{i}"]
+        assert M.get_mass() == pytest.approx(published["mass"])
+        np.testing.assert_allclose(M.get_com(), published["com"], atol=1e-12)
+        I = M.Shift(M.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
+        inertia = published["inertia"]
+        np.testing.assert_allclose(np.diag(I), [inertia["ixx"], inertia["iyy"], inertia["izz"]],
+                                   atol=1e-12)
+        assert I[0, 1] == pytest.approx(inertia["ixy"], abs=1e-12)
+
+
+def test_limits_from_model_and_data_file(limits):
+    # Franka's published figures (seed 000 §V-A, seed 001 table I).
+    np.testing.assert_allclose(limits.tau_max, [87, 87, 87, 87, 12, 12, 12])
+    np.testing.assert_allclose(limits.q_min, [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973])
+    np.testing.assert_allclose(limits.q_max, [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973])
+    np.testing.assert_allclose(limits.qd_max, [2.175] * 4 + [2.61] * 3)
+    np.testing.assert_allclose(limits.qdd_max, [15, 7.5, 10, 12.5, 15, 20, 20])
+    np.testing.assert_allclose(limits.qddd_max, [7500, 3750, 5000, 6250, 7500, 10000, 10000])
+    assert (limits.ee_linear_speed, limits.ee_angular_speed) == (1.7, 2.5)
+    assert make_panda_plant().num_actuators() == 7
+
+
+def test_simulated_plant_can_drop_position_limits():
+    plant = MultibodyPlant(0.001)
+    add_panda(plant, position_limits=False)
+    plant.Finalize()
+    assert np.all(np.isinf(plant.GetPositionLowerLimits()))
+    assert np.all(np.isinf(plant.GetPositionUpperLimits()))
+
+
+@pytest.mark.parametrize("payload, mass", [("flange_mass_2p5kg", 2.5), ("franka_hand_0p7kg", 0.73)])
+def test_payload_variants(payload, mass):
+    plant = make_panda_plant(payload=payload)
+    assert plant.CalcTotalMass(plant.CreateDefaultContext()) == pytest.approx(16.691901 + mass)
+
+
+def test_payload_mass_override_scales_inertia():
+    nominal = make_panda_plant(payload="flange_mass_2p5kg")
+    heavier = make_panda_plant(payload="flange_mass_2p5kg", payload_kg=5.0)
+    i_nom = nominal.GetBodyByName("flange_mass_2p5kg").default_rotational_inertia()
+    i_big = heavier.GetBodyByName("flange_mass_2p5kg").default_rotational_inertia()
+    np.testing.assert_allclose(i_big.CopyToFullMatrix3(), 2 * i_nom.CopyToFullMatrix3())
+    assert "none" in payload_names()
+    with pytest.raises(ValueError, match="unknown payload"):
+        make_panda_plant(payload="anvil")
+
+
+def test_segments_chain_frames_and_radii():
+    segments = default_segments()
+    plant = make_panda_plant()
+    for frame in segments.frames:
+        plant.GetFrameByName(frame)
+    assert len(segments.radii) == len(segments.frames) - 1
+    assert np.all(segments.radii > 0)
+    np.testing.assert_array_equal(default_segments([0.0] * 7).radii, np.zeros(7))
+    with pytest.raises(ValueError, match="radii"):
+        default_segments([0.1] * 3)
+
+
+def test_committed_model_files_are_the_generator_output():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("gen", models_dir() / "generate_panda_urdf.py")
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    for path, text in gen.generated_files().items():
+        assert path.read_text() == text, f"{path.name} is stale: run models/generate_panda_urdf.py"
+
+
+def test_urdf_limits_equal_the_data_file():
+    data = yaml.safe_load((models_dir() / "panda_parameters.yaml").read_text())["limits"]
+    limits = panda_limits(make_panda_plant())
+    np.testing.assert_array_equal(limits.q_min, data["q_min"])
+    np.testing.assert_array_equal(limits.tau_max, data["tau_max"])
