@@ -13,7 +13,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from erg_drake.geometry import ObstacleSet
 from erg_drake.obstacles import StaticObstacleSource
 from erg_drake.pd_gravity import PdGravityController
-from erg_drake.robot import add_panda, make_panda_plant
+from erg_drake.erg.governor import ErgGovernor, GovernorCore, governor_params
+from erg_drake.robot import add_panda, default_segments, make_panda_plant, panda_limits
 from erg_drake.scenario import Scenario
 from erg_drake import visualization
 
@@ -27,6 +28,10 @@ LOG_STATE = "log_state"
 LOG_ACTUATION = "log_actuation"
 LOG_Q_APPLIED = "log_q_applied"
 LOG_OBSTACLES = "log_obstacles"
+GOVERNOR = "erg"
+LOG_ERG_Q_APPLIED = "log_erg_q_applied"
+LOG_ERG_Q_TARGET = "log_erg_q_target"
+LOG_ERG_DIAGNOSTICS = "log_erg_diagnostics"
 
 
 def reference_trajectory(scenario: Scenario) -> PiecewisePolynomial:
@@ -57,6 +62,20 @@ def controller_plant_for(scenario: Scenario) -> MultibodyPlant:
     return make_panda_plant(payload=payload, payload_kg=payload_kg)
 
 
+def segments_for(scenario: Scenario):
+    return default_segments(scenario.robot.segment_radii)
+
+
+def make_governor(scenario: Scenario, controller_plant: MultibodyPlant) -> ErgGovernor:
+    """The ERG of the scenario's `erg:` block on the controller's model."""
+    segments = segments_for(scenario)
+    params = governor_params(scenario.erg, panda_limits(controller_plant), segments.radii)
+    core = GovernorCore(plant=controller_plant, point_frames=segments.frames,
+                        kp=scenario.controller.kp, kd=scenario.controller.kd, params=params,
+                        predictor=scenario.erg.predictor)
+    return ErgGovernor(core=core)
+
+
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
     """The scenario's diagram; Meshcat visualization (robot, ghost, obstacles) if given."""
     builder = DiagramBuilder()
@@ -80,6 +99,19 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
 
     if scenario.controller.type == "pd":
         q_applied = references.get_output_port()
+    elif scenario.controller.type == "erg":
+        governor = builder.AddNamedSystem(GOVERNOR, make_governor(scenario, controller_plant))
+        builder.Connect(plant.get_state_output_port(arm), governor.get_state_input_port())
+        builder.Connect(references.get_output_port(), governor.get_q_target_input_port())
+        builder.Connect(obstacles.GetOutputPort("obstacles"), governor.get_obstacles_input_port())
+        q_applied = governor.GetOutputPort("q_applied")
+        period = scenario.erg.period
+        LogVectorOutput(q_applied, builder, publish_period=period).set_name(LOG_ERG_Q_APPLIED)
+        LogVectorOutput(references.get_output_port(), builder,
+                        publish_period=period).set_name(LOG_ERG_Q_TARGET)
+        LogVectorOutput(governor.GetOutputPort("diagnostics"), builder,
+                        publish_period=period).set_name(LOG_ERG_DIAGNOSTICS)
+        builder.ExportOutput(governor.GetOutputPort("diagnostics"), "erg_diagnostics")
     else:  # validated in scenario.validate
         raise NotImplementedError(scenario.controller.type)
     builder.Connect(q_applied, pd.get_q_applied_input_port())

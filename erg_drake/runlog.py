@@ -64,14 +64,26 @@ def collect_log(diagram, context, scenario: Scenario) -> dict[str, np.ndarray]:
         "scenario_yaml": np.array(dump_scenario(scenario)),
     }
     out.update(_obstacle_log(diagram, context, scenario))
-    for system_name in _CONTROLLER_LOGS:
-        if diagram.HasSubsystemNamed(system_name):
-            out.update(_CONTROLLER_LOGS[system_name](diagram, context))
+    if diagram.HasSubsystemNamed(names.GOVERNOR):
+        out.update(_erg_log(diagram, context))
     return out
 
 
-# Controllers that log more fields register a collector under their subsystem name.
-_CONTROLLER_LOGS: dict = {}
+def _erg_log(diagram, context):
+    from erg_drake.erg.governor import DIAGNOSTIC_NAMES
+    from erg_drake.erg.safety_margin import TERMS
+
+    erg_t, q_v = _sink_data(diagram, context, names.LOG_ERG_Q_APPLIED)
+    _, q_r = _sink_data(diagram, context, names.LOG_ERG_Q_TARGET)
+    _, diag = _sink_data(diagram, context, names.LOG_ERG_DIAGNOSTICS)
+    column = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
+    terms = [column[f"dsm_{t}"] for t in TERMS]
+    return {
+        "erg_t": erg_t, "q_v": q_v, "q_r": q_r, "dsm": diag[:, column["dsm"]],
+        "dsm_terms": diag[:, terms], "dsm_names": np.array(TERMS),
+        "erg_diagnostics": diag, "erg_diagnostic_names": np.array(DIAGNOSTIC_NAMES),
+        "erg_compute_s": diag[:, column["compute_s"]],
+    }
 
 
 def _obstacle_log(diagram, context, scenario):

@@ -102,6 +102,8 @@ class ErgConfig:
     # (halving the step up to `max_step_halvings` times, else holding q_v).
     step_guard: bool = True
     max_step_halvings: int = 4
+    # Rollout implementation: "fast" (compiled chain model) or "drake" (pydrake reference).
+    predictor: str = "fast"
 
 
 @dc.dataclass
@@ -347,6 +349,12 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
         _positive(source, f"erg.{name}", getattr(e, name))
     if e.prediction_steps < 1:
         raise ScenarioError(source, "erg.prediction_steps", f"must be >= 1, got {e.prediction_steps}")
+    if e.predictor not in ("fast", "drake"):
+        raise ScenarioError(source, "erg.predictor", f"unknown predictor {e.predictor!r} (known: fast, drake)")
+    horizon = e.prediction_dt * e.prediction_steps
+    if e.period > horizon + 1e-12:
+        raise ScenarioError(source, "erg.period",
+                            f"the prediction horizon {horizon:g} s must cover one period {e.period:g} s")
     if e.max_step_halvings < 0:
         raise ScenarioError(source, "erg.max_step_halvings", "must be >= 0")
     for kind in ("q", "w", "s", "c"):

@@ -1,0 +1,206 @@
+"""The trajectory-based Explicit Reference Governor (seed 000 §IV-B) as a LeafSystem.
+
+Every period T_s the governor moves the applied reference along the navigation field,
+scaled by the dynamic safety margin (eq. 12 integrated over one period):
+
+    q_v ← q_v + T_s · ρ(q_v, q_r) · Δ(q, q̇, q_v)
+
+With `step_guard` a step is accepted only if the prediction from the measured state
+with the *new* q_v keeps every enabled margin >= 0 (terminal energy included), else it is
+halved (up to `max_step_halvings` times) and finally refused. Without it, a step taken
+from a positive Δ can still cross a margin between two evaluations; with it, the held
+q_v always has a certified prediction from the state it was accepted in.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from erg_drake.erg import safety_margin as sm
+from erg_drake.erg.navigation_field import NavigationFieldParams, navigation_field
+from erg_drake.erg.predictor import ChainModel, make_predictor, point_jacobians
+from erg_drake.geometry import ObstacleSet
+
+NF_TERMS = ("attraction", "joint_range", "wall", "sphere", "cylinder")
+DIAGNOSTIC_NAMES = (
+    ("dsm",)
+    + tuple(f"dsm_{t}" for t in sm.TERMS)
+    + tuple(f"nf_{t}" for t in NF_TERMS)
+    + ("step_norm", "guard_halvings", "nonfinite_inputs", "compute_s")
+)
+_DSM_SLICE = slice(1, 1 + len(sm.TERMS))
+
+
+@dataclass(frozen=True)
+class GovernorParams:
+    period: float
+    prediction_dt: float
+    prediction_steps: int
+    step_guard: bool
+    max_step_halvings: int
+    navigation: NavigationFieldParams
+    margins: sm.SafetyMarginParams
+
+
+@dataclass
+class GovernorStep:
+    q_v: np.ndarray
+    diagnostics: np.ndarray
+
+
+class GovernorCore:
+    """The governor's update on numpy arrays: rollout, DSM, NF, guarded step."""
+
+    def __init__(self, *, plant, point_frames, kp, kd, params: GovernorParams, predictor: str = "fast"):
+        self.params = params
+        self._predictor = make_predictor(predictor, plant=plant, point_frames=point_frames,
+                                         kp=kp, kd=kd)
+        self._chain = ChainModel.from_plant(plant, point_frames)
+
+    def predict(self, q, v, q_v):
+        p = self.params
+        return self._predictor.rollout(q, v, q_v, p.prediction_dt, p.prediction_steps)
+
+    def margins(self, q, v, q_v, obstacles):
+        """Δ, the κ-scaled terms and the raw margins of holding q_v from (q, q̇)."""
+        return sm.dynamic_safety_margin(self.predict(q, v, q_v), obstacles, self.params.margins)
+
+    def update(self, q, v, q_v, q_r, obstacles: ObstacleSet) -> GovernorStep:
+        p = self.params
+        delta, scaled, _ = self.margins(q, v, q_v, obstacles)
+        P, J = point_jacobians(self._chain, q_v)
+        rho, parts = navigation_field(q_v, q_r, P, J, p.margins.radii, obstacles, p.navigation)
+        step = p.period * delta * rho
+        halvings = 0
+        if p.step_guard and np.any(step != 0):
+            while True:
+                _, _, raw = self.margins(q, v, q_v + step, obstacles)
+                if sm.all_enabled_margins_nonnegative(raw, p.margins):
+                    break
+                if halvings == p.max_step_halvings:
+                    step = np.zeros_like(step)
+                    halvings += 1
+                    break
+                step = step / 2
+                halvings += 1
+        diagnostics = np.concatenate([
+            [delta], scaled, [np.linalg.norm(parts[t]) for t in NF_TERMS],
+            [np.linalg.norm(step), halvings, 0.0, 0.0]])
+        return GovernorStep(q_v=q_v + step, diagnostics=diagnostics)
+
+
+def governor_params(erg_config, limits, radii) -> GovernorParams:
+    """GovernorParams from a scenario's `erg:` block (erg_drake.scenario.ErgConfig)."""
+    e = erg_config
+    kappa = {
+        "torque": e.kappa_tau, "joint_range": e.kappa_q, "joint_speed": e.kappa_qd,
+        "ee_speed": e.kappa_ee, "wall": e.kappa_w, "sphere": e.kappa_s, "cylinder": e.kappa_c,
+        "terminal_energy": e.kappa_e,
+    }
+    return GovernorParams(
+        period=e.period, prediction_dt=e.prediction_dt, prediction_steps=e.prediction_steps,
+        step_guard=e.step_guard, max_step_halvings=e.max_step_halvings,
+        navigation=NavigationFieldParams(
+            eta=e.eta, delta_q=e.delta_q, zeta_q=e.zeta_q, q_min=limits.q_min, q_max=limits.q_max,
+            eta_w=e.eta_w, delta_w=e.delta_w, zeta_w=e.zeta_w, eta_s=e.eta_s, delta_s=e.delta_s,
+            zeta_s=e.zeta_s, eta_c=e.eta_c, delta_c=e.delta_c, zeta_c=e.zeta_c),
+        margins=sm.SafetyMarginParams(
+            kappa={k: v * e.kappa_scale for k, v in kappa.items()},
+            enabled={t: bool(getattr(e.terms, t)) for t in sm.TERMS},
+            e_term=e.e_term, tau_max=limits.tau_max, q_min=limits.q_min, q_max=limits.q_max,
+            qd_max=limits.qd_max, ee_linear_speed=limits.ee_linear_speed,
+            ee_angular_speed=limits.ee_angular_speed, radii=np.asarray(radii, float)),
+    )
+
+
+class ErgGovernor(LeafSystem):
+    """Trajectory-based ERG: filters q_target into an applied reference q_applied = q_v.
+
+    .. pydrake_system::
+
+        name: ErgGovernor
+        input_ports:
+        - state
+        - q_target
+        - obstacles
+        output_ports:
+        - q_applied
+        - diagnostics
+
+    `state` is the measured [q; q̇]; `q_target` the desired q_r; `obstacles` an abstract
+    ObstacleSet, held constant over one prediction. q_v and the diagnostics (named by
+    DIAGNOSTIC_NAMES: Δ, each κΔ term, the NF term norms, the step, guard halvings, count
+    of non-finite inputs, compute time [s]) are discrete state, updated every period and
+    initialised to the measured q at initialization. Non-finite inputs hold q_v.
+    """
+
+    def __init__(self, *, core: GovernorCore):
+        super().__init__()
+        self._core = core
+        n = core.params.navigation.q_min.size
+        self._n = n
+        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
+        self._target_port = self.DeclareVectorInputPort(name="q_target", size=n)
+        self._obstacles_port = self.DeclareAbstractInputPort(
+            name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
+        size = n + len(DIAGNOSTIC_NAMES)
+        self._state_index = self.DeclareDiscreteState(size)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=core.params.period, offset_sec=0.0, update=self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
+        self.DeclareVectorOutputPort(
+            name="q_applied", size=n, calc=self._calc_q_applied,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
+        self.DeclareVectorOutputPort(
+            name="diagnostics", size=len(DIAGNOSTIC_NAMES), calc=self._calc_diagnostics,
+            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
+
+    @property
+    def core(self) -> GovernorCore:
+        return self._core
+
+    def get_state_input_port(self):
+        return self._state_port
+
+    def get_q_target_input_port(self):
+        return self._target_port
+
+    def get_obstacles_input_port(self):
+        return self._obstacles_port
+
+    def _initialize(self, context, discrete_state):
+        x = self._state_port.Eval(context)
+        values = np.zeros(self._n + len(DIAGNOSTIC_NAMES))
+        values[: self._n] = x[: self._n]
+        discrete_state.set_value(self._state_index, values)
+
+    def _update(self, context, discrete_state):
+        start = time.perf_counter()
+        n = self._n
+        held = context.get_discrete_state(self._state_index).get_value()
+        q_v = held[:n].copy()
+        count = held[n + DIAGNOSTIC_NAMES.index("nonfinite_inputs")]
+        x = self._state_port.Eval(context)
+        q_r = self._target_port.Eval(context)
+        obstacles = self._obstacles_port.Eval(context)
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(q_r)) and obstacles.is_finite()):
+            diagnostics = np.zeros(len(DIAGNOSTIC_NAMES))
+            diagnostics[DIAGNOSTIC_NAMES.index("nonfinite_inputs")] = count + 1
+            result = np.concatenate([q_v, diagnostics])
+        else:
+            step = self._core.update(x[:n], x[n:], q_v, q_r, obstacles)
+            step.diagnostics[DIAGNOSTIC_NAMES.index("nonfinite_inputs")] = count
+            result = np.concatenate([step.q_v, step.diagnostics])
+        result[-1] = time.perf_counter() - start
+        discrete_state.set_value(self._state_index, result)
+
+    def _calc_q_applied(self, context, output: BasicVector):
+        output.SetFromVector(context.get_discrete_state(self._state_index).get_value()[: self._n])
+
+    def _calc_diagnostics(self, context, output: BasicVector):
+        output.SetFromVector(context.get_discrete_state(self._state_index).get_value()[self._n:])

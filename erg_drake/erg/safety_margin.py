@@ -1,0 +1,127 @@
+"""Dynamic safety margin Δ of the trajectory-based ERG (seed 000 eqs. 33–43).
+
+Each margin is the smallest distance to its constraint over the predicted samples
+(erg_drake.erg.predictor.Prediction); the DSM is the smallest κ-scaled margin, and
+Δ = max(min(Δ_T, Δ_V), 0) (eq. 43). Robot links are capsules of radius r (r = 0: the
+paper's segments).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from erg_drake.geometry import closest_point_on_segment, closest_points_segments, wall_clearance
+from erg_drake.erg.navigation_field import point_radii
+
+TERMS = ("torque", "joint_range", "joint_speed", "ee_speed", "wall", "sphere", "cylinder",
+         "terminal_energy")
+
+
+@dataclass(frozen=True)
+class SafetyMarginParams:
+    """κ per term (already multiplied by any common scale), limits, and enabled terms."""
+
+    kappa: dict            # term name -> κ
+    enabled: dict          # term name -> bool
+    e_term: float          # [J]
+    tau_max: np.ndarray    # [N·m], τ_min = −τ_max
+    q_min: np.ndarray      # [rad]
+    q_max: np.ndarray
+    qd_max: np.ndarray     # [rad/s], q̇_min = −q̇_max
+    ee_linear_speed: float   # [m/s]
+    ee_angular_speed: float  # [rad/s]
+    radii: np.ndarray      # segment capsule radii [m]
+
+
+def torque_margin(tau, tau_max):
+    """Δ^τ (eq. 34): min over samples and joints of τ − τ_min and τ_max − τ."""
+    return float(np.min(tau_max - np.abs(tau)))
+
+
+def joint_range_margin(q, q_min, q_max):
+    """Δ^q (eq. 35). Joint 7 included (the authors' code skips it)."""
+    return float(min(np.min(q - q_min), np.min(q_max - q)))
+
+
+def joint_speed_margin(v, qd_max):
+    """Δ^q̇ (eq. 36)."""
+    return float(np.min(qd_max - np.abs(v)))
+
+
+def ee_speed_margin(ee_speed, linear_max, angular_max):
+    """Δ^ẋe (eq. 37) on the norms of the EE linear and angular velocity (Franka's limits)."""
+    return float(min(np.min(linear_max - ee_speed[:, 0]), np.min(angular_max - ee_speed[:, 1])))
+
+
+def wall_margin(points, walls, radii):
+    """Δ^w (eq. 38) with the signed clearance d − c·p − r (the print has |d − c·p|).
+
+    The farthest point of a capsule beyond a plane is at one of its end points.
+    """
+    if len(walls) == 0:
+        return np.inf
+    return float(np.min(wall_clearance(points, walls, point_radii(radii))))
+
+
+def sphere_margin(points, spheres, radii):
+    """Δ^s (eq. 39): ‖p_ij − c_j‖ − r_j − r_i over samples, links, spheres."""
+    if len(spheres) == 0:
+        return np.inf
+    return float(np.min(sphere_distances(points, spheres, radii)))
+
+
+def sphere_distances(points, spheres, radii):
+    """Signed distances (..., n, Ns) between link capsules and spheres."""
+    centers = spheres[:, :3]
+    _, p = closest_point_on_segment(points[..., :-1, None, :], points[..., 1:, None, :], centers)
+    return (np.linalg.norm(p - centers, axis=-1) - spheres[:, 3]
+            - np.asarray(radii)[:, None])
+
+
+def cylinder_margin(points, cylinders, radii):
+    """Δ^c (eq. 40): ‖p_ij − t_ij‖ − r_j − r_i over samples, links, cylinders."""
+    if len(cylinders) == 0:
+        return np.inf
+    return float(np.min(cylinder_distances(points, cylinders, radii)))
+
+
+def cylinder_distances(points, cylinders, radii):
+    """Signed distances (..., n, Nc) between link capsules and cylinders (capsules)."""
+    _, _, p, t = closest_points_segments(
+        points[..., :-1, None, :], points[..., 1:, None, :], cylinders[:, 0:3], cylinders[:, 3:6])
+    return (np.linalg.norm(p - t, axis=-1) - cylinders[:, 6] - np.asarray(radii)[:, None])
+
+
+def terminal_energy_margin(energy_terminal, e_term):
+    """E_term − V(q̂_T, q̂̇_T, q_v) (eqs. 41–42)."""
+    return float(e_term - energy_terminal)
+
+
+def raw_margins(prediction, obstacles, params: SafetyMarginParams) -> np.ndarray:
+    """Every margin of TERMS, unscaled, for one prediction (+inf where nothing constrains)."""
+    r = params.radii
+    return np.array([
+        torque_margin(prediction.tau, params.tau_max),
+        joint_range_margin(prediction.q, params.q_min, params.q_max),
+        joint_speed_margin(prediction.v, params.qd_max),
+        ee_speed_margin(prediction.ee_speed, params.ee_linear_speed, params.ee_angular_speed),
+        wall_margin(prediction.points, obstacles.walls, r),
+        sphere_margin(prediction.points, obstacles.spheres, r),
+        cylinder_margin(prediction.points, obstacles.cylinders, r),
+        terminal_energy_margin(prediction.energy_terminal, params.e_term),
+    ])
+
+
+def dynamic_safety_margin(prediction, obstacles, params: SafetyMarginParams):
+    """Δ (eq. 43), the κ-scaled terms (+inf when disabled) and the raw margins."""
+    raw = raw_margins(prediction, obstacles, params)
+    scaled = np.array([params.kappa[name] * m if params.enabled[name] else np.inf
+                       for name, m in zip(TERMS, raw)])
+    delta = max(float(np.min(scaled)), 0.0)
+    return delta, scaled, raw
+
+
+def all_enabled_margins_nonnegative(raw, params: SafetyMarginParams) -> bool:
+    return all(m >= 0 for name, m in zip(TERMS, raw) if params.enabled[name])
