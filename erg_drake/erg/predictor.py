@@ -353,6 +353,57 @@ def _solve_spd(M, b, L, x):
 
 
 @njit(cache=True)
+def _points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset, P, EE):
+    """Point positions P (Np, 3) and EE [linear, angular] speed EE (2,) at one sample."""
+    for p in range(point_body.shape[0]):
+        b = point_body[p]
+        for i in range(3):
+            if b < 0:
+                P[p, i] = point_offset[p, i]
+            else:
+                P[p, i] = (o[b, i] + R[b, i, 0] * point_offset[p, 0]
+                           + R[b, i, 1] * point_offset[p, 1] + R[b, i, 2] * point_offset[p, 2])
+    # EE twist: ω = Σ_{j<=b} z_j q̇_j, ṗ = Σ_{j<=b} z_j × (p − o_j) q̇_j.
+    b = ee_body
+    pe0 = o[b, 0] + R[b, 0, 0] * ee_offset[0] + R[b, 0, 1] * ee_offset[1] + R[b, 0, 2] * ee_offset[2]
+    pe1 = o[b, 1] + R[b, 1, 0] * ee_offset[0] + R[b, 1, 1] * ee_offset[1] + R[b, 1, 2] * ee_offset[2]
+    pe2 = o[b, 2] + R[b, 2, 0] * ee_offset[0] + R[b, 2, 1] * ee_offset[1] + R[b, 2, 2] * ee_offset[2]
+    w0 = w1 = w2 = 0.0
+    l0 = l1 = l2 = 0.0
+    for j in range(b + 1):
+        x0, x1, x2 = _cross(z[j, 0], z[j, 1], z[j, 2], pe0 - o[j, 0], pe1 - o[j, 1], pe2 - o[j, 2])
+        w0, w1, w2 = w0 + z[j, 0] * v[j], w1 + z[j, 1] * v[j], w2 + z[j, 2] * v[j]
+        l0, l1, l2 = l0 + x0 * v[j], l1 + x1 * v[j], l2 + x2 * v[j]
+    EE[0] = np.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
+    EE[1] = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+
+
+@njit(cache=True)
+def _trajectory_points(R_pf, p_pf, point_body, point_offset, ee_body, ee_offset, Q, V, P, EE):
+    n = Q.shape[1]
+    R = np.empty((n, 3, 3))
+    o = np.empty((n, 3))
+    z = np.empty((n, 3))
+    for k in range(Q.shape[0]):
+        _kinematics(R_pf, p_pf, Q[k], R, o)
+        for j in range(n):
+            for i in range(3):
+                z[j, i] = R[j, i, 2]
+        _points_and_ee_speed(R, o, z, V[k], point_body, point_offset, ee_body, ee_offset, P[k], EE[k])
+
+
+def trajectory_points(model: ChainModel, Q, V):
+    """Segment end points (K, Np, 3) and EE [linear, angular] speeds (K, 2) along (Q, V)."""
+    Q = np.ascontiguousarray(Q, dtype=float)
+    V = np.ascontiguousarray(V, dtype=float)
+    P = np.empty((len(Q), len(model.point_body), 3))
+    EE = np.empty((len(Q), 2))
+    _trajectory_points(model.R_pf, model.p_pf, model.point_body, model.point_offset,
+                       model.ee_body, model.ee_offset, Q, V, P, EE)
+    return P, EE
+
+
+@njit(cache=True)
 def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee_body,
              ee_offset, kp, kd, q0, v0, q_v, dt, steps, Q, V, TAU, P, EE):
     n = q0.shape[0]
@@ -383,27 +434,7 @@ def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee
             TAU[k, i] = kp[i] * (q_v[i] - q[i]) - kd[i] * v[i] + g[i]
             Q[k, i] = q[i]
             V[k, i] = v[i]
-        for p in range(point_body.shape[0]):
-            b = point_body[p]
-            for i in range(3):
-                if b < 0:
-                    P[k, p, i] = point_offset[p, i]
-                else:
-                    P[k, p, i] = (o[b, i] + R[b, i, 0] * point_offset[p, 0]
-                                  + R[b, i, 1] * point_offset[p, 1] + R[b, i, 2] * point_offset[p, 2])
-        # EE twist: ω = Σ_{j<=b} z_j q̇_j, ṗ = Σ_{j<=b} z_j × (p − o_j) q̇_j.
-        b = ee_body
-        pe0 = o[b, 0] + R[b, 0, 0] * ee_offset[0] + R[b, 0, 1] * ee_offset[1] + R[b, 0, 2] * ee_offset[2]
-        pe1 = o[b, 1] + R[b, 1, 0] * ee_offset[0] + R[b, 1, 1] * ee_offset[1] + R[b, 1, 2] * ee_offset[2]
-        pe2 = o[b, 2] + R[b, 2, 0] * ee_offset[0] + R[b, 2, 1] * ee_offset[1] + R[b, 2, 2] * ee_offset[2]
-        w0 = w1 = w2 = 0.0
-        l0 = l1 = l2 = 0.0
-        for j in range(b + 1):
-            x0, x1, x2 = _cross(z[j, 0], z[j, 1], z[j, 2], pe0 - o[j, 0], pe1 - o[j, 1], pe2 - o[j, 2])
-            w0, w1, w2 = w0 + z[j, 0] * v[j], w1 + z[j, 1] * v[j], w2 + z[j, 2] * v[j]
-            l0, l1, l2 = l0 + x0 * v[j], l1 + x1 * v[j], l2 + x2 * v[j]
-        EE[k, 0] = np.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
-        EE[k, 1] = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        _points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset, P[k], EE[k])
         if k == steps:
             energy = 0.0
             for i in range(n):

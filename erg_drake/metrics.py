@@ -1,0 +1,72 @@
+"""Constraint metrics of a run log: the one function that judges a realised trajectory.
+
+Used by tests, the benchmark/report scripts and (later) the sweeps and `erg-drake check`.
+Limits come from the model (erg_drake.robot); torque is the *commanded* torque of the log.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from erg_drake.erg.predictor import ChainModel, trajectory_points
+from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+from erg_drake.geometry import wall_clearance
+from erg_drake.erg.navigation_field import point_radii
+from erg_drake.robot import make_panda_plant, panda_limits
+
+
+@functools.cache
+def _kinematic_model(frames: tuple[str, ...]) -> ChainModel:
+    # Kinematics do not depend on the payload's inertia.
+    return ChainModel.from_plant(make_panda_plant(), frames)
+
+
+@functools.cache
+def _limits():
+    return panda_limits(make_panda_plant())
+
+
+def run_metrics(log) -> dict[str, float]:
+    """Worst usage ratios, margins and clearances over the whole run (plant rate).
+
+    Ratios > 1 and margins/clearances < 0 are violations. Clearances are +inf when the
+    run has no obstacle of that kind.
+    """
+    limits = _limits()
+    q, v, tau, t = log["q"], log["v"], log["tau"], log["t"]
+    frames = tuple(str(f) for f in log["segment_frames"])
+    radii = np.asarray(log["segment_radii"], float)
+    points, ee = trajectory_points(_kinematic_model(frames), q, v)
+    out = {
+        "torque_usage": float(np.max(np.abs(tau) / limits.tau_max)),
+        "joint_speed_usage": float(np.max(np.abs(v) / limits.qd_max)),
+        "ee_linear_speed_usage": float(np.max(ee[:, 0]) / limits.ee_linear_speed),
+        "ee_angular_speed_usage": float(np.max(ee[:, 1]) / limits.ee_angular_speed),
+        "joint_range_margin": float(np.min(np.minimum(q - limits.q_min, limits.q_max - q))),
+        "max_ee_speed": float(np.max(ee[:, 0])),
+    }
+    walls = log["walls"]
+    out["wall_clearance"] = (float(np.min(wall_clearance(points, walls, point_radii(radii))))
+                             if len(walls) else np.inf)
+    for kind, distances in (("sphere", sphere_distances), ("cylinder", cylinder_distances)):
+        if log[f"{kind}s"].shape[1] == 0:
+            out[f"{kind}_clearance"] = np.inf
+            continue
+        # Each plant sample against the obstacle sample in force (zero-order hold).
+        worst = np.inf
+        index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
+        for k in np.unique(index):
+            mask = index == k
+            worst = min(worst, float(np.min(distances(points[mask], log[f"{kind}s"][k], radii))))
+        out[f"{kind}_clearance"] = worst
+    violations = {
+        "torque": out["torque_usage"] - 1, "joint_speed": out["joint_speed_usage"] - 1,
+        "ee_linear_speed": out["ee_linear_speed_usage"] - 1,
+        "ee_angular_speed": out["ee_angular_speed_usage"] - 1,
+        "joint_range": -out["joint_range_margin"], "wall": -out["wall_clearance"],
+        "sphere": -out["sphere_clearance"], "cylinder": -out["cylinder_clearance"],
+    }
+    out["violations"] = [name for name, depth in violations.items() if depth > 0]
+    return out

@@ -1,0 +1,162 @@
+"""The ERG governor system: initialization, update law (eq. 12), Δ = 0 holds, step guard."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from erg_drake.diagram import controller_plant_for, make_governor
+from erg_drake.erg import safety_margin as sm
+from erg_drake.erg.governor import DIAGNOSTIC_NAMES
+from erg_drake.geometry import ObstacleSet
+from erg_drake.resources import diagrams_dir
+from erg_drake.scenario import load_scenario
+
+Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
+Q1 = np.array([0.72, 0.21, 0.05, -2.47, -0.07, 2.69, 0.75])
+COLUMN = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
+
+
+@pytest.fixture(scope="module")
+def exp1():
+    return load_scenario(diagrams_dir() / "exp1_obstacle_free.yaml")
+
+
+def governor_for(scenario, **erg_overrides):
+    scenario = dataclasses.replace(scenario, erg=dataclasses.replace(scenario.erg, **erg_overrides))
+    return make_governor(scenario, controller_plant_for(scenario))
+
+
+def fixed_context(governor, q, v, q_r, obstacles=None):
+    context = governor.CreateDefaultContext()
+    governor.get_state_input_port().FixValue(context, np.concatenate([q, v]))
+    governor.get_q_target_input_port().FixValue(context, q_r)
+    governor.get_obstacles_input_port().FixValue(context, obstacles or ObstacleSet.empty())
+    governor.ExecuteInitializationEvents(context)
+    return context
+
+
+def tick(governor, context):
+    """One periodic update; returns (q_applied, diagnostics)."""
+    state = governor.EvalUniquePeriodicDiscreteUpdate(context)
+    context.SetDiscreteState(state.get_vector().CopyToVector())
+    return (governor.GetOutputPort("q_applied").Eval(context).copy(),
+            governor.GetOutputPort("diagnostics").Eval(context).copy())
+
+
+def test_initialised_from_the_measured_configuration(exp1):
+    governor = governor_for(exp1)
+    q = Q0 + 0.1
+    context = fixed_context(governor, q, np.zeros(7), Q1)
+    np.testing.assert_array_equal(governor.GetOutputPort("q_applied").Eval(context), q)
+
+
+def test_at_rest_on_target_nothing_moves(exp1):
+    governor = governor_for(exp1)
+    context = fixed_context(governor, Q0, np.zeros(7), Q0)
+    q_v, diagnostics = tick(governor, context)
+    np.testing.assert_allclose(q_v, Q0, atol=1e-15)
+    assert diagnostics[COLUMN["dsm"]] > 0
+
+
+def test_update_is_period_times_dsm_times_field(exp1):
+    """q_v+ = q_v + T_s Δ ρ (eq. 12): from rest at Q0 toward Q1, ρ = ρ_att (no repulsion)."""
+    governor = governor_for(exp1, step_guard=False)
+    context = fixed_context(governor, Q0, np.zeros(7), Q1)
+    q_v, diagnostics = tick(governor, context)
+    delta = diagnostics[COLUMN["dsm"]]
+    rho = (Q1 - Q0) / np.linalg.norm(Q1 - Q0)
+    np.testing.assert_allclose(q_v, Q0 + exp1.erg.period * delta * rho, atol=1e-12)
+    # At rest the binding term is κ_E E_term (V = 0 along the prediction).
+    terms = diagnostics[COLUMN["dsm_torque"]: COLUMN["dsm_terminal_energy"] + 1]
+    assert delta == pytest.approx(np.min(terms))
+    assert delta <= 0.1 * 7.5 * 12.0 + 1e-9
+
+
+def test_dsm_zero_when_a_predicted_margin_is_negative_and_q_v_holds(exp1):
+    governor = governor_for(exp1)
+    q = Q0.copy()
+    q[0] = 2.87  # joint 1 close to its limit 2.8973, moving toward it fast
+    v = np.zeros(7)
+    v[0] = 2.0
+    context = fixed_context(governor, q, v, Q1)
+    q_v_before = governor.GetOutputPort("q_applied").Eval(context).copy()
+    q_v, diagnostics = tick(governor, context)
+    assert diagnostics[COLUMN["dsm_joint_range"]] < 0
+    assert diagnostics[COLUMN["dsm"]] == 0.0
+    np.testing.assert_array_equal(q_v, q_v_before)
+
+
+@pytest.mark.parametrize("port", ["state", "q_target", "obstacles"])
+def test_non_finite_inputs_hold_q_v_and_are_counted(exp1, port):
+    governor = governor_for(exp1)
+    context = fixed_context(governor, Q0, np.zeros(7), Q1)
+    bad = {"state": lambda: governor.get_state_input_port().FixValue(context, np.full(14, np.nan)),
+           "q_target": lambda: governor.get_q_target_input_port().FixValue(context, np.full(7, np.inf)),
+           "obstacles": lambda: governor.get_obstacles_input_port().FixValue(
+               context, ObstacleSet(walls=[], spheres=[[np.nan, 0, 0, 0.1]], cylinders=[]))}
+    bad[port]()
+    q_v, diagnostics = tick(governor, context)
+    np.testing.assert_array_equal(q_v, Q0)
+    assert diagnostics[COLUMN["nonfinite_inputs"]] == 1
+    q_v, diagnostics = tick(governor, context)
+    assert diagnostics[COLUMN["nonfinite_inputs"]] == 2
+
+
+def random_obstacles(rng, governor, q):
+    """A wall, a sphere and a cylinder placed 5–30 cm from the robot at configuration q."""
+    from erg_drake.erg.predictor import point_jacobians
+
+    P, _ = point_jacobians(governor.core._chain, q)
+    reach = P[-1]
+    normal = np.array([*rng.normal(size=2), 0.0])
+    normal /= np.linalg.norm(normal)
+    wall = [*normal, np.max(P @ normal) + rng.uniform(0.05, 0.3)]
+    centre = reach + rng.normal(size=3) * 0.1
+    direction = centre - P[4]
+    centre = P[4] + direction / np.linalg.norm(direction) * rng.uniform(0.25, 0.45)
+    cyl_mid = P[3] + rng.normal(size=3) * 0.05 + np.array([0, 0, 0.0])
+    away = np.cross(P[4] - P[3], rng.normal(size=3))
+    cyl_mid = cyl_mid + away / np.linalg.norm(away) * rng.uniform(0.25, 0.4)
+    axis = rng.normal(size=3) * 0.2
+    return ObstacleSet(walls=[wall], spheres=[[*centre, 0.1]],
+                       cylinders=[[*(cyl_mid - axis), *(cyl_mid + axis), 0.05]])
+
+
+def guard_cases(governor, rng, count):
+    """(q, v, q_r, obstacles) states from which a governor step is taken."""
+    for _ in range(count):
+        q = Q0 + rng.uniform(-0.3, 0.3, 7)
+        v = rng.uniform(-0.3, 0.3, 7)
+        q_r = q + rng.uniform(-1.5, 1.5, 7)
+        yield q, v, q_r, random_obstacles(rng, governor, q)
+
+
+def crossings(governor, cases):
+    """Steps whose new q_v has a negative predicted margin although the old one had none."""
+    core = governor.core
+    bad = 0
+    total = 0
+    for q, v, q_r, obstacles in cases:
+        _, _, raw_before = core.margins(q, v, q, obstacles)
+        if not sm.all_enabled_margins_nonnegative(raw_before, core.params.margins):
+            continue
+        total += 1
+        step = core.update(q, v, q, q_r, obstacles)
+        _, _, raw_after = core.margins(q, v, step.q_v, obstacles)
+        bad += not sm.all_enabled_margins_nonnegative(raw_after, core.params.margins)
+    return bad, total
+
+
+def test_one_guarded_step_never_crosses_a_margin(exp1, rng):
+    # The printed κ with a true 10 ms step (kappa_scale 1) makes the steps 10× longer.
+    governor = governor_for(exp1, kappa_scale=1.0, step_guard=True)
+    bad, total = crossings(governor, guard_cases(governor, rng, 40))
+    assert total >= 20 and bad == 0
+
+
+def test_without_the_guard_long_steps_do_cross_margins(exp1, rng):
+    """The counterpart of the guard test: it would fail without the guard."""
+    governor = governor_for(exp1, kappa_scale=1.0, step_guard=False)
+    bad, total = crossings(governor, guard_cases(governor, rng, 40))
+    assert bad > 0, f"no unguarded crossing in {total} cases"

@@ -1,0 +1,80 @@
+"""Dynamic safety margin terms (seed 000 eqs. 33–43) on hand-built predictions."""
+
+import numpy as np
+import pytest
+
+from erg_drake.erg import safety_margin as sm
+from erg_drake.erg.predictor import Prediction
+from erg_drake.geometry import ObstacleSet
+
+
+def params(**overrides):
+    base = dict(
+        kappa={t: 1.0 for t in sm.TERMS}, enabled={t: True for t in sm.TERMS}, e_term=12.0,
+        tau_max=np.array([87.0, 12.0]), q_min=np.array([-1.0, -2.0]), q_max=np.array([1.0, 0.5]),
+        qd_max=np.array([2.0, 2.5]), ee_linear_speed=1.7, ee_angular_speed=2.5,
+        radii=np.array([0.0, 0.0]))
+    base.update(overrides)
+    return sm.SafetyMarginParams(**base)
+
+
+def prediction(**overrides):
+    # Two joints, two samples; three points (two segments) along x at z = 0.
+    base = dict(
+        q=np.array([[0.0, 0.0], [0.9, -1.5]]),
+        v=np.array([[0.0, 0.0], [1.5, -2.0]]),
+        tau=np.array([[10.0, -11.0], [80.0, 0.0]]),
+        points=np.array([[[0, 0, 0], [0.5, 0, 0], [1.0, 0, 0]],
+                         [[0, 0, 0], [0.5, 0, 0], [1.2, 0, 0]]], dtype=float),
+        ee_speed=np.array([[0.0, 0.0], [1.2, 2.4]]),
+        energy_terminal=10.0)
+    base.update(overrides)
+    return Prediction(**base)
+
+
+def test_each_margin_by_hand():
+    p, pr = params(), prediction()
+    assert sm.torque_margin(pr.tau, p.tau_max) == pytest.approx(1.0)        # |−11| vs 12
+    assert sm.joint_range_margin(pr.q, p.q_min, p.q_max) == pytest.approx(0.1)  # 0.9 vs 1.0
+    assert sm.joint_speed_margin(pr.v, p.qd_max) == pytest.approx(0.5)      # |1.5| vs 2.0 and |-2| vs 2.5
+    assert sm.ee_speed_margin(pr.ee_speed, 1.7, 2.5) == pytest.approx(0.1)  # 2.4 rad/s vs 2.5
+    walls = np.array([[1.0, 0, 0, 1.5]])
+    assert sm.wall_margin(pr.points, walls, p.radii) == pytest.approx(0.3)  # 1.2 vs 1.5
+    assert sm.wall_margin(pr.points, walls, np.array([0.0, 0.1])) == pytest.approx(0.2)
+    spheres = np.array([[0.25, 0.5, 0.0, 0.2]])
+    assert sm.sphere_margin(pr.points, spheres, p.radii) == pytest.approx(0.3)
+    cylinders = np.array([[0.8, -1, 0.3, 0.8, 1, 0.3, 0.1]])  # crosses above the link
+    assert sm.cylinder_margin(pr.points, cylinders, p.radii) == pytest.approx(0.2)
+    assert sm.cylinder_margin(pr.points, cylinders, np.array([0.05, 0.05])) == pytest.approx(0.15)
+    assert sm.terminal_energy_margin(pr.energy_terminal, 12.0) == pytest.approx(2.0)
+
+
+def test_signed_wall_margin_is_negative_behind_the_wall():
+    # Eq. 38 printed |d − c·p| would call a point 0.3 m behind the wall 0.3 m safe.
+    points = np.array([[[0, 0, 0], [1.8, 0, 0]]], dtype=float)
+    assert sm.wall_margin(points, np.array([[1.0, 0, 0, 1.5]]), np.zeros(1)) == pytest.approx(-0.3)
+
+
+def test_dsm_is_the_smallest_scaled_term_and_clips_at_zero():
+    kappa = {t: float(i + 1) for i, t in enumerate(sm.TERMS)}
+    p = params(kappa=kappa)
+    obstacles = ObstacleSet(walls=[[1.0, 0, 0, 1.5]], spheres=[], cylinders=[])
+    delta, scaled, raw = sm.dynamic_safety_margin(prediction(), obstacles, p)
+    np.testing.assert_allclose(raw[:5], [1.0, 0.1, 0.5, 0.1, 0.3])
+    assert np.isinf(raw[5]) and np.isinf(raw[6])  # no spheres, no cylinders
+    np.testing.assert_allclose(scaled[:5], [1.0, 0.2, 1.5, 0.4, 1.5])
+    assert delta == pytest.approx(0.2)
+    # Disabled terms do not count.
+    p_off = params(kappa=kappa, enabled={t: t != "joint_range" for t in sm.TERMS})
+    assert sm.dynamic_safety_margin(prediction(), obstacles, p_off)[0] == pytest.approx(0.4)
+    # Any negative predicted margin gives Δ = 0 (eq. 43).
+    hot = prediction(tau=np.array([[10.0, -11.0], [90.0, 0.0]]))
+    assert sm.dynamic_safety_margin(hot, obstacles, p)[0] == 0.0
+    tired = prediction(energy_terminal=13.0)
+    assert sm.dynamic_safety_margin(tired, obstacles, p)[0] == 0.0
+
+
+def test_terminal_energy_term_is_kappa_times_gap():
+    p = params(kappa={**{t: 100.0 for t in sm.TERMS}, "terminal_energy": 7.5})
+    delta, scaled, _ = sm.dynamic_safety_margin(prediction(), ObstacleSet.empty(), p)
+    assert scaled[sm.TERMS.index("terminal_energy")] == pytest.approx(7.5 * 2.0)
