@@ -143,8 +143,7 @@ def crossings(governor, cases):
             continue
         total += 1
         step = core.update(q, v, q, q_r, obstacles)
-        _, _, raw_after = core.margins(q, v, step.q_v, obstacles)
-        bad += not sm.all_enabled_margins_nonnegative(raw_after, core.params.margins)
+        bad += not core.is_safe_to_hold(q, v, step.q_v, obstacles)
     return bad, total
 
 

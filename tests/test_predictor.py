@@ -35,7 +35,7 @@ def test_fast_rollout_reproduces_the_drake_reference(plant, rng):
     for _ in range(5):
         q, v, q_v = random_case(rng)
         a, b = drake.rollout(q, v, q_v, 0.002, 100), fast.rollout(q, v, q_v, 0.002, 100)
-        for name in ("q", "v", "tau", "points", "ee_speed"):
+        for name in ("q", "v", "tau", "points", "ee_speed", "energy"):
             np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=0, atol=1e-9,
                                        err_msg=name)
         assert b.energy_terminal == pytest.approx(a.energy_terminal, abs=1e-9)

@@ -27,7 +27,7 @@ def prediction(**overrides):
         points=np.array([[[0, 0, 0], [0.5, 0, 0], [1.0, 0, 0]],
                          [[0, 0, 0], [0.5, 0, 0], [1.2, 0, 0]]], dtype=float),
         ee_speed=np.array([[0.0, 0.0], [1.2, 2.4]]),
-        energy_terminal=10.0)
+        energy=np.array([0.0, 10.0]))
     base.update(overrides)
     return Prediction(**base)
 
@@ -70,7 +70,7 @@ def test_dsm_is_the_smallest_scaled_term_and_clips_at_zero():
     # Any negative predicted margin gives Δ = 0 (eq. 43).
     hot = prediction(tau=np.array([[10.0, -11.0], [90.0, 0.0]]))
     assert sm.dynamic_safety_margin(hot, obstacles, p)[0] == 0.0
-    tired = prediction(energy_terminal=13.0)
+    tired = prediction(energy=np.array([0.0, 13.0]))
     assert sm.dynamic_safety_margin(tired, obstacles, p)[0] == 0.0
 
 

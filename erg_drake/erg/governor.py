@@ -6,10 +6,14 @@ scaled by the dynamic safety margin (eq. 12 integrated over one period):
     q_v ← q_v + T_s · ρ(q_v, q_r) · Δ(q, q̇, q_v)
 
 With `step_guard` a step is accepted only if the prediction from the measured state
-with the *new* q_v keeps every enabled margin >= 0 (terminal energy included), else it is
-halved (up to `max_step_halvings` times) and finally refused. Without it, a step taken
-from a positive Δ can still cross a margin between two evaluations; with it, the held
-q_v always has a certified prediction from the state it was accepted in.
+with the *new* q_v keeps every enabled margin >= 0 (terminal energy at T included), else
+it is halved (up to `max_step_halvings` times) and finally refused. Without it, a step
+taken from a positive Δ can still cross a margin between two evaluations; with it, the
+held q_v always has a safe prediction from the state it was accepted in. The guard's
+prediction may look further ahead than T (`guard_steps`): with the paper's E_term = 12 J
+the set {V <= E_term} is not always constraint-admissible (near gravity-loaded
+configurations the PD transient after T can still exceed a torque limit), so a safe
+200 ms alone does not make the held q_v safe forever.
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ class GovernorParams:
     prediction_steps: int
     step_guard: bool
     max_step_halvings: int
+    guard_steps: int
     navigation: NavigationFieldParams
     margins: sm.SafetyMarginParams
 
@@ -62,13 +67,20 @@ class GovernorCore:
                                          kp=kp, kd=kd)
         self._chain = ChainModel.from_plant(plant, point_frames)
 
-    def predict(self, q, v, q_v):
+    def predict(self, q, v, q_v, steps=None):
         p = self.params
-        return self._predictor.rollout(q, v, q_v, p.prediction_dt, p.prediction_steps)
+        return self._predictor.rollout(q, v, q_v, p.prediction_dt, steps or p.prediction_steps)
 
     def margins(self, q, v, q_v, obstacles):
         """Δ, the κ-scaled terms and the raw margins of holding q_v from (q, q̇)."""
         return sm.dynamic_safety_margin(self.predict(q, v, q_v), obstacles, self.params.margins)
+
+    def is_safe_to_hold(self, q, v, q_v, obstacles) -> bool:
+        """Every enabled margin >= 0 over the guard's prediction, terminal energy at T."""
+        p = self.params
+        prediction = self.predict(q, v, q_v, max(p.guard_steps, p.prediction_steps))
+        raw = sm.raw_margins(prediction, obstacles, p.margins, terminal_index=p.prediction_steps)
+        return sm.all_enabled_margins_nonnegative(raw, p.margins)
 
     def update(self, q, v, q_v, q_r, obstacles: ObstacleSet) -> GovernorStep:
         p = self.params
@@ -79,8 +91,7 @@ class GovernorCore:
         halvings = 0
         if p.step_guard and np.any(step != 0):
             while True:
-                _, _, raw = self.margins(q, v, q_v + step, obstacles)
-                if sm.all_enabled_margins_nonnegative(raw, p.margins):
+                if self.is_safe_to_hold(q, v, q_v + step, obstacles):
                     break
                 if halvings == p.max_step_halvings:
                     step = np.zeros_like(step)
@@ -105,6 +116,7 @@ def governor_params(erg_config, limits, radii) -> GovernorParams:
     return GovernorParams(
         period=e.period, prediction_dt=e.prediction_dt, prediction_steps=e.prediction_steps,
         step_guard=e.step_guard, max_step_halvings=e.max_step_halvings,
+        guard_steps=e.guard_steps,
         navigation=NavigationFieldParams(
             eta=e.eta, delta_q=e.delta_q, zeta_q=e.zeta_q, q_min=limits.q_min, q_max=limits.q_max,
             eta_w=e.eta_w, delta_w=e.delta_w, zeta_w=e.zeta_w, eta_s=e.eta_s, delta_s=e.delta_s,

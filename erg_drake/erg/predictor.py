@@ -39,8 +39,8 @@ class Prediction:
     """Predicted samples k = 0..N (k = 0 is the measured state).
 
     q, v, tau: (N+1, n); points: (N+1, P, 3) segment end points in the base frame;
-    ee_speed: (N+1, 2) EE linear [m/s] and angular [rad/s] speed; energy_terminal: V at k = N
-    (seed 000 eq. 42) [J].
+    ee_speed: (N+1, 2) EE linear [m/s] and angular [rad/s] speed; energy: (N+1,) the
+    Lyapunov function V(q̂_k, q̂̇_k, q_v) of seed 000 eq. 42 [J].
     """
 
     q: np.ndarray
@@ -48,7 +48,12 @@ class Prediction:
     tau: np.ndarray
     points: np.ndarray
     ee_speed: np.ndarray
-    energy_terminal: float
+    energy: np.ndarray
+
+    @property
+    def energy_terminal(self) -> float:
+        """V at the end of the prediction (eq. 41) [J]."""
+        return float(self.energy[-1])
 
 
 class DrakePredictor:
@@ -71,6 +76,7 @@ class DrakePredictor:
         TAU = np.empty((steps + 1, n))
         P = np.empty((steps + 1, len(self._frames), 3))
         EE = np.empty((steps + 1, 2))
+        E = np.empty(steps + 1)
         q, v = np.array(q, float), np.array(v, float)
         for k in range(steps + 1):
             plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
@@ -82,15 +88,15 @@ class DrakePredictor:
             twist = self._ee.CalcSpatialVelocityInWorld(context)
             EE[k] = np.linalg.norm(twist.translational()), np.linalg.norm(twist.rotational())
             M = plant.CalcMassMatrix(context)
+            e = q_v - q
+            E[k] = 0.5 * v @ M @ v + 0.5 * e @ (self._kp * e)
             if k == steps:
-                e = q_v - q
-                energy = 0.5 * v @ M @ v + 0.5 * e @ (self._kp * e)
                 break
             bias = plant.CalcBiasTerm(context)  # C(q, q̇) q̇
             qdd = np.linalg.solve(M, tau - bias - g)
             v = v + dt * qdd
             q = q + dt * v
-        return Prediction(Q, V, TAU, P, EE, float(energy))
+        return Prediction(Q, V, TAU, P, EE, E)
 
 
 # ---------------------------------------------------------------------------------------
@@ -405,7 +411,7 @@ def trajectory_points(model: ChainModel, Q, V):
 
 @njit(cache=True)
 def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee_body,
-             ee_offset, kp, kd, q0, v0, q_v, dt, steps, Q, V, TAU, P, EE):
+             ee_offset, kp, kd, q0, v0, q_v, dt, steps, Q, V, TAU, P, EE, E):
     n = q0.shape[0]
     R = np.empty((n, 3, 3))
     o = np.empty((n, 3))
@@ -426,7 +432,6 @@ def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee
     Ic = np.empty((n, 3, 3))
     q = q0.copy()
     v = v0.copy()
-    energy = 0.0
     for k in range(steps + 1):
         _kinematics(R_pf, p_pf, q, R, o)
         _dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic)
@@ -435,13 +440,14 @@ def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee
             Q[k, i] = q[i]
             V[k, i] = v[i]
         _points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset, P[k], EE[k])
+        energy = 0.0
+        for i in range(n):
+            e = q_v[i] - q[i]
+            energy += 0.5 * kp[i] * e * e
+            for j in range(n):
+                energy += 0.5 * v[i] * M[i, j] * v[j]
+        E[k] = energy
         if k == steps:
-            energy = 0.0
-            for i in range(n):
-                e = q_v[i] - q[i]
-                energy += 0.5 * kp[i] * e * e
-                for j in range(n):
-                    energy += 0.5 * v[i] * M[i, j] * v[j]
             break
         for i in range(n):
             rhs[i] = TAU[k, i] - h[i]
@@ -449,7 +455,6 @@ def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee
         for i in range(n):
             v[i] += dt * qdd[i]
             q[i] += dt * v[i]
-    return energy
 
 
 class FastPredictor:
@@ -472,11 +477,12 @@ class FastPredictor:
         TAU = np.empty((steps + 1, n))
         P = np.empty((steps + 1, len(m.point_body), 3))
         EE = np.empty((steps + 1, 2))
-        energy = _rollout(m.R_pf, m.p_pf, m.mass, m.com, m.I_com, m.gravity, m.point_body,
-                          m.point_offset, m.ee_body, m.ee_offset, self._kp, self._kd,
-                          np.asarray(q, float), np.asarray(v, float), np.asarray(q_v, float),
-                          float(dt), int(steps), Q, V, TAU, P, EE)
-        return Prediction(Q, V, TAU, P, EE, float(energy))
+        E = np.empty(steps + 1)
+        _rollout(m.R_pf, m.p_pf, m.mass, m.com, m.I_com, m.gravity, m.point_body,
+                 m.point_offset, m.ee_body, m.ee_offset, self._kp, self._kd,
+                 np.asarray(q, float), np.asarray(v, float), np.asarray(q_v, float),
+                 float(dt), int(steps), Q, V, TAU, P, EE, E)
+        return Prediction(Q, V, TAU, P, EE, E)
 
 
 def make_predictor(kind: str, **kwargs):

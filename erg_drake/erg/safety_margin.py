@@ -99,8 +99,11 @@ def terminal_energy_margin(energy_terminal, e_term):
     return float(e_term - energy_terminal)
 
 
-def raw_margins(prediction, obstacles, params: SafetyMarginParams) -> np.ndarray:
-    """Every margin of TERMS, unscaled, for one prediction (+inf where nothing constrains)."""
+def raw_margins(prediction, obstacles, params: SafetyMarginParams, terminal_index: int = -1) -> np.ndarray:
+    """Every margin of TERMS, unscaled, for one prediction (+inf where nothing constrains).
+
+    The terminal energy is taken at sample `terminal_index` (the horizon T, eq. 41).
+    """
     r = params.radii
     return np.array([
         torque_margin(prediction.tau, params.tau_max),
@@ -110,7 +113,7 @@ def raw_margins(prediction, obstacles, params: SafetyMarginParams) -> np.ndarray
         wall_margin(prediction.points, obstacles.walls, r),
         sphere_margin(prediction.points, obstacles.spheres, r),
         cylinder_margin(prediction.points, obstacles.cylinders, r),
-        terminal_energy_margin(prediction.energy_terminal, params.e_term),
+        terminal_energy_margin(prediction.energy[terminal_index], params.e_term),
     ])
 
 

@@ -1,0 +1,102 @@
+"""Seeded random static-obstacle scenarios for safety checks and sweeps.
+
+Each case starts from the paper's initial configuration with walls, spheres and cylinders
+placed so that the initial configuration is admissible (every link capsule clears every
+obstacle by at least `min_clearance`), and a sequence of random joint-step references,
+some outside the joint range and many behind obstacles (steady-state inadmissible).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from erg_drake.erg.navigation_field import point_radii
+from erg_drake.erg.predictor import ChainModel, point_jacobians
+from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+from erg_drake.robot import default_segments, make_panda_plant, panda_limits
+from erg_drake.scenario import Cylinder, Reference, Scenario, Sphere, Wall, validate
+
+
+def _segment_points(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    segments = default_segments(scenario.robot.segment_radii)
+    chain = ChainModel.from_plant(make_panda_plant(), segments.frames)
+    P, _ = point_jacobians(chain, np.asarray(scenario.robot.initial_q, float))
+    return P, segments.radii
+
+
+def random_static_case(base: Scenario, seed: int, *, min_clearance: float = 0.03,
+                       duration: float = 3.0) -> Scenario:
+    """A copy of `base` (controller, ERG parameters) with random obstacles and references."""
+    rng = np.random.default_rng(seed)
+    scenario = copy.deepcopy(base)
+    scenario.name = f"{base.name}_random_{seed}"
+    scenario.duration = duration
+    P, radii = _segment_points(scenario)
+    r_points = point_radii(radii)
+    reach = P[-1]
+
+    limits = panda_limits(make_panda_plant())
+    span = limits.q_max - limits.q_min
+    references = []
+    t = 0.0
+    for _ in range(rng.integers(1, 4)):
+        t += rng.uniform(0.1, duration / 2)
+        if t >= duration:
+            break
+        # Uniform over the joint range widened by 10 % on each side: some joints outside.
+        q = limits.q_min - 0.1 * span + rng.uniform(size=7) * 1.2 * span
+        references.append(Reference(t=float(t), q=q.tolist()))
+    # Obstacles are aimed at the straight path from the initial end point of the arm to
+    # where the references would take it, so most references are (partly) blocked.
+    chain = ChainModel.from_plant(make_panda_plant(), default_segments().frames)
+    targets = [point_jacobians(chain, np.clip(r.q, limits.q_min, limits.q_max))[0][-1]
+               for r in references]
+
+    def aim():
+        target = targets[rng.integers(len(targets))] if targets else reach
+        return reach + rng.uniform(0.2, 1.0) * (target - reach) + rng.normal(size=3) * 0.08
+
+    walls = []
+    for _ in range(rng.integers(0, 3)):
+        normal = rng.normal(size=3)
+        normal[2] *= 0.3  # mostly vertical walls, some tilted
+        normal /= np.linalg.norm(normal)
+        offset = float(np.max(P @ normal + r_points)) + rng.uniform(min_clearance, 0.35)
+        walls.append(Wall(normal=normal.tolist(), offset=offset))
+
+    def placed(make, distances):
+        for _ in range(100):
+            rows = make()
+            if np.min(distances(P, rows[None], radii)) >= min_clearance:
+                return rows
+        return None
+
+    spheres = []
+    for _ in range(rng.integers(0, 3)):
+        def make_sphere():
+            return np.array([*aim(), rng.uniform(0.05, 0.15)])
+        rows = placed(make_sphere, sphere_distances)
+        if rows is not None:
+            spheres.append(Sphere(center=rows[:3].tolist(), radius=float(rows[3])))
+
+    cylinders = []
+    for _ in range(rng.integers(0, 3)):
+        def make_cylinder():
+            middle = aim()
+            axis = rng.normal(size=3)
+            axis *= rng.uniform(0.1, 0.3) / np.linalg.norm(axis)
+            return np.array([*(middle - axis), *(middle + axis), rng.uniform(0.03, 0.08)])
+        rows = placed(make_cylinder, cylinder_distances)
+        if rows is not None:
+            cylinders.append(Cylinder(p0=rows[:3].tolist(), p1=rows[3:6].tolist(),
+                                      radius=float(rows[6])))
+
+    scenario.obstacles.walls = walls
+    scenario.obstacles.spheres = spheres
+    scenario.obstacles.cylinders = cylinders
+
+    scenario.references = references
+    validate(scenario, source=scenario.name)
+    return scenario
