@@ -102,9 +102,9 @@ class ErgConfig:
     # (halving the step up to `max_step_halvings` times, else holding q_v).
     step_guard: bool = True
     max_step_halvings: int = 4
-    # Samples of the guard's prediction (same dt); it checks margins beyond T because
-    # {V <= e_term} need not be constraint-admissible. 0: prediction_steps.
-    guard_steps: int = 300
+    # The guard also checks margins this many prediction steps beyond T (0.2 s more),
+    # because {V <= e_term} need not be constraint-admissible. 0: only the horizon T.
+    guard_extension_steps: int = 100
     # Rollout implementation: "fast" (compiled chain model) or "drake" (pydrake reference).
     predictor: str = "fast"
 
@@ -358,8 +358,9 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
     if e.period > horizon + 1e-12:
         raise ScenarioError(source, "erg.period",
                             f"the prediction horizon {horizon:g} s must cover one period {e.period:g} s")
-    if e.guard_steps < 0:
-        raise ScenarioError(source, "erg.guard_steps", f"must be >= 0, got {e.guard_steps}")
+    if e.guard_extension_steps < 0:
+        raise ScenarioError(source, "erg.guard_extension_steps",
+                            f"must be >= 0, got {e.guard_extension_steps}")
     if e.max_step_halvings < 0:
         raise ScenarioError(source, "erg.max_step_halvings", "must be >= 0")
     for kind in ("q", "w", "s", "c"):

@@ -10,10 +10,10 @@ with the *new* q_v keeps every enabled margin >= 0 (terminal energy at T include
 it is halved (up to `max_step_halvings` times) and finally refused. Without it, a step
 taken from a positive Δ can still cross a margin between two evaluations; with it, the
 held q_v always has a safe prediction from the state it was accepted in. The guard's
-prediction may look further ahead than T (`guard_steps`): with the paper's E_term = 12 J
-the set {V <= E_term} is not always constraint-admissible (near gravity-loaded
-configurations the PD transient after T can still exceed a torque limit), so a safe
-200 ms alone does not make the held q_v safe forever.
+prediction looks further ahead than T (`guard_extension_steps` more samples): with the paper's E_term = 12 J the set {V <= E_term} is not always
+constraint-admissible (near gravity-loaded configurations the PD transient after T can
+still exceed a torque limit), so a safe 200 ms alone does not make the held q_v safe
+forever. The extension is a longer look, not a proof of invariance.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.navigation_field import NavigationFieldParams, navigation_field
-from erg_drake.erg.predictor import ChainModel, make_predictor, point_jacobians
+from erg_drake.erg.predictor import ChainModel, Prediction, make_predictor, point_jacobians
 from erg_drake.geometry import ObstacleSet
 
 NF_TERMS = ("attraction", "joint_range", "wall", "sphere", "cylinder")
@@ -47,7 +47,7 @@ class GovernorParams:
     prediction_steps: int
     step_guard: bool
     max_step_halvings: int
-    guard_steps: int
+    guard_extension_steps: int
     navigation: NavigationFieldParams
     margins: sm.SafetyMarginParams
 
@@ -75,11 +75,17 @@ class GovernorCore:
         """Δ, the κ-scaled terms and the raw margins of holding q_v from (q, q̇)."""
         return sm.dynamic_safety_margin(self.predict(q, v, q_v), obstacles, self.params.margins)
 
+    def guard_prediction(self, q, v, q_v) -> Prediction:
+        """The prediction over T continued for the guard's extension (same step, so the
+        energy at sample prediction_steps is V(T))."""
+        p = self.params
+        return self.predict(q, v, q_v, p.prediction_steps + p.guard_extension_steps)
+
     def is_safe_to_hold(self, q, v, q_v, obstacles) -> bool:
         """Every enabled margin >= 0 over the guard's prediction, terminal energy at T."""
         p = self.params
-        prediction = self.predict(q, v, q_v, max(p.guard_steps, p.prediction_steps))
-        raw = sm.raw_margins(prediction, obstacles, p.margins, terminal_index=p.prediction_steps)
+        raw = sm.raw_margins(self.guard_prediction(q, v, q_v), obstacles, p.margins,
+                             terminal_index=p.prediction_steps)
         return sm.all_enabled_margins_nonnegative(raw, p.margins)
 
     def update(self, q, v, q_v, q_r, obstacles: ObstacleSet) -> GovernorStep:
@@ -116,7 +122,7 @@ def governor_params(erg_config, limits, radii) -> GovernorParams:
     return GovernorParams(
         period=e.period, prediction_dt=e.prediction_dt, prediction_steps=e.prediction_steps,
         step_guard=e.step_guard, max_step_halvings=e.max_step_halvings,
-        guard_steps=e.guard_steps,
+        guard_extension_steps=e.guard_extension_steps,
         navigation=NavigationFieldParams(
             eta=e.eta, delta_q=e.delta_q, zeta_q=e.zeta_q, q_min=limits.q_min, q_max=limits.q_max,
             eta_w=e.eta_w, delta_w=e.delta_w, zeta_w=e.zeta_w, eta_s=e.eta_s, delta_s=e.delta_s,
