@@ -131,14 +131,16 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     builder.ExportOutput(obstacles.GetOutputPort("obstacles"), "obstacles")
 
     if meshcat is not None:
-        _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set)
+        _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
+                           plant.get_state_output_port(arm), obstacles.GetOutputPort("obstacles"))
 
     diagram = builder.Build()
     diagram.set_name(scenario.name or "erg_drake")
     return diagram
 
 
-def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set):
+def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
+                       state_port, obstacles_port):
     period = scenario.visualization.publish_period
     if scenario.visualization.ghost:
         # A visual-only second Panda posed by q_v: recorded with everything else.
@@ -156,3 +158,9 @@ def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obsta
     visualizer.set_name(VISUALIZER)
     visualization.draw_obstacles(meshcat, obstacle_set)
     visualization.set_default_camera(meshcat)
+    if any(obstacle_set.counts):
+        lines = builder.AddNamedSystem("clearance_lines", visualization.ClearanceVisualizer(
+            meshcat=meshcat, segments=segments_for(scenario), obstacle_counts=obstacle_set.counts,
+            publish_period=period))
+        builder.Connect(state_port, lines.GetInputPort("state"))
+        builder.Connect(obstacles_port, lines.GetInputPort("obstacles"))

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.geometry import Box, Capsule, Meshcat, Rgba, Sphere
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import Box, Capsule, Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import LeafSystem
 
 from erg_drake.geometry import ObstacleSet
 
@@ -46,5 +48,95 @@ def draw_obstacles(meshcat: Meshcat, obstacles: ObstacleSet, prefix: str = "obst
 
 
 def set_default_camera(meshcat: Meshcat) -> None:
-    """Looks at the Panda's workspace from the front left."""
-    meshcat.SetCameraPose(camera_in_world=[1.4, -1.2, 0.9], target_in_world=[0.3, 0.0, 0.45])
+    """Looks at the Panda's workspace from the front left (+x, +y)."""
+    meshcat.SetCameraPose(camera_in_world=[0.9, 1.6, 1.0], target_in_world=[0.3, 0.0, 0.4])
+
+
+LINE_RGBA = Rgba(0.0, 0.45, 1.0, 1.0)
+LINE_RADIUS = 0.006
+
+
+def closest_point_lines(points, radii, obstacles: ObstacleSet):
+    """For each obstacle, the shortest segment (a, b) from a link capsule to its surface.
+
+    Returns a list of (kind, index, a, b, clearance) with a on the robot, b on the obstacle.
+    """
+    from erg_drake.erg.navigation_field import point_radii
+    from erg_drake.geometry import closest_point_on_segment, closest_points_segments
+
+    lines = []
+    r_points = point_radii(radii)
+    for j, (*c, d) in enumerate(obstacles.walls):
+        c = np.asarray(c)
+        clearance = d - points @ c - r_points
+        i = int(np.argmin(clearance))
+        a = points[i] + r_points[i] * c
+        lines.append(("wall", j, a, a + (clearance[i]) * c, float(clearance[i])))
+    p0, p1 = points[:-1], points[1:]
+    for j, row in enumerate(obstacles.spheres):
+        centre, r = row[:3], row[3]
+        _, p = closest_point_on_segment(p0, p1, centre)
+        dist = np.linalg.norm(p - centre, axis=1)
+        i = int(np.argmin(dist - radii))
+        u = (p[i] - centre) / max(dist[i], 1e-12)
+        lines.append(("sphere", j, p[i] - radii[i] * u, centre + r * u, float(dist[i] - r - radii[i])))
+    for j, row in enumerate(obstacles.cylinders):
+        _, _, p, t = closest_points_segments(p0, p1, row[:3], row[3:6])
+        dist = np.linalg.norm(p - t, axis=1)
+        i = int(np.argmin(dist - radii))
+        u = (p[i] - t[i]) / max(dist[i], 1e-12)
+        lines.append(("cylinder", j, p[i] - radii[i] * u, t[i] + row[6] * u,
+                      float(dist[i] - row[6] - radii[i])))
+    return lines
+
+
+class ClearanceVisualizer(LeafSystem):
+    """Draws, for each obstacle, the shortest line between it and the robot's link capsules.
+
+    .. pydrake_system::
+
+        name: ClearanceVisualizer
+        input_ports:
+        - state
+        - obstacles
+
+    Lines are thin cylinders posed (and scaled to length) at every publish; during a
+    Meshcat recording they are recorded with everything else.
+    """
+
+    def __init__(self, *, meshcat: Meshcat, segments, obstacle_counts, publish_period: float,
+                 prefix: str = "clearance"):
+        super().__init__()
+        from erg_drake.erg.predictor import ChainModel
+        from erg_drake.robot import make_panda_plant
+
+        self._meshcat = meshcat
+        self._chain = ChainModel.from_plant(make_panda_plant(), segments.frames)
+        self._radii = np.asarray(segments.radii, float)
+        self._prefix = prefix
+        n = self._chain.mass.size
+        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
+        self._obstacles_port = self.DeclareAbstractInputPort(
+            name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
+        self.DeclarePeriodicPublishEvent(period_sec=publish_period, offset_sec=0.0,
+                                         publish=self._publish)
+        self.DeclareForcedPublishEvent(self._publish)
+        for kind, count in zip(("wall", "sphere", "cylinder"), obstacle_counts):
+            for j in range(count):
+                meshcat.SetObject(f"{prefix}/{kind}_{j}", Cylinder(LINE_RADIUS, 1.0), LINE_RGBA)
+
+    def _publish(self, context):
+        from erg_drake.erg.predictor import point_jacobians
+
+        x = self._state_port.Eval(context)
+        obstacles = self._obstacles_port.Eval(context)
+        if not (np.all(np.isfinite(x)) and obstacles.is_finite()):
+            return
+        points, _ = point_jacobians(self._chain, x[: self._chain.mass.size])
+        t = context.get_time()
+        for kind, j, a, b, _ in closest_point_lines(points, self._radii, obstacles):
+            path = f"{self._prefix}/{kind}_{j}"
+            length = float(np.linalg.norm(b - a))
+            rotation = rotation_z_to(b - a) if length > 1e-9 else RotationMatrix()
+            self._meshcat.SetTransform(path, RigidTransform(rotation, (a + b) / 2), t)
+            self._meshcat.SetProperty(path, "scale", [1.0, 1.0, max(length, 1e-6)], t)
