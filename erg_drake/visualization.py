@@ -123,7 +123,9 @@ class ClearanceVisualizer(LeafSystem):
         self.DeclareForcedPublishEvent(self._publish)
         for kind, count in zip(("wall", "sphere", "cylinder"), obstacle_counts):
             for j in range(count):
-                meshcat.SetObject(f"{prefix}/{kind}_{j}", Cylinder(LINE_RADIUS, 1.0), LINE_RGBA)
+                # The pose goes on the node, the length on its child: a transform resets
+                # the scale of the node it is set on.
+                meshcat.SetObject(f"{prefix}/{kind}_{j}/shape", Cylinder(LINE_RADIUS, 1.0), LINE_RGBA)
 
     def _publish(self, context):
         from erg_drake.erg.predictor import point_jacobians
@@ -139,4 +141,4 @@ class ClearanceVisualizer(LeafSystem):
             length = float(np.linalg.norm(b - a))
             rotation = rotation_z_to(b - a) if length > 1e-9 else RotationMatrix()
             self._meshcat.SetTransform(path, RigidTransform(rotation, (a + b) / 2), t)
-            self._meshcat.SetProperty(path, "scale", [1.0, 1.0, max(length, 1e-6)], t)
+            self._meshcat.SetProperty(f"{path}/shape", "scale", [1.0, 1.0, max(length, 1e-6)], t)
