@@ -1,0 +1,253 @@
+"""A human as obstacle primitives computed from key points (seed 000 §V-E).
+
+Seed 000 models the coworker as a head sphere (r = 0.10 m, centred on the markers of a
+cap) and two arm cylinders (r = 0.05 m): the upper arm between the shoulder and the elbow
+markers, the lower arm between the elbow and the wrist. Here a human is the same set of
+primitives, computed from named key points [m, robot base frame]:
+
+    sphere   head       centre `head`                        r = head_radius
+    cylinder upper_arm  `shoulder` → `elbow`                 r = upper_arm_radius
+    cylinder lower_arm  `elbow` → `wrist`                    r = lower_arm_radius
+    sphere   hand       centre `hand`         (optional)     r = hand_radius
+    cylinder torso      `torso_top` → `torso_bottom` (opt.)  r = torso_radius
+
+The four paper key points are required; an optional primitive is present when all its key
+points are. Rows follow `ObstacleSet`: spheres [center, radius], cylinders [p0, p1, radius]
+(capsule-ended, as eq. 8 measures them), spheres in the order head, hand and cylinders in
+the order upper_arm, lower_arm, torso.
+
+Lost tracking. A key point that cannot be measured is first *held* at its last valid value
+(a bounded tolerance, see `erg_drake.humans.recorded`), then *lost*. A primitive with a
+lost key point becomes a *conservative* one: the primitive built from the last valid
+values, its radius grown by
+
+    r_lost = min(r + v_max · age, max(r_max, r))
+
+where age [s] is the time since the oldest measurement the primitive uses and v_max
+[m/s] bounds the speed of every point of the body (default 2.0 m/s, the hand/arm approach
+speed K of ISO 13855; walking is 1.6 m/s). If every body point moves at most v_max, every
+point of the true limb lies within v_max·age of the last-known primitive (a point
+λ·a + (1 − λ)·b of the limb moves at most as far as its end points), so the grown
+primitive covers it: the human is never dropped, it only gets bigger. The cap r_max
+keeps the rows finite for long losses; it is not conservative beyond that point, but the
+default 1.5 m covers the Panda's whole reach from a human at arm's length, so a governor
+brings the robot to rest well before it. The number of rows never changes (fixed-size
+logging).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+from typing import Mapping
+
+import numpy as np
+
+from erg_drake.geometry import ObstacleSet
+
+TRACKING_OK, TRACKING_HELD, TRACKING_LOST = 0, 1, 2
+TRACKING_STATUS_NAMES = ("ok", "held", "lost")
+
+# The paper's primitives (seed 000 §V-E) need these key points.
+REQUIRED_KEY_POINTS = ("head", "shoulder", "elbow", "wrist")
+OPTIONAL_KEY_POINTS = ("hand", "torso_top", "torso_bottom")
+KEY_POINTS = REQUIRED_KEY_POINTS + OPTIONAL_KEY_POINTS
+
+# (name, key point, HumanModel radius field)
+SPHERES = (("head", "head", "head_radius"), ("hand", "hand", "hand_radius"))
+# (name, key point p0, key point p1, HumanModel radius field)
+CYLINDERS = (
+    ("upper_arm", "shoulder", "elbow", "upper_arm_radius"),
+    ("lower_arm", "elbow", "wrist", "lower_arm_radius"),
+    ("torso", "torso_top", "torso_bottom", "torso_radius"),
+)
+
+# ISO 13855 approach speeds [m/s]: walking (body) and hand/arm.
+ISO13855_WALKING_SPEED = 1.6
+ISO13855_ARM_SPEED = 2.0
+
+
+@dc.dataclass(frozen=True)
+class HumanModel:
+    """Radii of the human's primitives [m] and the bounds of the lost-tracking obstacle.
+
+    head_radius, upper_arm_radius, lower_arm_radius: seed 000 §V-E (0.10, 0.05, 0.05 m).
+    hand_radius, torso_radius: the optional primitives [m].
+    speed_bound: v_max [m/s], the speed no body point exceeds (growth of a lost primitive).
+    max_radius: r_max [m], the cap on a lost primitive's radius.
+    """
+
+    head_radius: float = 0.10
+    upper_arm_radius: float = 0.05
+    lower_arm_radius: float = 0.05
+    hand_radius: float = 0.07
+    torso_radius: float = 0.15
+    speed_bound: float = ISO13855_ARM_SPEED
+    max_radius: float = 1.5
+
+    def __post_init__(self):
+        for field in dc.fields(self):
+            value = getattr(self, field.name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"HumanModel.{field.name} must be a positive number, got {value!r}")
+
+
+@dc.dataclass(frozen=True)
+class HumanLayout:
+    """Which primitives a human with the given key points has, in row order."""
+
+    spheres: tuple[str, ...]
+    cylinders: tuple[str, ...]
+
+    @property
+    def counts(self) -> tuple[int, int]:
+        return len(self.spheres), len(self.cylinders)
+
+
+def human_layout(key_point_names) -> HumanLayout:
+    """The primitives of a human whose motion provides `key_point_names`.
+
+    Raises ValueError for an unknown key point, a missing required one, or half a torso.
+    """
+    names = set(key_point_names)
+    unknown = sorted(names - set(KEY_POINTS))
+    if unknown:
+        raise ValueError(f"unknown key point {unknown[0]!r} (known: {', '.join(KEY_POINTS)})")
+    missing = [k for k in REQUIRED_KEY_POINTS if k not in names]
+    if missing:
+        raise ValueError(f"missing key point {missing[0]!r} (required: {', '.join(REQUIRED_KEY_POINTS)})")
+    if ("torso_top" in names) != ("torso_bottom" in names):
+        raise ValueError("give both torso_top and torso_bottom, or neither")
+    return HumanLayout(
+        spheres=tuple(s for s, k, _ in SPHERES if k in names),
+        cylinders=tuple(c for c, a, b, _ in CYLINDERS if a in names and b in names),
+    )
+
+
+@dc.dataclass(frozen=True)
+class KeyPointSample:
+    """Key points of a human at query times t of shape (...).
+
+    points, velocities: name → (..., 3) [m], [m/s] in the robot base frame.
+    status: name → (...) int, TRACKING_OK / TRACKING_HELD / TRACKING_LOST.
+    age: name → (...) [s], how old the measurement behind the point is (0 when tracked).
+    """
+
+    t: np.ndarray
+    points: Mapping[str, np.ndarray]
+    velocities: Mapping[str, np.ndarray]
+    status: Mapping[str, np.ndarray]
+    age: Mapping[str, np.ndarray]
+
+    @property
+    def tracking_status(self) -> np.ndarray:
+        """The worst status over all key points, (...)."""
+        return np.max(np.stack([np.asarray(s) for s in self.status.values()]), axis=0)
+
+
+def _radius(model: HumanModel, field: str) -> float:
+    return float(getattr(model, field))
+
+
+def human_primitives(points: Mapping[str, np.ndarray], model: HumanModel = HumanModel()):
+    """Spheres (..., Ns, 4) and cylinders (..., Nc, 7) from key points name → (..., 3).
+
+    Broadcasts over leading axes (e.g. a time axis); see the module docstring for the rows.
+    """
+    layout = human_layout(points)
+    p = {k: np.asarray(v, float) for k, v in points.items()}
+    lead = np.broadcast_shapes(*(v.shape[:-1] for v in p.values()))
+    spheres = np.zeros(lead + (len(layout.spheres), 4))
+    cylinders = np.zeros(lead + (len(layout.cylinders), 7))
+    sphere_defs = {s: (k, r) for s, k, r in SPHERES}
+    for i, name in enumerate(layout.spheres):
+        key, radius = sphere_defs[name]
+        spheres[..., i, :3] = p[key]
+        spheres[..., i, 3] = _radius(model, radius)
+    cylinder_defs = {c: (a, b, r) for c, a, b, r in CYLINDERS}
+    for i, name in enumerate(layout.cylinders):
+        a, b, radius = cylinder_defs[name]
+        cylinders[..., i, :3] = p[a]
+        cylinders[..., i, 3:6] = p[b]
+        cylinders[..., i, 6] = _radius(model, radius)
+    return spheres, cylinders
+
+
+def human_obstacles(points: Mapping[str, np.ndarray], model: HumanModel = HumanModel()) -> ObstacleSet:
+    """The human at one instant as an ObstacleSet (no walls)."""
+    spheres, cylinders = human_primitives(points, model)
+    return ObstacleSet(walls=np.zeros((0, 4)), spheres=spheres, cylinders=cylinders)
+
+
+def _grow(rows, width: int, margin, max_radius):
+    rows = np.array(rows, float)
+    if rows.shape[-1:] != (width,):
+        raise ValueError(f"expected rows of width {width}, got shape {rows.shape}")
+    margin = np.asarray(margin, float)
+    if np.any(margin < 0):
+        raise ValueError(f"margin must be >= 0, got {margin!r}")
+    r = rows[..., -1]
+    rows[..., -1] = np.minimum(r + margin, np.maximum(max_radius, r))
+    return rows
+
+
+def inflate_rows(spheres, cylinders, margin, *, max_radius=np.inf):
+    """Sphere and cylinder rows with radii grown by `margin` [m] >= 0, capped at `max_radius`.
+
+    `margin` broadcasts against the radii (a scalar, or one value per row). The cap never
+    shrinks a primitive below its own radius: r' = min(r + margin, max(max_radius, r)).
+    """
+    return _grow(spheres, 4, margin, max_radius), _grow(cylinders, 7, margin, max_radius)
+
+
+def inflate(obstacles: ObstacleSet, margin: float, *, max_radius: float = np.inf) -> ObstacleSet:
+    """Every obstacle grown by `margin` [m] >= 0: radii + margin (capped at `max_radius`),
+    walls moved by `margin` towards the allowed side (c·p <= d − margin)."""
+    if not margin >= 0:
+        raise ValueError(f"margin must be >= 0, got {margin!r}")
+    spheres, cylinders = inflate_rows(obstacles.spheres, obstacles.cylinders, margin,
+                                      max_radius=max_radius)
+    walls = np.array(obstacles.walls)
+    walls[:, 3] -= margin
+    return ObstacleSet(walls=walls, spheres=spheres, cylinders=cylinders)
+
+
+def conservative_margin(age, model: HumanModel = HumanModel()):
+    """v_max · age [m]: how far any body point may have moved since a measurement `age` [s] old."""
+    return model.speed_bound * np.maximum(np.asarray(age, float), 0.0)
+
+
+def _stack_last(values, shape) -> np.ndarray:
+    arrays = [np.asarray(v) for v in values]
+    if any(a.shape != shape for a in arrays):
+        arrays = [np.broadcast_to(a, shape) for a in arrays]
+    return np.stack(arrays, axis=-1)
+
+
+def tracked_primitives(sample: KeyPointSample, model: HumanModel = HumanModel()):
+    """Spheres (..., Ns, 4), cylinders (..., Nc, 7) and status (..., Ns + Nc) of a sample.
+
+    A primitive's status is the worst status of its key points. A lost primitive is the one
+    built from the held (last valid) key points, grown by v_max · age (the oldest of its key
+    points), capped at model.max_radius (module docstring).
+    """
+    spheres, cylinders = human_primitives(sample.points, model)
+    layout = human_layout(sample.points)
+    names = list(sample.points)
+    column = {k: i for i, k in enumerate(names)}
+    lead = spheres.shape[:-2]
+    status = _stack_last([sample.status[k] for k in names], lead)
+    age = _stack_last([sample.age[k] for k in names], lead)
+    sphere_key = {s: k for s, k, _ in SPHERES}
+    cylinder_keys = {c: (a, b) for c, a, b, _ in CYLINDERS}
+    s_cols = [column[sphere_key[s]] for s in layout.spheres]
+    c_cols = np.array([[column[k] for k in cylinder_keys[c]] for c in layout.cylinders], int).reshape(-1, 2)
+    s_status, s_age = status[..., s_cols], age[..., s_cols]
+    c_status, c_age = status[..., c_cols].max(axis=-1), age[..., c_cols].max(axis=-1)
+
+    def lost_margin(st, ag):
+        return np.where(st == TRACKING_LOST, conservative_margin(ag, model), 0.0)
+
+    spheres = _grow(spheres, 4, lost_margin(s_status, s_age), model.max_radius)
+    cylinders = _grow(cylinders, 7, lost_margin(c_status, c_age), model.max_radius)
+    return spheres, cylinders, np.concatenate([s_status, c_status], axis=-1).astype(int)
