@@ -89,7 +89,15 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
 
     references = builder.AddNamedSystem(REFERENCES, TrajectorySource(reference_trajectory(scenario)))
     obstacle_set = ObstacleSet.from_config(scenario.obstacles)
-    obstacles = builder.AddNamedSystem(OBSTACLES, StaticObstacleSource(obstacles=obstacle_set))
+    if scenario.humans:
+        from erg_drake.humans import HumanObstacleSource
+        from erg_drake.humans_config import human_model, make_motion
+
+        human = scenario.humans[0]
+        obstacles = builder.AddNamedSystem(OBSTACLES, HumanObstacleSource(
+            motion=make_motion(human), model=human_model(human), static_obstacles=obstacle_set))
+    else:
+        obstacles = builder.AddNamedSystem(OBSTACLES, StaticObstacleSource(obstacles=obstacle_set))
 
     controller_plant = controller_plant_for(scenario)
     pd = builder.AddNamedSystem(CONTROLLER, PdGravityController(
@@ -120,9 +128,11 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     LogVectorOutput(plant.get_state_output_port(arm), builder, publish_period=step).set_name(LOG_STATE)
     LogVectorOutput(pd.GetOutputPort("actuation"), builder, publish_period=step).set_name(LOG_ACTUATION)
     LogVectorOutput(q_applied, builder, publish_period=step).set_name(LOG_Q_APPLIED)
-    if obstacle_set.flat().size:
+    if any(obstacle_counts(obstacles)):
+        # Moving obstacles are logged at the plant rate, static ones once per frame.
+        period = step if scenario.humans else scenario.visualization.publish_period
         LogVectorOutput(obstacles.GetOutputPort("obstacles_vector"), builder,
-                        publish_period=scenario.visualization.publish_period).set_name(LOG_OBSTACLES)
+                        publish_period=period).set_name(LOG_OBSTACLES)
 
     builder.ExportOutput(plant.get_state_output_port(arm), "state")
     builder.ExportOutput(pd.GetOutputPort("actuation"), "actuation")
@@ -132,15 +142,24 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
 
     if meshcat is not None:
         _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
-                           plant.get_state_output_port(arm), obstacles.GetOutputPort("obstacles"))
+                           plant.get_state_output_port(arm), obstacles)
 
     diagram = builder.Build()
     diagram.set_name(scenario.name or "erg_drake")
     return diagram
 
 
+def obstacle_counts(source) -> tuple[int, int, int]:
+    """(walls, spheres, cylinders) that an obstacle source outputs (static + human)."""
+    if hasattr(source, "human_counts"):
+        nw, ns, nc = source.static_obstacles.counts
+        hs, hc = source.human_counts
+        return nw, ns + hs, nc + hc
+    return source.obstacles.counts
+
+
 def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
-                       state_port, obstacles_port):
+                       state_port, obstacle_source):
     period = scenario.visualization.publish_period
     if scenario.visualization.ghost:
         # A visual-only second Panda posed by q_v: recorded with everything else.
@@ -158,9 +177,15 @@ def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obsta
     visualizer.set_name(VISUALIZER)
     visualization.draw_obstacles(meshcat, obstacle_set)
     visualization.set_default_camera(meshcat)
-    if any(obstacle_set.counts):
+    counts = obstacle_counts(obstacle_source)
+    if any(counts):
         lines = builder.AddNamedSystem("clearance_lines", visualization.ClearanceVisualizer(
-            meshcat=meshcat, segments=segments_for(scenario), obstacle_counts=obstacle_set.counts,
+            meshcat=meshcat, segments=segments_for(scenario), obstacle_counts=counts,
             publish_period=period))
         builder.Connect(state_port, lines.GetInputPort("state"))
-        builder.Connect(obstacles_port, lines.GetInputPort("obstacles"))
+        builder.Connect(obstacle_source.GetOutputPort("obstacles"), lines.GetInputPort("obstacles"))
+    if hasattr(obstacle_source, "human_counts"):
+        from erg_drake.humans import HumanVisualizer
+
+        HumanVisualizer.AddToBuilder(builder=builder, human_source=obstacle_source,
+                                     meshcat=meshcat, publish_period=period)

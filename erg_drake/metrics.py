@@ -10,7 +10,7 @@ import functools
 
 import numpy as np
 
-from erg_drake.erg.predictor import ChainModel, trajectory_points
+from erg_drake.erg.predictor import ChainModel, kinetic_energy, trajectory_points
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
 from erg_drake.geometry import wall_clearance
 from erg_drake.erg.navigation_field import point_radii
@@ -21,6 +21,19 @@ from erg_drake.robot import make_panda_plant, panda_limits
 def _kinematic_model(frames: tuple[str, ...]) -> ChainModel:
     # Kinematics do not depend on the payload's inertia.
     return ChainModel.from_plant(make_panda_plant(), frames)
+
+
+@functools.cache
+def _dynamic_model(payload: str, payload_kg, frames: tuple[str, ...]) -> ChainModel:
+    return ChainModel.from_plant(make_panda_plant(payload=payload, payload_kg=payload_kg), frames)
+
+
+def _simulated_payload(log):
+    """The simulated plant's payload, from the resolved scenario in the log."""
+    import yaml
+
+    robot = yaml.safe_load(str(log["scenario_yaml"])).get("robot", {})
+    return robot.get("payload", "none"), robot.get("payload_kg")
 
 
 @functools.cache
@@ -50,17 +63,22 @@ def run_metrics(log) -> dict[str, float]:
     walls = log["walls"]
     out["wall_clearance"] = (float(np.min(wall_clearance(points, walls, point_radii(radii))))
                              if len(walls) else np.inf)
+    # Each plant sample against the obstacle sample in force (zero-order hold).
+    index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
+    in_contact = np.zeros(len(t), dtype=bool)
     for kind, distances in (("sphere", sphere_distances), ("cylinder", cylinder_distances)):
-        if log[f"{kind}s"].shape[1] == 0:
+        rows = log[f"{kind}s"]
+        if rows.shape[1] == 0:
             out[f"{kind}_clearance"] = np.inf
             continue
-        # Each plant sample against the obstacle sample in force (zero-order hold).
-        worst = np.inf
-        index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
-        for k in np.unique(index):
-            mask = index == k
-            worst = min(worst, float(np.min(distances(points[mask], log[f"{kind}s"][k], radii))))
-        out[f"{kind}_clearance"] = worst
+        d = distances(points, rows[index], radii)
+        out[f"{kind}_clearance"] = float(np.min(d))
+        in_contact |= np.min(d, axis=(-2, -1)) < 0
+    energy = kinetic_energy(_dynamic_model(*_simulated_payload(log), frames), q, v)
+    out["max_kinetic_energy"] = float(np.max(energy))
+    # Seed 000's claim for moving obstacles: at contact the robot is (nearly) at rest.
+    out["contact_time"] = float(np.sum(in_contact) * (t[1] - t[0])) if len(t) > 1 else 0.0
+    out["max_kinetic_energy_in_contact"] = float(np.max(energy[in_contact], initial=0.0))
     violations = {
         "torque": out["torque_usage"] - 1, "joint_speed": out["joint_speed_usage"] - 1,
         "ee_linear_speed": out["ee_linear_speed_usage"] - 1,

@@ -100,3 +100,34 @@ def random_static_case(base: Scenario, seed: int, *, min_clearance: float = 0.03
     scenario.references = references
     validate(scenario, source=scenario.name)
     return scenario
+
+
+def random_human_approach_case(base: Scenario, seed: int, *, duration: float = 5.0) -> Scenario:
+    """`base` with one fast arm approach that ends inside the robot's links.
+
+    A standing person 0.9–1.2 m from the base, facing it from a random direction, thrusts
+    the whole arm and head toward the flange at a random peak speed of 1.6–2.0 m/s (ISO
+    13855 walking speed to a fast arm motion) and far enough that the wrist passes 5–15 cm
+    beyond it: faster than the robot can evade, so contact is expected.
+    """
+    from erg_drake.scenario import HumanApproach, HumanConfig, HumanStanding
+
+    rng = np.random.default_rng(seed)
+    scenario = copy.deepcopy(base)
+    scenario.name = f"{base.name}_contact_{seed}"
+    scenario.duration = duration
+    P, _ = _segment_points(scenario)
+    flange = P[-1]
+    angle = rng.uniform(-np.pi / 2, np.pi / 2)
+    outward = np.array([np.cos(angle), np.sin(angle), 0.0])
+    shoulder = flange + outward * rng.uniform(0.9, 1.2)
+    shoulder[2] = flange[2] + rng.uniform(-0.05, 0.1)
+    # The arm of standing_human reaches 0.57 m along `facing`; aim the wrist past the flange.
+    reach = 0.57
+    travel = np.linalg.norm(shoulder[:2] - flange[:2]) - reach + rng.uniform(0.05, 0.15)
+    scenario.humans = [HumanConfig(
+        standing=HumanStanding(shoulder=shoulder.tolist(), facing=(-outward).tolist()),
+        approaches=[HumanApproach(t_start=0.5, direction=(-outward).tolist(), distance=float(travel),
+                                  speed=float(rng.uniform(1.6, 2.0)), hold=1.0, retreat_speed=0.5)])]
+    validate(scenario, source=scenario.name)
+    return scenario

@@ -87,8 +87,7 @@ def _erg_log(diagram, context):
 
 
 def _obstacle_log(diagram, context, scenario):
-    nw, ns, nc = (len(scenario.obstacles.walls), len(scenario.obstacles.spheres),
-                  len(scenario.obstacles.cylinders))
+    nw, ns, nc = names.obstacle_counts(diagram.GetSubsystemByName(names.OBSTACLES))
     if diagram.HasSubsystemNamed(names.LOG_OBSTACLES):
         obstacle_t, flat = _sink_data(diagram, context, names.LOG_OBSTACLES)
     else:

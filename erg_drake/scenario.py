@@ -155,6 +155,66 @@ class Obstacles:
 
 
 @dc.dataclass
+class HumanKeyframe:
+    """Key points [m] of the human at time t [s] (torso_top/bottom, hand optional)."""
+
+    t: float = 0.0
+    head: list[float] = dc.field(default_factory=lambda: [0.9, 0.0, 0.9])
+    shoulder: list[float] = dc.field(default_factory=lambda: [0.8, -0.2, 0.6])
+    elbow: list[float] = dc.field(default_factory=lambda: [0.6, -0.2, 0.45])
+    wrist: list[float] = dc.field(default_factory=lambda: [0.45, -0.1, 0.45])
+
+
+@dc.dataclass
+class HumanApproach:
+    """One approach/hold/retreat of the standing pose, min-jerk with this peak speed."""
+
+    t_start: float = 0.0
+    direction: list[float] = dc.field(default_factory=lambda: [-1.0, 0.0, 0.0])
+    distance: float = 0.3       # [m]
+    speed: float = 1.6          # peak [m/s]
+    hold: float = 1.0           # [s]
+    retreat_speed: typing.Optional[float] = None
+    # Key points that move (default: all).
+    moving: typing.Optional[list[str]] = None
+
+
+@dc.dataclass
+class HumanStanding:
+    """A standing person (erg_drake.humans.standing_human): right shoulder, facing."""
+
+    shoulder: list[float] = dc.field(default_factory=lambda: [0.85, -0.15, 0.6])
+    facing: list[float] = dc.field(default_factory=lambda: [-1.0, 0.0, 0.0])
+    arm_direction: typing.Optional[list[float]] = None
+
+
+@dc.dataclass
+class HumanConfig:
+    """A moving human: scripted (keyframes, or approaches of a standing pose) or recorded.
+
+    Recorded motion: `file` (.c3d or .csv; relative to the scenario file, else to
+    diagrams/) with `mapping` "box_lift" (the shipped trial's markers) or "direct"
+    (markers named head, shoulder, elbow, wrist), placed by the rigid transform
+    (`rpy_deg`, `xyz`) from the capture frame to the robot base.
+    """
+
+    keyframes: list[HumanKeyframe] = dc.field(default_factory=list)
+    standing: typing.Optional[HumanStanding] = None
+    approaches: list[HumanApproach] = dc.field(default_factory=list)
+    file: typing.Optional[str] = None
+    mapping: str = "direct"
+    marker_prefix: typing.Optional[str] = None
+    rpy_deg: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    xyz: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    wrist_offset: float = 0.0
+    hold_time: float = 0.1
+    time_offset: float = 0.0
+    head_radius: float = 0.10
+    arm_radius: float = 0.05
+    speed_bound: float = 2.0
+
+
+@dc.dataclass
 class PlantConfig:
     time_step: float = 0.001
     # Joint position limits in the simulated plant: off so that a violation shows in the
@@ -179,6 +239,7 @@ class Scenario:
     erg: ErgConfig = dc.field(default_factory=ErgConfig)
     references: list[Reference] = dc.field(default_factory=list)
     obstacles: Obstacles = dc.field(default_factory=Obstacles)
+    humans: list[HumanConfig] = dc.field(default_factory=list)
     plant: PlantConfig = dc.field(default_factory=PlantConfig)
     visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
 
@@ -343,6 +404,12 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
 
     if c.type == "erg":
         _validate_erg(s.erg, source)
+    if len(s.humans) > 1:
+        raise ScenarioError(source, "humans", f"one human per scenario is supported, got {len(s.humans)}")
+    for i, human in enumerate(s.humans):
+        from erg_drake.humans_config import make_motion
+
+        make_motion(human, source=source, field=f"humans[{i}]")  # reads and checks its file
 
 
 def _validate_erg(e: ErgConfig, source: str) -> None:
@@ -376,8 +443,12 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
 # ---------------------------------------------------------------------------------------
 
 
-def load_scenario_text(text: str, source: str = "<string>") -> Scenario:
-    """Parses and validates scenario YAML text; raises ScenarioError."""
+def load_scenario_text(text: str, source: str = "<string>", base_dir=None) -> Scenario:
+    """Parses and validates scenario YAML text; raises ScenarioError.
+
+    Relative human motion files are resolved against `base_dir` (the scenario file's
+    folder), else the working directory, else diagrams/.
+    """
     try:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as e:
@@ -392,8 +463,22 @@ def load_scenario_text(text: str, source: str = "<string>") -> Scenario:
         scenario = yaml_load_typed(schema=Scenario, data=text)
     except Exception as e:  # structural errors are caught above; keep any other one short
         raise ScenarioError(source, "", str(e).splitlines()[0]) from None
+    _resolve_files(scenario, base_dir)
     validate(scenario, source)
     return scenario
+
+
+def _resolve_files(scenario: Scenario, base_dir) -> None:
+    from erg_drake.resources import diagrams_dir
+
+    for human in scenario.humans:
+        if human.file is None or Path(human.file).is_absolute():
+            continue
+        candidates = [Path(base_dir) / human.file] if base_dir is not None else []
+        candidates += [Path(human.file), diagrams_dir() / human.file]
+        found = next((c for c in candidates if c.exists()), None)
+        if found is not None:
+            human.file = str(found.resolve())
 
 
 def load_scenario(path) -> Scenario:
@@ -405,7 +490,7 @@ def load_scenario(path) -> Scenario:
         raise ScenarioError(str(path), "", "file not found") from None
     except OSError as e:
         raise ScenarioError(str(path), "", f"cannot read: {e.strerror}") from None
-    return load_scenario_text(text, source=str(path))
+    return load_scenario_text(text, source=str(path), base_dir=path.parent)
 
 
 def dump_scenario(scenario: Scenario) -> str:

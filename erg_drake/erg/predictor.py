@@ -535,3 +535,40 @@ def drake_point_jacobians(plant: MultibodyPlant, context, frames, q):
         context, JacobianWrtVariable.kV, plant.GetFrameByName(f), np.zeros(3), world, world)
         for f in frames])
     return P, J
+
+
+@njit(cache=True)
+def _trajectory_kinetic_energy(R_pf, p_pf, mass, com, I_com, gravity, Q, V, E):
+    n = Q.shape[1]
+    R = np.empty((n, 3, 3))
+    o = np.empty((n, 3))
+    M = np.empty((n, n))
+    h = np.empty(n)
+    g = np.empty(n)
+    z = np.empty((n, 3))
+    c = np.empty((n, 3))
+    Iw = np.empty((n, 3, 3))
+    ac = np.empty((n, 3))
+    ws = np.empty((n, 3))
+    wds = np.empty((n, 3))
+    cm = np.empty(n)
+    cc = np.empty((n, 3))
+    Ic = np.empty((n, 3, 3))
+    for k in range(Q.shape[0]):
+        _kinematics(R_pf, p_pf, Q[k], R, o)
+        _dynamics(mass, com, I_com, gravity, R, o, V[k], M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic)
+        energy = 0.0
+        for i in range(n):
+            for j in range(n):
+                energy += 0.5 * V[k, i] * M[i, j] * V[k, j]
+        E[k] = energy
+
+
+def kinetic_energy(model: ChainModel, Q, V) -> np.ndarray:
+    """½ q̇ᵀ M(q) q̇ along a trajectory (K,) [J]."""
+    Q = np.ascontiguousarray(Q, dtype=float)
+    V = np.ascontiguousarray(V, dtype=float)
+    E = np.empty(len(Q))
+    _trajectory_kinetic_energy(model.R_pf, model.p_pf, model.mass, model.com, model.I_com,
+                               model.gravity, Q, V, E)
+    return E

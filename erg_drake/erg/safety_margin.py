@@ -73,10 +73,13 @@ def sphere_margin(points, spheres, radii):
 
 
 def sphere_distances(points, spheres, radii):
-    """Signed distances (..., n, Ns) between link capsules and spheres."""
-    centers = spheres[:, :3]
+    """Signed distances (..., n, Ns) between link capsules and spheres.
+
+    points (..., n+1, 3); spheres (Ns, 4), or (..., Ns, 4) with one row set per sample.
+    """
+    centers = spheres[..., None, :, :3]
     _, p = closest_point_on_segment(points[..., :-1, None, :], points[..., 1:, None, :], centers)
-    return (np.linalg.norm(p - centers, axis=-1) - spheres[:, 3]
+    return (np.linalg.norm(p - centers, axis=-1) - spheres[..., None, :, 3]
             - np.asarray(radii)[:, None])
 
 
@@ -88,10 +91,14 @@ def cylinder_margin(points, cylinders, radii):
 
 
 def cylinder_distances(points, cylinders, radii):
-    """Signed distances (..., n, Nc) between link capsules and cylinders (capsules)."""
+    """Signed distances (..., n, Nc) between link capsules and cylinders (capsules).
+
+    cylinders (Nc, 7), or (..., Nc, 7) with one row set per sample.
+    """
+    rows = cylinders[..., None, :, :]
     _, _, p, t = closest_points_segments(
-        points[..., :-1, None, :], points[..., 1:, None, :], cylinders[:, 0:3], cylinders[:, 3:6])
-    return (np.linalg.norm(p - t, axis=-1) - cylinders[:, 6] - np.asarray(radii)[:, None])
+        points[..., :-1, None, :], points[..., 1:, None, :], rows[..., 0:3], rows[..., 3:6])
+    return (np.linalg.norm(p - t, axis=-1) - rows[..., 6] - np.asarray(radii)[:, None])
 
 
 def terminal_energy_margin(energy_terminal, e_term):

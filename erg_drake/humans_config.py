@@ -1,0 +1,81 @@
+"""Scenario `humans:` entries → human motion objects (erg_drake.humans)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from erg_drake.humans import (
+    BOX_LIFT_MAPPING, BOX_LIFT_PREFIX, CaptureTransform, HumanModel, Keyframe, RecordedMotion,
+    ScriptedMotion, approach_retreat, standing_human)
+from erg_drake.scenario import HumanConfig, ScenarioError
+
+MAPPINGS = {
+    "box_lift": (BOX_LIFT_MAPPING, BOX_LIFT_PREFIX),
+    "direct": ({"head": "head", "shoulder": "shoulder", "elbow": "elbow", "wrist": "wrist"}, ""),
+}
+
+
+def human_model(config: HumanConfig) -> HumanModel:
+    return HumanModel(head_radius=config.head_radius, upper_arm_radius=config.arm_radius,
+                      lower_arm_radius=config.arm_radius, speed_bound=config.speed_bound)
+
+
+def make_motion(config: HumanConfig, *, source: str = "<scenario>", field: str = "humans[0]"):
+    """A ScriptedMotion or RecordedMotion; raises ScenarioError naming the field."""
+    kinds = [bool(config.keyframes), config.standing is not None, config.file is not None]
+    if sum(kinds) != 1:
+        raise ScenarioError(source, field, "give exactly one of keyframes, standing (+ approaches) or file")
+    try:
+        human_model(config)
+    except ValueError as e:
+        raise ScenarioError(source, field, str(e)) from None
+    if config.file is not None:
+        return _recorded(config, source, field)
+    try:
+        if config.keyframes:
+            frames = [Keyframe(k.t, {name: np.asarray(getattr(k, name), float)
+                                     for name in ("head", "shoulder", "elbow", "wrist")})
+                      for k in config.keyframes]
+            return ScriptedMotion(frames)
+        pose = standing_human(shoulder=config.standing.shoulder, facing=config.standing.facing,
+                              arm_direction=config.standing.arm_direction)
+        if not config.approaches:
+            return ScriptedMotion([Keyframe(0.0, pose)])
+        frames = []
+        for i, a in enumerate(config.approaches):
+            motion = approach_retreat(pose, a.direction, a.distance, a.speed, a.hold,
+                                      t_start=a.t_start, retreat_speed=a.retreat_speed,
+                                      moving=a.moving)
+            if frames and motion.keyframes[0].t <= frames[-1].t:
+                raise ScenarioError(source, f"{field}.approaches[{i}].t_start",
+                                    f"starts at {a.t_start} s, before the previous one ends "
+                                    f"({frames[-1].t:.3f} s)")
+            frames += list(motion.keyframes)
+        return ScriptedMotion(frames)
+    except ScenarioError:
+        raise
+    except ValueError as e:
+        raise ScenarioError(source, field, str(e)) from None
+
+
+def _recorded(config: HumanConfig, source, field):
+    if config.mapping not in MAPPINGS:
+        raise ScenarioError(source, f"{field}.mapping",
+                            f"unknown mapping {config.mapping!r} (known: {', '.join(MAPPINGS)})")
+    mapping, prefix = MAPPINGS[config.mapping]
+    path = Path(config.file)
+    if not path.exists():
+        raise ScenarioError(str(path), "", "motion file not found")
+    transform = CaptureTransform(rpy_deg=tuple(config.rpy_deg), xyz=tuple(config.xyz))
+    try:
+        return RecordedMotion.from_file(
+            path, mapping, transform=transform,
+            marker_prefix=prefix if config.marker_prefix is None else config.marker_prefix,
+            wrist_offset=config.wrist_offset, hold_time=config.hold_time,
+            time_offset=config.time_offset)
+    except ValueError as e:
+        if isinstance(e, ScenarioError):
+            raise
+        raise ScenarioError(str(path), field, str(e)) from None
