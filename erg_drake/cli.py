@@ -1,6 +1,7 @@
 """erg-drake: run safe human–robot coexistence controllers for the Panda on Drake.
 
   erg-drake run SCENARIO.yaml [--duration S] [--html OUT.html] [--log OUT.npz] [--quiet]
+  erg-drake check LOG.npz
   erg-drake bench erg
 
 SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_hold).
@@ -48,6 +49,12 @@ def _bench(args) -> int:
     return bench.main(args.what)
 
 
+def _check(args) -> int:
+    from erg_drake import checks
+
+    return checks.main(args.log)
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="erg-drake", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -59,6 +66,9 @@ def make_parser() -> argparse.ArgumentParser:
     run.add_argument("--log", help="write the run log to this .npz file")
     run.add_argument("--quiet", action="store_true", help="print only errors")
     run.set_defaults(func=_run)
+    check = sub.add_parser("check", help="verify a run log against the controller's promises")
+    check.add_argument("log", help="run log (.npz) written by erg-drake run --log")
+    check.set_defaults(func=_check)
     bench = sub.add_parser("bench", help="time controller updates")
     bench.add_argument("what", choices=["erg"])
     bench.set_defaults(func=_bench)

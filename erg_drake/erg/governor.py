@@ -35,7 +35,7 @@ DIAGNOSTIC_NAMES = (
     ("dsm",)
     + tuple(f"dsm_{t}" for t in sm.TERMS)
     + tuple(f"nf_{t}" for t in NF_TERMS)
-    + ("step_norm", "guard_halvings", "nonfinite_inputs", "compute_s")
+    + ("predicted_terminal_energy", "step_norm", "guard_halvings", "nonfinite_inputs", "compute_s")
 )
 _DSM_SLICE = slice(1, 1 + len(sm.TERMS))
 
@@ -90,7 +90,7 @@ class GovernorCore:
 
     def update(self, q, v, q_v, q_r, obstacles: ObstacleSet) -> GovernorStep:
         p = self.params
-        delta, scaled, _ = self.margins(q, v, q_v, obstacles)
+        delta, scaled, raw = self.margins(q, v, q_v, obstacles)
         P, J = point_jacobians(self._chain, q_v)
         rho, parts = navigation_field(q_v, q_r, P, J, p.margins.radii, obstacles, p.navigation)
         step = p.period * delta * rho
@@ -107,7 +107,8 @@ class GovernorCore:
                 halvings += 1
         diagnostics = np.concatenate([
             [delta], scaled, [np.linalg.norm(parts[t]) for t in NF_TERMS],
-            [np.linalg.norm(step), halvings, 0.0, 0.0]])
+            [p.margins.e_term - raw[sm.TERMS.index("terminal_energy")],
+             np.linalg.norm(step), halvings, 0.0, 0.0]])
         return GovernorStep(q_v=q_v + step, diagnostics=diagnostics)
 
 
@@ -152,8 +153,8 @@ class ErgGovernor(LeafSystem):
 
     `state` is the measured [q; q̇]; `q_target` the desired q_r; `obstacles` an abstract
     ObstacleSet, held constant over one prediction. q_v and the diagnostics (named by
-    DIAGNOSTIC_NAMES: Δ, each κΔ term, the NF term norms, the step, guard halvings, count
-    of non-finite inputs, compute time [s]) are discrete state, updated every period and
+    DIAGNOSTIC_NAMES: Δ, each κΔ term, the NF term norms, the predicted V(T) [J], the
+    step, guard halvings, count of non-finite inputs, compute time [s]) are discrete state, updated every period and
     initialised to the measured q at initialization. Non-finite inputs hold q_v.
     """
 

@@ -1,0 +1,109 @@
+"""After-the-fact checks of a run log: did the controller keep its promises?
+
+`erg-drake check LOG.npz` prints one row per promise and exits 0 when all hold.
+For the ERG (seed 000 §IV-B3): Δ >= 0; q_v moved only when every enabled predicted
+margin was >= 0 and the predicted V(T) <= E_term (eqs. 41, 43); and the realised
+trajectory violates none of the constraints whose DSM term is on. Collision avoidance is
+not promised for moving obstacles (the paper's own statement); those rows are reported
+as information.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import yaml
+
+from erg_drake.metrics import run_metrics
+
+TOLERANCE = 1e-9
+
+
+@dataclass
+class Check:
+    promise: str
+    value: str
+    passed: bool | None  # None: reported, not promised
+
+
+def _scenario(log) -> dict:
+    return yaml.safe_load(str(log["scenario_yaml"])) or {}
+
+
+def erg_checks(log) -> list[Check]:
+    scenario = _scenario(log)
+    erg = scenario.get("erg", {})
+    terms = {**{t: True for t in ("torque", "joint_range", "joint_speed", "ee_speed", "wall",
+                                  "sphere", "cylinder", "terminal_energy")}, **erg.get("terms", {})}
+    names = [str(n) for n in log["erg_diagnostic_names"]]
+    diag = log["erg_diagnostics"]
+    column = {n: i for i, n in enumerate(names)}
+    ticks = slice(1, None)  # the first sample is the initialization, before any update
+    dsm = log["dsm"][ticks]
+    moved = diag[ticks, column["step_norm"]] > 0
+    checks = [Check("Δ >= 0 at every ERG tick (eq. 43)", f"min Δ = {dsm.min():.4g}",
+                    bool(np.all(dsm >= 0)))]
+    dsm_names = [str(n) for n in log["dsm_names"]]
+    enabled = [i for i, n in enumerate(dsm_names) if terms.get(n, True)]
+    if moved.any():
+        worst = np.min(log["dsm_terms"][ticks][moved][:, enabled])
+        checks.append(Check("q_v moved only with every enabled κΔ term >= 0",
+                            f"min over {int(moved.sum())} moves = {worst:.4g}", bool(worst >= -TOLERANCE)))
+        if terms["terminal_energy"]:
+            v_t = diag[ticks, column["predicted_terminal_energy"]][moved]
+            e_term = float(erg.get("e_term", 12.0))
+            checks.append(Check(f"q_v moved only with predicted V(T) <= E_term = {e_term:g} J (eq. 41)",
+                                f"max V(T) = {v_t.max():.4g} J", bool(v_t.max() <= e_term + TOLERANCE)))
+    m = run_metrics(log)
+    moving = bool(scenario.get("humans"))
+    rows = [("torque", "torque_usage", "|τ| / τ_max <= 1 (commanded)", 1.0, "usage"),
+            ("joint_range", "joint_range_margin", "joint range margin >= 0 [rad]", 0.0, "margin"),
+            ("joint_speed", "joint_speed_usage", "|q̇| / q̇_max <= 1", 1.0, "usage"),
+            ("ee_speed", "ee_linear_speed_usage", "EE linear speed / 1.7 m/s <= 1", 1.0, "usage"),
+            ("ee_speed", "ee_angular_speed_usage", "EE angular speed / 2.5 rad/s <= 1", 1.0, "usage"),
+            ("wall", "wall_clearance", "wall clearance >= 0 [m]", 0.0, "margin"),
+            ("sphere", "sphere_clearance", "sphere clearance >= 0 [m]", 0.0, "margin"),
+            ("cylinder", "cylinder_clearance", "cylinder clearance >= 0 [m]", 0.0, "margin")]
+    for term, key, text, bound, kind in rows:
+        value = m[key]
+        if not np.isfinite(value):
+            continue
+        ok = value <= bound + TOLERANCE if kind == "usage" else value >= bound - TOLERANCE
+        promised = terms.get(term, True) and not (moving and term in ("sphere", "cylinder"))
+        note = "" if promised else (" (moving obstacle: not promised)" if moving and term in
+                                    ("sphere", "cylinder") else " (DSM term off: not promised)")
+        checks.append(Check(f"realised {text}{note}", f"{value:.4g}", bool(ok) if promised else None))
+    if moving:
+        checks.append(Check("kinetic energy while a human primitive penetrates a link (reported)",
+                            f"max {m['max_kinetic_energy_in_contact']:.4g} J over "
+                            f"{m['contact_time']:.3f} s of contact", None))
+    return checks
+
+
+def check_log(log) -> list[Check]:
+    if "dsm" in log:
+        return erg_checks(log)
+    m = run_metrics(log)
+    return [Check("realised constraints (no governor: nothing promised)",
+                  ", ".join(m["violations"]) or "none violated", None)]
+
+
+def format_table(checks: list[Check]) -> str:
+    width = max(len(c.promise) for c in checks)
+    lines = []
+    for c in checks:
+        status = {True: "PASS", False: "FAIL", None: "info"}[c.passed]
+        lines.append(f"{status}  {c.promise:<{width}}  {c.value}")
+    return "\n".join(lines)
+
+
+def main(path) -> int:
+    try:
+        with np.load(path) as data:
+            log = {k: data[k] for k in data.files}
+    except (OSError, ValueError) as e:
+        raise SystemExit(f"error: {path}: cannot read run log: {e}")
+    checks = check_log(log)
+    print(format_table(checks))
+    return 0 if all(c.passed is not False for c in checks) else 1

@@ -1,0 +1,48 @@
+"""erg-drake check: passes on a real ERG run, fails on a tampered one."""
+
+import numpy as np
+import pytest
+
+from erg_drake.checks import check_log
+from erg_drake.cli import main
+from erg_drake.resources import diagrams_dir
+
+
+@pytest.fixture(scope="module")
+def exp3_log(tmp_path_factory):
+    path = tmp_path_factory.mktemp("check") / "exp3.npz"
+    assert main(["run", str(diagrams_dir() / "exp3_wall_with_dsm.yaml"), "--duration", "4.5",
+                 "--log", str(path), "--quiet"]) == 0
+    return path
+
+
+def load(path):
+    with np.load(path) as data:
+        return {k: data[k].copy() for k in data.files}
+
+
+def test_check_passes_on_the_shipped_run(exp3_log, capsys):
+    assert main(["check", str(exp3_log)]) == 0
+    out = capsys.readouterr().out
+    assert "PASS  Δ >= 0" in out and "wall clearance" in out and "FAIL" not in out
+
+
+@pytest.mark.parametrize("tamper, expected", [
+    (lambda log: log["tau"].__setitem__((100, 1), 90.0), "τ_max"),
+    (lambda log: log["dsm"].__setitem__(50, -0.1), "Δ >= 0"),
+    (lambda log: log["erg_diagnostics"].__setitem__(
+        (60, list(log["erg_diagnostic_names"]).index("predicted_terminal_energy")), 13.0), "E_term"),
+    (lambda log: log["walls"].__setitem__((0, 3), 0.2), "wall clearance"),
+])
+def test_check_fails_on_a_broken_log(exp3_log, tamper, expected):
+    log = load(exp3_log)
+    tamper(log)
+    failed = [c.promise for c in check_log(log) if c.passed is False]
+    assert any(expected in p for p in failed), failed
+
+
+def test_unreadable_log(tmp_path):
+    bad = tmp_path / "bad.npz"
+    bad.write_text("not a log")
+    with pytest.raises(SystemExit, match="cannot read run log"):
+        main(["check", str(bad)])
