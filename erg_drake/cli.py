@@ -2,6 +2,7 @@
 
   erg-drake run SCENARIO.yaml [--duration S] [--html OUT.html] [--log OUT.npz] [--quiet]
   erg-drake check LOG.npz
+  erg-drake plot LOG.npz [...] --out DIR [--timing]
   erg-drake bench erg
 
 SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_hold).
@@ -55,6 +56,12 @@ def _check(args) -> int:
     return checks.main(args.log)
 
 
+def _plot(args) -> int:
+    from erg_drake import plots
+
+    return plots.main(args.logs, args.out, timing=args.timing)
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="erg-drake", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -69,6 +76,12 @@ def make_parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="verify a run log against the controller's promises")
     check.add_argument("log", help="run log (.npz) written by erg-drake run --log")
     check.set_defaults(func=_check)
+    plot = sub.add_parser("plot", help="draw the paper-style figures of run logs (PNG)")
+    plot.add_argument("logs", nargs="+", help="run logs (.npz)")
+    plot.add_argument("--out", required=True, help="output folder")
+    plot.add_argument("--timing", action="store_true",
+                      help="one bar chart of the governor's compute time per log (Fig. 14)")
+    plot.set_defaults(func=_plot)
     bench = sub.add_parser("bench", help="time controller updates")
     bench.add_argument("what", choices=["erg"])
     bench.set_defaults(func=_bench)

@@ -1,0 +1,157 @@
+"""Figures from run logs (matplotlib, PNG, headless), in the style of seed 000's figures.
+
+    erg-drake plot LOG.npz --out DIR          joints, DSM terms, limit usage, clearances
+    erg-drake plot --timing LOG.npz ... --out DIR   compute time per update (Fig. 14)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from erg_drake.erg.navigation_field import point_radii  # noqa: E402
+from erg_drake.erg.predictor import trajectory_points  # noqa: E402
+from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances  # noqa: E402
+from erg_drake.geometry import wall_clearance  # noqa: E402
+from erg_drake.metrics import _kinematic_model, _limits  # noqa: E402
+
+
+def _save(fig, out: Path, name: str) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{name}.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_joints(log, out: Path) -> Path:
+    """q, q_v and q_r per joint (Figs. 4, 6, 8 top)."""
+    limits = _limits()
+    fig, axes = plt.subplots(7, 1, figsize=(8, 12), sharex=True)
+    for j, ax in enumerate(axes):
+        ax.axhspan(limits.q_max[j], limits.q_max[j] + 0.3, color="red", alpha=0.1)
+        ax.axhspan(limits.q_min[j] - 0.3, limits.q_min[j], color="red", alpha=0.1)
+        if "q_r" in log:
+            ax.step(log["erg_t"], log["q_r"][:, j], where="post", color="k", ls="--", label="q_r")
+            ax.plot(log["erg_t"], log["q_v"][:, j], color="tab:orange", label="q_v (eq. 12)")
+        else:
+            ax.plot(log["t"], log["q_applied"][:, j], color="k", ls="--", label="q_applied")
+        ax.plot(log["t"], log["q"][:, j], color="tab:blue", label="q")
+        ax.set_ylabel(f"q{j + 1} [rad]")
+        lo, hi = np.min(log["q"][:, j]), np.max(log["q"][:, j])
+        ax.set_ylim(min(lo, limits.q_min[j]) - 0.1 if lo - limits.q_min[j] < 0.3 else lo - 0.2,
+                    max(hi, limits.q_max[j]) + 0.1 if limits.q_max[j] - hi < 0.3 else hi + 0.2)
+    axes[0].legend(loc="upper right", fontsize=8, ncol=3)
+    axes[-1].set_xlabel("t [s]")
+    return _save(fig, out, "joints")
+
+
+def plot_dsm(log, out: Path) -> Path:
+    """Δ and every κΔ term (Figs. 4, 6, 8 bottom)."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    t = log["erg_t"]
+    for i, name in enumerate(log["dsm_names"]):
+        values = log["dsm_terms"][:, i]
+        if np.all(np.isinf(values)):
+            continue
+        ax.plot(t, values, lw=1, label=f"κΔ {name}")
+    ax.plot(t, log["dsm"], color="k", lw=2, label="Δ (eq. 43)")
+    ax.axhline(0, color="red", lw=0.8)
+    top = np.nanmax(np.where(np.isfinite(log["dsm_terms"]), log["dsm_terms"], np.nan))
+    ax.set_ylim(min(-1, np.nanmin(log["dsm_terms"][np.isfinite(log["dsm_terms"])], initial=0)),
+                min(top, 5 * max(np.max(log["dsm"]), 1)))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("dynamic safety margin [-]")
+    ax.legend(fontsize=8, ncol=3)
+    return _save(fig, out, "dsm")
+
+
+def plot_usage(log, out: Path) -> Path:
+    """Commanded torque and joint speed over their limits (limit band at 1)."""
+    limits = _limits()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for ax, values, limit, label in ((axes[0], log["tau"], limits.tau_max, "|τ_i| / τ_max,i"),
+                                     (axes[1], log["v"], limits.qd_max, "|q̇_i| / q̇_max,i")):
+        for j in range(values.shape[1]):
+            ax.plot(log["t"], np.abs(values[:, j]) / limit[j], lw=1, label=f"joint {j + 1}")
+        ax.axhspan(1, 1.5, color="red", alpha=0.15)
+        ax.set_ylim(0, max(1.2, float(np.max(np.abs(values) / limit)) + 0.05))
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize=7, ncol=7)
+    axes[1].set_xlabel("t [s]")
+    return _save(fig, out, "usage")
+
+
+def plot_clearance(log, out: Path) -> Path | None:
+    """Minimum clearance per obstacle type over time (Figs. 7, 9)."""
+    frames = tuple(str(f) for f in log["segment_frames"])
+    radii = np.asarray(log["segment_radii"], float)
+    points, _ = trajectory_points(_kinematic_model(frames), log["q"], log["v"])
+    t = log["t"]
+    index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    drawn = False
+    if len(log["walls"]):
+        ax.plot(t, np.min(wall_clearance(points, log["walls"], point_radii(radii)), axis=(-2, -1)),
+                label="wall (eq. 6)")
+        drawn = True
+    for kind, f, eq in (("sphere", sphere_distances, 7), ("cylinder", cylinder_distances, 8)):
+        rows = log[f"{kind}s"]
+        if rows.shape[1]:
+            ax.plot(t, np.min(f(points, rows[index], radii), axis=(-2, -1)), label=f"{kind} (eq. {eq})")
+            drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    ax.axhspan(-0.1, 0, color="red", alpha=0.15)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("minimum clearance [m]")
+    ax.legend(fontsize=8)
+    return _save(fig, out, "clearance")
+
+
+def plot_log(log, out) -> list[Path]:
+    out = Path(out)
+    paths = [plot_joints(log, out), plot_usage(log, out)]
+    if "dsm" in log:
+        paths.append(plot_dsm(log, out))
+    clearance = plot_clearance(log, out)
+    if clearance is not None:
+        paths.append(clearance)
+    return paths
+
+
+def plot_timing(logs: dict[str, dict], out) -> Path:
+    """Mean ERG compute time per update with its standard deviation (seed 000 Fig. 14)."""
+    names = list(logs)
+    means = [1e3 * np.mean(logs[n]["erg_compute_s"][1:]) for n in names]
+    stds = [1e3 * np.std(logs[n]["erg_compute_s"][1:]) for n in names]
+    fig, ax = plt.subplots(figsize=(max(4, 1.2 * len(names)), 4))
+    ax.bar(names, means, yerr=stds, capsize=4, color="tab:blue")
+    ax.axhline(10, color="red", lw=0.8, label="ERG period 10 ms")
+    ax.set_ylabel("governor update [ms]")
+    ax.legend(fontsize=8)
+    return _save(fig, Path(out), "timing")
+
+
+def _load(path):
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files}
+
+
+def main(logs, out, timing=False) -> int:
+    loaded = {Path(p).stem: _load(p) for p in logs}
+    if timing:
+        print(plot_timing(loaded, out))
+        return 0
+    for name, log in loaded.items():
+        target = Path(out) / name if len(loaded) > 1 else Path(out)
+        for path in plot_log(log, target):
+            print(path)
+    return 0

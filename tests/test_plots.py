@@ -1,0 +1,30 @@
+"""erg-drake plot draws the expected panels from a short log."""
+
+import numpy as np
+from PIL import Image
+
+from erg_drake.cli import main
+from erg_drake.resources import diagrams_dir
+
+
+def test_plot_panels_and_timing(tmp_path):
+    log = tmp_path / "exp3.npz"
+    assert main(["run", str(diagrams_dir() / "exp3_wall_with_dsm.yaml"), "--duration", "1.0",
+                 "--log", str(log), "--quiet"]) == 0
+    out = tmp_path / "figures"
+    assert main(["plot", str(log), "--out", str(out)]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["clearance.png", "dsm.png", "joints.png", "usage.png"]
+    for p in out.iterdir():
+        image = np.asarray(Image.open(p).convert("L"))
+        assert image.shape[0] > 300 and image.std() > 5  # a drawn figure, not a blank one
+    assert main(["plot", "--timing", str(log), "--out", str(out)]) == 0
+    assert (out / "timing.png").exists()
+
+
+def test_plot_of_a_pd_run_has_no_dsm_panel(tmp_path):
+    log = tmp_path / "pd.npz"
+    assert main(["run", str(diagrams_dir() / "pd_steps.yaml"), "--duration", "0.5",
+                 "--log", str(log), "--quiet"]) == 0
+    assert main(["plot", str(log), "--out", str(tmp_path / "f")]) == 0
+    assert sorted(p.name for p in (tmp_path / "f").iterdir()) == ["joints.png", "usage.png"]
