@@ -21,7 +21,7 @@ def _run(args) -> int:
 
     if args.quiet:
         logging.getLogger("drake").setLevel(logging.WARNING)
-    from erg_drake.runlog import run_scenario
+    from erg_drake.runlog import ReflexError, run_scenario
     from erg_drake.scenario import ScenarioError, load_scenario
 
     path = resolve_scenario_path(args.scenario)
@@ -32,8 +32,13 @@ def _run(args) -> int:
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    result = run_scenario(scenario, duration=args.duration, html=args.html, log=args.log,
-                          quiet=args.quiet)
+    try:
+        result = run_scenario(scenario, duration=args.duration, html=args.html, log=args.log,
+                              quiet=args.quiet)
+    except ReflexError as e:
+        saved = f" (log up to the stop: {args.log})" if args.log else ""
+        print(f"error: {path}: {e}{saved}", file=sys.stderr)
+        return 3
     if not args.quiet:
         print(f"{scenario.name}: {result.sim_time_s:.2f} s simulated in "
               f"{result.wall_time_s:.2f} s (real-time factor {result.realtime_factor:.2f})")

@@ -29,6 +29,47 @@ HTML_MARKER = "data:application/octet-binary;base64"
 PROGRESS_MIN_DURATION = 3.0  # [s] of simulated time before a progress line is shown
 
 
+class ReflexError(RuntimeError):
+    """The simulated robot stopped as the real one would: a hardware limit was exceeded."""
+
+
+def _reflex_monitor(diagram, scenario, trips: list):
+    """A Simulator monitor that ends the run at the first limit a Franka would refuse."""
+    from pydrake.systems.framework import EventStatus
+
+    from erg_drake.erg.predictor import ChainModel, trajectory_points
+    from erg_drake.robot import make_panda_plant, panda_limits
+
+    limits = panda_limits(make_panda_plant())
+    chain = ChainModel.from_plant(make_panda_plant(), default_segments().frames)
+    state_port = diagram.GetOutputPort("state")
+    actuation_port = diagram.GetOutputPort("actuation")
+
+    def monitor(context):
+        x = state_port.Eval(context)
+        tau = actuation_port.Eval(context)
+        v = x[NUM_JOINTS:]
+        _, ee = trajectory_points(chain, x[None, :NUM_JOINTS], v[None])
+        checks = [("torque", np.abs(tau), limits.tau_max, "N·m"),
+                  ("speed", np.abs(v), limits.qd_max, "rad/s")]
+        for what, values, bound, unit in checks:
+            over = values > bound
+            if np.any(over):
+                j = int(np.argmax(values / bound))
+                trips.append(f"reflex at t = {context.get_time():.3f} s: joint {j + 1} {what} "
+                             f"{values[j]:.4g} {unit} exceeds {bound[j]:.4g} {unit}")
+                return EventStatus.ReachedTermination(diagram, trips[-1])
+        for k, (name, bound, unit) in enumerate((("linear", limits.ee_linear_speed, "m/s"),
+                                                 ("angular", limits.ee_angular_speed, "rad/s"))):
+            if ee[0, k] > bound:
+                trips.append(f"reflex at t = {context.get_time():.3f} s: end-effector {name} speed "
+                             f"{ee[0, k]:.4g} {unit} exceeds {bound:.4g} {unit}")
+                return EventStatus.ReachedTermination(diagram, trips[-1])
+        return EventStatus.DidNothing()
+
+    return monitor
+
+
 @dataclass
 class RunResult:
     log: dict[str, np.ndarray]
@@ -133,6 +174,9 @@ def run_scenario(
     diagram = build_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(0.0)
+    trips: list[str] = []
+    if scenario.plant.reflex:
+        simulator.set_monitor(_reflex_monitor(diagram, scenario, trips))
     visualizer = None
     if meshcat is not None:
         visualizer = diagram.GetSubsystemByName(names.VISUALIZER)
@@ -142,7 +186,7 @@ def run_scenario(
     show_progress = not quiet and duration >= PROGRESS_MIN_DURATION
     chunk = max(duration / 20, 0.1)
     t = 0.0
-    while t < duration - 1e-12:
+    while t < duration - 1e-12 and not trips:
         t = min(t + chunk, duration)
         simulator.AdvanceTo(t)
         if show_progress:
@@ -155,7 +199,7 @@ def run_scenario(
     context = simulator.get_context()
     diagram.ForcedPublish(context)  # the loggers' sample at t = duration
     result = RunResult(log=collect_log(diagram, context, scenario), wall_time_s=wall,
-                       sim_time_s=duration)
+                       sim_time_s=context.get_time())
     if log is not None:
         result.log_path = Path(log)
         save_log(result.log_path, result.log)
@@ -165,4 +209,9 @@ def run_scenario(
         text = meshcat.StaticHtml().encode()
         result.html_path = Path(html)
         result.html_bytes = _atomic_write(result.html_path, lambda f: f.write(text))
+    if trips:
+        result.log["reflex"] = np.array(trips[0])
+        if result.log_path is not None:
+            save_log(result.log_path, result.log)
+        raise ReflexError(trips[0])
     return result

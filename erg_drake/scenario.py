@@ -220,6 +220,9 @@ class PlantConfig:
     # Joint position limits in the simulated plant: off so that a violation shows in the
     # log instead of being hidden behind a hard stop (see DESIGN.md).
     position_limits: bool = False
+    # A Franka-like reflex: stop the run when the commanded torque, a joint speed or the EE
+    # speed exceeds its hardware limit (the log up to then is still written).
+    reflex: bool = False
 
 
 @dc.dataclass
@@ -402,6 +405,7 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
         _vector(source, f"obstacles.cylinders[{i}].p1", cyl.p1, 3)
         _positive(source, f"obstacles.cylinders[{i}].radius", cyl.radius)
 
+    _validate_initial_clearance(s, source)
     if c.type == "erg":
         _validate_erg(s.erg, source)
     if len(s.humans) > 1:
@@ -410,6 +414,36 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
         from erg_drake.humans_config import make_motion
 
         make_motion(human, source=source, field=f"humans[{i}]")  # reads and checks its file
+
+
+def _validate_initial_clearance(s: Scenario, source: str) -> None:
+    """Static obstacles must not already contain the initial configuration's links."""
+    from erg_drake.erg.navigation_field import point_radii
+    from erg_drake.erg.predictor import ChainModel, point_jacobians
+    from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+    from erg_drake.geometry import ObstacleSet, wall_clearance
+    from erg_drake.robot import default_segments, make_panda_plant
+
+    obstacles = ObstacleSet.from_config(s.obstacles)
+    if not any(obstacles.counts):
+        return
+    segments = default_segments(s.robot.segment_radii)
+    P, _ = point_jacobians(ChainModel.from_plant(make_panda_plant(), segments.frames),
+                           np.asarray(s.robot.initial_q, float))
+    checks = (
+        ("walls", obstacles.walls, lambda rows: wall_clearance(P, rows, point_radii(segments.radii)).min(axis=0)),
+        ("spheres", obstacles.spheres, lambda rows: sphere_distances(P, rows, segments.radii).min(axis=0)),
+        ("cylinders", obstacles.cylinders, lambda rows: cylinder_distances(P, rows, segments.radii).min(axis=0)),
+    )
+    for kind, rows, clearance in checks:
+        if len(rows) == 0:
+            continue
+        values = clearance(rows)
+        j = int(np.argmin(values))
+        if values[j] < 0:
+            raise ScenarioError(source, f"obstacles.{kind}[{j}]",
+                                f"already intersects the robot at robot.initial_q "
+                                f"(clearance {values[j]:.3f} m with the link radii)")
 
 
 def _validate_erg(e: ErgConfig, source: str) -> None:
