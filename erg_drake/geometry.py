@@ -124,3 +124,75 @@ def wall_clearance(points, walls, radii=0.0):
     Seed 000 eq. 38 prints |d − c·p|; the constraint (6) needs the signed margin.
     """
     return walls[:, 3] - np.einsum("...i,wi->...w", points, walls[:, :3]) - np.asarray(radii)[..., None]
+
+
+# ---------------------------------------------------------------------------------------
+# Compiled minimum distances for the DSM (the same minimisers as above, one pair at a time).
+
+from numba import njit  # noqa: E402
+
+_EPS_C = 1e-12
+
+
+@njit(cache=True, inline="always")
+def _clip01(x):
+    return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+
+
+@njit(cache=True)
+def segment_segment_distance(p0, p1, q0, q1):
+    """‖p − t‖ of closest_points_segments for one pair (3-vectors)."""
+    d10, d11, d12 = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+    d20, d21, d22 = q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2]
+    r0, r1, r2 = p0[0] - q0[0], p0[1] - q0[1], p0[2] - q0[2]
+    a = d10 * d10 + d11 * d11 + d12 * d12
+    e = d20 * d20 + d21 * d21 + d22 * d22
+    f = d20 * r0 + d21 * r1 + d22 * r2
+    if a <= _EPS_C and e <= _EPS_C:
+        lam, mu = 0.0, 0.0
+    elif a <= _EPS_C:
+        lam, mu = 0.0, _clip01(f / e)
+    else:
+        c = d10 * r0 + d11 * r1 + d12 * r2
+        if e <= _EPS_C:
+            lam, mu = _clip01(-c / a), 0.0
+        else:
+            b = d10 * d20 + d11 * d21 + d12 * d22
+            denom = a * e - b * b
+            lam = _clip01((b * f - c * e) / denom) if denom > _EPS_C * max(a * e, _EPS_C) else 0.0
+            mu = (b * lam + f) / e
+            if mu < 0.0:
+                mu, lam = 0.0, _clip01(-c / a)
+            elif mu > 1.0:
+                mu, lam = 1.0, _clip01((b - c) / a)
+    x0 = p0[0] + lam * d10 - q0[0] - mu * d20
+    x1 = p0[1] + lam * d11 - q0[1] - mu * d21
+    x2 = p0[2] + lam * d12 - q0[2] - mu * d22
+    return np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+
+
+@njit(cache=True)
+def min_capsule_distances(points, radii, spheres, cylinders):
+    """Smallest signed distance between link capsules and spheres / cylinders.
+
+    points (S, n+1, 3) over S samples, radii (n,), spheres (Ns, 4), cylinders (Nc, 7).
+    Returns (min over spheres, min over cylinders), +inf where there are none.
+    """
+    best_s = np.inf
+    best_c = np.inf
+    n = radii.shape[0]
+    for k in range(points.shape[0]):
+        for i in range(n):
+            a = points[k, i]
+            b = points[k, i + 1]
+            for j in range(spheres.shape[0]):
+                c = spheres[j, :3]
+                d = segment_segment_distance(a, b, c, c) - spheres[j, 3] - radii[i]
+                if d < best_s:
+                    best_s = d
+            for j in range(cylinders.shape[0]):
+                d = (segment_segment_distance(a, b, cylinders[j, 0:3], cylinders[j, 3:6])
+                     - cylinders[j, 6] - radii[i])
+                if d < best_c:
+                    best_c = d
+    return best_s, best_c

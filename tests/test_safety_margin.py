@@ -78,3 +78,18 @@ def test_terminal_energy_term_is_kappa_times_gap():
     p = params(kappa={**{t: 100.0 for t in sm.TERMS}, "terminal_energy": 7.5})
     delta, scaled, _ = sm.dynamic_safety_margin(prediction(), ObstacleSet.empty(), p)
     assert scaled[sm.TERMS.index("terminal_energy")] == pytest.approx(7.5 * 2.0)
+
+
+def test_compiled_capsule_distances_equal_the_vectorised_ones(rng):
+    from erg_drake.geometry import min_capsule_distances
+
+    for _ in range(20):
+        points = rng.normal(size=(5, 8, 3))
+        points[:, 1] = points[:, 0]  # a point segment, as on the Panda
+        radii = rng.uniform(0, 0.1, 7)
+        spheres = np.column_stack([rng.normal(size=(3, 3)), rng.uniform(0.05, 0.2, 3)])
+        cylinders = np.column_stack([rng.normal(size=(2, 6)), rng.uniform(0.05, 0.2, 2)])
+        cylinders[0, 3:6] = cylinders[0, 0:3] + 1e-14  # and a degenerate cylinder
+        s, c = min_capsule_distances(points, radii, spheres, cylinders)
+        assert s == pytest.approx(sm.sphere_margin(points, spheres, radii), abs=1e-12)
+        assert c == pytest.approx(sm.cylinder_margin(points, cylinders, radii), abs=1e-12)

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from erg_drake.geometry import closest_point_on_segment, closest_points_segments, wall_clearance
+from erg_drake.geometry import (
+    closest_point_on_segment, closest_points_segments, min_capsule_distances, wall_clearance)
 from erg_drake.erg.navigation_field import point_radii
 
 TERMS = ("torque", "joint_range", "joint_speed", "ee_speed", "wall", "sphere", "cylinder",
@@ -112,14 +113,17 @@ def raw_margins(prediction, obstacles, params: SafetyMarginParams, terminal_inde
     The terminal energy is taken at sample `terminal_index` (the horizon T, eq. 41).
     """
     r = params.radii
+    # Eqs. 39-40 through the compiled kernel (same minimisers as sphere_/cylinder_margin).
+    sphere, cylinder = min_capsule_distances(prediction.points, r, obstacles.spheres,
+                                             obstacles.cylinders)
     return np.array([
         torque_margin(prediction.tau, params.tau_max),
         joint_range_margin(prediction.q, params.q_min, params.q_max),
         joint_speed_margin(prediction.v, params.qd_max),
         ee_speed_margin(prediction.ee_speed, params.ee_linear_speed, params.ee_angular_speed),
         wall_margin(prediction.points, obstacles.walls, r),
-        sphere_margin(prediction.points, obstacles.spheres, r),
-        cylinder_margin(prediction.points, obstacles.cylinders, r),
+        sphere,
+        cylinder,
         terminal_energy_margin(prediction.energy[terminal_index], params.e_term),
     ])
 
