@@ -81,9 +81,31 @@ def erg_checks(log) -> list[Check]:
     return checks
 
 
+def braking_checks(log) -> list[Check]:
+    """Seed 001's promises: every command in the safe box (eq. 6); at rest at contact."""
+    from erg_drake.metrics import braking_metrics
+
+    b = braking_metrics(log)
+    m = run_metrics(log)
+    return [
+        Check("every command |q̇_cmd| <= |q̇_brake| (eqs. 5-6, 10)",
+              f"max excess {b['box_excess_command']:.3g} rad/s", b["box_excess_command"] <= TOLERANCE),
+        Check("robot at rest (‖q̇‖ < 1e-2 rad/s) whenever d_s = 0",
+              f"max ‖q̇‖ {b['speed_at_contact']:.3g} rad/s over {b['contact_ticks']} ticks",
+              b["speed_at_contact"] < 1e-2),
+        Check("measured |q̇| beyond the box (velocity-loop lag, reported)",
+              f"max {b['box_excess_measured']:.3g} rad/s", None),
+        Check("QP fallbacks (reported)", f"{b['fallbacks']:.0f}", None),
+        Check("final tracking error (reported)", f"{b['final_tracking_error'] * 1e3:.3g} mm", None),
+        Check("realised limits (reported)", ", ".join(m["violations"]) or "none violated", None),
+    ]
+
+
 def check_log(log) -> list[Check]:
     if "dsm" in log:
         return erg_checks(log)
+    if "braking_diagnostics" in log:
+        return braking_checks(log)
     m = run_metrics(log)
     return [Check("realised constraints (no governor: nothing promised)",
                   ", ".join(m["violations"]) or "none violated", None)]

@@ -3,7 +3,7 @@
   erg-drake run SCENARIO.yaml [--duration S] [--html OUT.html] [--log OUT.npz] [--quiet]
   erg-drake check LOG.npz
   erg-drake plot LOG.npz [...] --out DIR [--timing]
-  erg-drake bench erg
+  erg-drake bench erg | braking
 
 SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_hold).
 """
@@ -88,7 +88,7 @@ def make_parser() -> argparse.ArgumentParser:
                       help="one bar chart of the governor's compute time per log (Fig. 14)")
     plot.set_defaults(func=_plot)
     bench = sub.add_parser("bench", help="time controller updates")
-    bench.add_argument("what", choices=["erg"])
+    bench.add_argument("what", choices=["erg", "braking"])
     bench.set_defaults(func=_bench)
     return parser
 

@@ -32,6 +32,11 @@ GOVERNOR = "erg"
 LOG_ERG_Q_APPLIED = "log_erg_q_applied"
 LOG_ERG_Q_TARGET = "log_erg_q_target"
 LOG_ERG_DIAGNOSTICS = "log_erg_diagnostics"
+SEPARATION = "separation_sensor"
+BRAKING = "braking_qp"
+LOG_BRAKING_COMMAND = "log_braking_command"
+LOG_BRAKING_DIAGNOSTICS = "log_braking_diagnostics"
+LOG_SEPARATION = "log_separation"
 
 
 def reference_trajectory(scenario: Scenario) -> PiecewisePolynomial:
@@ -100,53 +105,114 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
         obstacles = builder.AddNamedSystem(OBSTACLES, StaticObstacleSource(obstacles=obstacle_set))
 
     controller_plant = controller_plant_for(scenario)
-    pd = builder.AddNamedSystem(CONTROLLER, PdGravityController(
-        controller_plant=controller_plant, kp=scenario.controller.kp, kd=scenario.controller.kd))
-    builder.Connect(plant.get_state_output_port(arm), pd.get_state_input_port())
-    builder.Connect(pd.GetOutputPort("actuation"), plant.get_actuation_input_port(arm))
-
-    if scenario.controller.type == "pd":
-        q_applied = references.get_output_port()
-    elif scenario.controller.type == "erg":
-        governor = builder.AddNamedSystem(GOVERNOR, make_governor(scenario, controller_plant))
-        builder.Connect(plant.get_state_output_port(arm), governor.get_state_input_port())
-        builder.Connect(references.get_output_port(), governor.get_q_target_input_port())
-        builder.Connect(obstacles.GetOutputPort("obstacles"), governor.get_obstacles_input_port())
-        q_applied = governor.GetOutputPort("q_applied")
-        period = scenario.erg.period
-        LogVectorOutput(q_applied, builder, publish_period=period).set_name(LOG_ERG_Q_APPLIED)
-        LogVectorOutput(references.get_output_port(), builder,
-                        publish_period=period).set_name(LOG_ERG_Q_TARGET)
-        LogVectorOutput(governor.GetOutputPort("diagnostics"), builder,
-                        publish_period=period).set_name(LOG_ERG_DIAGNOSTICS)
-        builder.ExportOutput(governor.GetOutputPort("diagnostics"), "erg_diagnostics")
+    state = plant.get_state_output_port(arm)
+    q_applied = None
+    if scenario.controller.type in ("pd", "erg"):
+        pd = builder.AddNamedSystem(CONTROLLER, PdGravityController(
+            controller_plant=controller_plant, kp=scenario.controller.kp, kd=scenario.controller.kd))
+        builder.Connect(state, pd.get_state_input_port())
+        actuation = pd.GetOutputPort("actuation")
+        if scenario.controller.type == "pd":
+            q_applied = references.get_output_port()
+        else:
+            governor = builder.AddNamedSystem(GOVERNOR, make_governor(scenario, controller_plant))
+            builder.Connect(state, governor.get_state_input_port())
+            builder.Connect(references.get_output_port(), governor.get_q_target_input_port())
+            builder.Connect(obstacles.GetOutputPort("obstacles"), governor.get_obstacles_input_port())
+            q_applied = governor.GetOutputPort("q_applied")
+            period = scenario.erg.period
+            LogVectorOutput(q_applied, builder, publish_period=period).set_name(LOG_ERG_Q_APPLIED)
+            LogVectorOutput(references.get_output_port(), builder,
+                            publish_period=period).set_name(LOG_ERG_Q_TARGET)
+            LogVectorOutput(governor.GetOutputPort("diagnostics"), builder,
+                            publish_period=period).set_name(LOG_ERG_DIAGNOSTICS)
+            builder.ExportOutput(governor.GetOutputPort("diagnostics"), "erg_diagnostics")
+        builder.Connect(q_applied, pd.get_q_applied_input_port())
+    elif scenario.controller.type == "braking_qp":
+        actuation = _add_braking(builder, scenario, controller_plant, state, obstacles)
     else:  # validated in scenario.validate
         raise NotImplementedError(scenario.controller.type)
-    builder.Connect(q_applied, pd.get_q_applied_input_port())
+    builder.Connect(actuation, plant.get_actuation_input_port(arm))
 
     step = scenario.plant.time_step
     LogVectorOutput(plant.get_state_output_port(arm), builder, publish_period=step).set_name(LOG_STATE)
-    LogVectorOutput(pd.GetOutputPort("actuation"), builder, publish_period=step).set_name(LOG_ACTUATION)
-    LogVectorOutput(q_applied, builder, publish_period=step).set_name(LOG_Q_APPLIED)
+    LogVectorOutput(actuation, builder, publish_period=step).set_name(LOG_ACTUATION)
+    if q_applied is not None:
+        LogVectorOutput(q_applied, builder, publish_period=step).set_name(LOG_Q_APPLIED)
     if any(obstacle_counts(obstacles)):
-        # Moving obstacles are logged at the plant rate, static ones once per frame.
-        period = step if scenario.humans else scenario.visualization.publish_period
+        # Moving obstacles are logged every 10 ms (the ERG's rate; evaluating a human at the
+        # plant rate costs ~0.26 s per simulated second), static ones once per frame.
+        period = 0.01 if scenario.humans else scenario.visualization.publish_period
         LogVectorOutput(obstacles.GetOutputPort("obstacles_vector"), builder,
                         publish_period=period).set_name(LOG_OBSTACLES)
 
     builder.ExportOutput(plant.get_state_output_port(arm), "state")
-    builder.ExportOutput(pd.GetOutputPort("actuation"), "actuation")
-    builder.ExportOutput(q_applied, "q_applied")
+    builder.ExportOutput(actuation, "actuation")
+    if q_applied is not None:
+        builder.ExportOutput(q_applied, "q_applied")
     builder.ExportOutput(references.get_output_port(), "q_reference")
     builder.ExportOutput(obstacles.GetOutputPort("obstacles"), "obstacles")
 
     if meshcat is not None:
         _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
-                           plant.get_state_output_port(arm), obstacles)
+                           state, obstacles)
 
     diagram = builder.Build()
     diagram.set_name(scenario.name or "erg_drake")
     return diagram
+
+
+def braking_trajectory(scenario: Scenario, controller_plant: MultibodyPlant):
+    """Seed 001's out-and-back task, starting at the flange pose of robot.initial_q."""
+    from erg_drake.braking.systems import FlangeKinematics
+    from erg_drake.braking.trajectory import y_out_and_back
+
+    t = scenario.braking.trajectory
+    p0, R0, _ = FlangeKinematics(controller_plant).pose_and_jacobian(
+        np.asarray(scenario.robot.initial_q, float))
+    start = p0 if t.start is None else np.asarray(t.start, float)
+    return y_out_and_back(start=start, length=t.length, rotation=R0, acceleration=t.acceleration,
+                          speed=t.speed, dwell=t.dwell, cyclic=t.cyclic)
+
+
+def _add_braking(builder, scenario, controller_plant, state, obstacles):
+    """Separation sensor → braking QP (1 kHz) → joint-velocity interface; returns τ."""
+    from erg_drake.braking.controller import BrakingControllerParams
+    from erg_drake.braking.systems import (
+        BrakingVelocityController, JointVelocityInterface, SeparationDistanceSource)
+
+    b = scenario.braking
+    params = BrakingControllerParams(
+        period=b.period, human_speed=b.human_speed, acquisition_time=b.acquisition_time,
+        kp=tuple(b.kp), k_reg=b.k_reg, omega_reg=b.omega_reg, time_scaling=b.time_scaling,
+        headroom=b.headroom, range_horizon=b.range_horizon)
+    sensor = builder.AddNamedSystem(SEPARATION, SeparationDistanceSource(
+        plant=controller_plant, mode=b.separation, period=b.sensor_period,
+        delay=b.acquisition_time if b.acquisition_time > 0 else b.sensor_period,
+        segments=segments_for(scenario), cloud_points=200))
+    builder.Connect(obstacles.GetOutputPort("obstacles"), sensor.GetInputPort("obstacles"))
+    if sensor.HasInputPort("state"):
+        builder.Connect(state, sensor.GetInputPort("state"))
+    controller = builder.AddNamedSystem(BRAKING, BrakingVelocityController(
+        controller_plant=controller_plant, trajectory=braking_trajectory(scenario, controller_plant),
+        params=params))
+    builder.Connect(state, controller.get_state_input_port())
+    builder.Connect(sensor.GetOutputPort("separation_distance"),
+                    controller.get_separation_distance_input_port())
+    interface = builder.AddNamedSystem("joint_velocity_interface", JointVelocityInterface(
+        controller_plant=controller_plant, bandwidth=b.interface_bandwidth))
+    builder.Connect(state, interface.GetInputPort("state"))
+    builder.Connect(controller.get_velocity_command_output_port(),
+                    interface.GetInputPort("velocity_command"))
+    LogVectorOutput(controller.get_velocity_command_output_port(), builder,
+                    publish_period=b.period).set_name(LOG_BRAKING_COMMAND)
+    LogVectorOutput(controller.get_diagnostics_output_port(), builder,
+                    publish_period=b.period).set_name(LOG_BRAKING_DIAGNOSTICS)
+    LogVectorOutput(sensor.GetOutputPort("measured_distance"), builder,
+                    publish_period=b.period).set_name(LOG_SEPARATION)
+    builder.ExportOutput(controller.get_diagnostics_output_port(), "braking_diagnostics")
+    builder.ExportOutput(controller.get_velocity_command_output_port(), "velocity_command")
+    return interface.GetOutputPort("actuation")
 
 
 def obstacle_counts(source) -> tuple[int, int, int]:
@@ -161,7 +227,7 @@ def obstacle_counts(source) -> tuple[int, int, int]:
 def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
                        state_port, obstacle_source):
     period = scenario.visualization.publish_period
-    if scenario.visualization.ghost:
+    if scenario.visualization.ghost and q_applied is not None:
         # A visual-only second Panda posed by q_v: recorded with everything else.
         ghost = MultibodyPlant(time_step=0.0)
         ghost.set_name("ghost")

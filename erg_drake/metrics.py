@@ -88,3 +88,33 @@ def run_metrics(log) -> dict[str, float]:
     }
     out["violations"] = [name for name, depth in violations.items() if depth > 0]
     return out
+
+
+def braking_metrics(log) -> dict[str, float]:
+    """Seed 001's promises on a braking-QP run (braking ticks, 1 kHz).
+
+    box_excess_command: max over ticks of |q̇_cmd| − |q̇_brake| (<= 0: every command in the
+    safe box of eq. 6); box_excess_measured: the same for the measured q̇ at the tick;
+    speed_at_contact: the largest ‖q̇‖ at any tick where the true separation is 0;
+    final_tracking_error [m]: at the end of the run.
+    """
+    names = [str(n) for n in log["braking_diagnostic_names"]]
+    diag = log["braking_diagnostics"]
+    column = {n: i for i, n in enumerate(names)}
+    brake = diag[:, [column[f"qd_brake_{j + 1}"] for j in range(log["q"].shape[1])]]
+    ticks = slice(1, None)  # the first sample precedes any update
+    index = np.clip(np.searchsorted(log["t"], log["braking_t"] - 1e-9), 0, len(log["t"]) - 1)
+    v = log["v"][index]
+    # The command logged at t_k was computed at t_k from the sensor state of t_k.
+    command_excess = np.abs(log["qd_command"][ticks]) - brake[ticks]
+    measured_excess = np.abs(v[ticks]) - brake[ticks]
+    at_contact = log["separation_now"] <= 0
+    return {
+        "box_excess_command": float(np.max(command_excess)),
+        "box_excess_measured": float(np.max(measured_excess)),
+        "speed_at_contact": float(np.max(np.linalg.norm(v[at_contact], axis=1), initial=0.0)),
+        "contact_ticks": int(np.sum(at_contact)),
+        "min_separation": float(np.min(log["separation_now"])),
+        "final_tracking_error": float(diag[-1, column["tracking_error"]]),
+        "fallbacks": float(diag[-1, column["fallback_count"]]),
+    }

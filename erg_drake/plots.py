@@ -40,7 +40,7 @@ def plot_joints(log, out: Path) -> Path:
         if "q_r" in log:
             ax.step(log["erg_t"], log["q_r"][:, j], where="post", color="k", ls="--", label="q_r")
             ax.plot(log["erg_t"], log["q_v"][:, j], color="tab:orange", label="q_v (eq. 12)")
-        else:
+        elif "q_applied" in log:
             ax.plot(log["t"], log["q_applied"][:, j], color="k", ls="--", label="q_applied")
         ax.plot(log["t"], log["q"][:, j], color="tab:blue", label="q")
         ax.set_ylabel(f"q{j + 1} [rad]")
@@ -116,11 +116,40 @@ def plot_clearance(log, out: Path) -> Path | None:
     return _save(fig, out, "clearance")
 
 
+def plot_braking(log, out: Path, joint: int = 3) -> Path:
+    """Seed 001 Figs. 5–6: t_col vs the available stopping time; joint velocity in its band."""
+    names = [str(n) for n in log["braking_diagnostic_names"]]
+    d = log["braking_diagnostics"]
+    c = {n: i for i, n in enumerate(names)}
+    t = log["braking_t"]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    axes[0].plot(t, np.minimum(d[:, c["t_col"]], 5), label="t_col = d_s / v_h")
+    axes[0].plot(t, d[:, c["t_stop_available"]], label="t'_stop (eq. 4)")
+    axes[0].set_ylabel("time [s]")
+    axes[0].set_ylim(0, min(5, 1.1 * float(np.max(np.minimum(d[:, c["t_col"]], 5))) + 0.1))
+    axes[0].legend(fontsize=8)
+    band = d[:, c[f"qd_brake_{joint}"]]
+    index = np.clip(np.searchsorted(log["t"], t - 1e-9), 0, len(log["t"]) - 1)
+    axes[1].fill_between(t, -band, band, color="red", alpha=0.2, label=f"safe band ±|q̇_brake,{joint}| (eq. 6)")
+    axes[1].plot(t, log["qd_command"][:, joint - 1], lw=1, label="q̇_cmd")
+    axes[1].plot(t, log["v"][index, joint - 1], lw=1, label="q̇ measured")
+    axes[1].set_ylabel(f"joint {joint} [rad/s]")
+    axes[1].legend(fontsize=8)
+    axes[2].plot(t, d[:, c["separation"]], label="d_s (sensor)")
+    axes[2].plot(t, 1e3 * d[:, c["tracking_error"]], label="tracking error [mm]")
+    axes[2].plot(t, d[:, c["time_scale"]], label="trajectory rate ṡ")
+    axes[2].set_xlabel("t [s]")
+    axes[2].legend(fontsize=8)
+    return _save(fig, out, "braking")
+
+
 def plot_log(log, out) -> list[Path]:
     out = Path(out)
     paths = [plot_joints(log, out), plot_usage(log, out)]
     if "dsm" in log:
         paths.append(plot_dsm(log, out))
+    if "braking_diagnostics" in log:
+        paths.append(plot_braking(log, out))
     clearance = plot_clearance(log, out)
     if clearance is not None:
         paths.append(clearance)

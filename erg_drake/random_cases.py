@@ -131,3 +131,31 @@ def random_human_approach_case(base: Scenario, seed: int, *, duration: float = 5
                                   speed=float(rng.uniform(1.6, 2.0)), hold=1.0, retreat_speed=0.5)])]
     validate(scenario, source=scenario.name)
     return scenario
+
+
+def random_braking_approach_case(base: Scenario, seed: int, *, duration: float = 9.0) -> Scenario:
+    """`base` (a braking_qp scenario) with one walking approach into the workspace and back.
+
+    Random direction (in front of the robot, ±70°), start 2.5–3.5 m from the base, peak
+    speed 1.0–2.0 m/s; the controller's v_h is set to 2.0 m/s so that it bounds the human.
+    """
+    from erg_drake.scenario import HumanApproach, HumanConfig, HumanStanding
+
+    rng = np.random.default_rng(seed)
+    scenario = copy.deepcopy(base)
+    scenario.name = f"{base.name}_approach_{seed}"
+    scenario.duration = duration
+    scenario.braking.human_speed = 2.0
+    angle = rng.uniform(-1.2, 1.2)
+    outward = np.array([np.cos(angle), np.sin(angle), 0.0])
+    start = rng.uniform(2.5, 3.5)
+    shoulder = outward * start + np.array([0.0, 0.0, 1.4])
+    speed = float(rng.uniform(1.0, 2.0))
+    scenario.humans = [HumanConfig(
+        standing=HumanStanding(shoulder=shoulder.tolist(), facing=(-outward).tolist(),
+                               arm_direction=[0.0, 0.0, -1.0]),
+        approaches=[HumanApproach(t_start=0.5, direction=(-outward).tolist(),
+                                  distance=float(start - 0.9), speed=speed, hold=1.5,
+                                  retreat_speed=1.0)])]
+    validate(scenario, source=scenario.name)
+    return scenario

@@ -95,19 +95,38 @@ def collect_log(diagram, context, scenario: Scenario) -> dict[str, np.ndarray]:
     """The run log of a simulated diagram built by build_diagram."""
     t, x = _sink_data(diagram, context, names.LOG_STATE)
     _, tau = _sink_data(diagram, context, names.LOG_ACTUATION)
-    _, q_applied = _sink_data(diagram, context, names.LOG_Q_APPLIED)
     n = NUM_JOINTS
     segments = default_segments(scenario.robot.segment_radii)
     out = {
-        "t": t, "q": x[:, :n], "v": x[:, n:], "tau": tau, "q_applied": q_applied,
+        "t": t, "q": x[:, :n], "v": x[:, n:], "tau": tau,
         "segment_frames": np.array(segments.frames),
         "segment_radii": np.array(segments.radii),
         "scenario_yaml": np.array(dump_scenario(scenario)),
     }
+    if diagram.HasSubsystemNamed(names.LOG_Q_APPLIED):
+        out["q_applied"] = _sink_data(diagram, context, names.LOG_Q_APPLIED)[1]
     out.update(_obstacle_log(diagram, context, scenario))
     if diagram.HasSubsystemNamed(names.GOVERNOR):
         out.update(_erg_log(diagram, context))
+    if diagram.HasSubsystemNamed(names.BRAKING):
+        out.update(_braking_log(diagram, context))
     return out
+
+
+def _braking_log(diagram, context):
+    from erg_drake.braking.systems import DIAGNOSTIC_NAMES
+
+    braking_t, command = _sink_data(diagram, context, names.LOG_BRAKING_COMMAND)
+    _, diag = _sink_data(diagram, context, names.LOG_BRAKING_DIAGNOSTICS)
+    _, measured = _sink_data(diagram, context, names.LOG_SEPARATION)
+    column = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
+    return {
+        # separation_now: the sensor's newest sample (the true d_s, before its delay).
+        "braking_t": braking_t, "qd_command": command, "braking_diagnostics": diag,
+        "separation_now": measured[:, 0],
+        "braking_diagnostic_names": np.array(DIAGNOSTIC_NAMES),
+        "braking_compute_s": diag[:, column["compute_s"]],
+    }
 
 
 def _erg_log(diagram, context):

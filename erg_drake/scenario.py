@@ -110,6 +110,38 @@ class ErgConfig:
 
 
 @dc.dataclass
+class BrakingTrajectory:
+    """Seed 001's task: out along the base Y axis and back, trapezoidal profiles."""
+
+    # Start point [m]; None: the flange at robot.initial_q (orientation: the flange's there).
+    start: typing.Optional[list[float]] = None
+    length: float = 0.5          # [m] along +Y (negative: −Y)
+    acceleration: float = 0.8    # [m/s²]
+    speed: float = 0.6           # [m/s]
+    dwell: float = 0.0           # [s] at each end
+    cyclic: bool = True
+
+
+@dc.dataclass
+class BrakingConfig:
+    """Braking-capability joint-velocity QP (seed 001), paper defaults (§IV, eq. 11)."""
+
+    period: float = 0.001            # Δt [s]
+    human_speed: float = 1.6         # v_h [m/s] (ISO 13855)
+    acquisition_time: float = 0.03   # t_acq [s]; also the sensor's delay
+    sensor_period: float = 0.01      # [s] (100 Hz, a motion-capture rate; a depth camera: 0.03)
+    kp: list[float] = dc.field(default_factory=lambda: [20.0, 20.0, 20.0, 40.0, 40.0, 40.0])
+    k_reg: float = 5.0
+    omega_reg: float = 1e-7
+    time_scaling: str = "feasible"   # "feasible", "capability" or "none"
+    headroom: float = 0.8
+    range_horizon: float = 0.02      # [s], see erg_drake.braking.velocity_qp
+    separation: str = "workspace"    # the paper's ellipse/circle, or "capsules" (exact 3D)
+    interface_bandwidth: float = 250.0  # [1/s] of the joint-velocity interface
+    trajectory: BrakingTrajectory = dc.field(default_factory=BrakingTrajectory)
+
+
+@dc.dataclass
 class Pose:
     xyz: list[float] = dc.field(default_factory=lambda: [0.4, 0.0, 0.4])
     rpy_deg: list[float] = dc.field(default_factory=lambda: [180.0, 0.0, 0.0])
@@ -240,6 +272,7 @@ class Scenario:
     robot: RobotConfig = dc.field(default_factory=RobotConfig)
     controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
     erg: ErgConfig = dc.field(default_factory=ErgConfig)
+    braking: BrakingConfig = dc.field(default_factory=BrakingConfig)
     references: list[Reference] = dc.field(default_factory=list)
     obstacles: Obstacles = dc.field(default_factory=Obstacles)
     humans: list[HumanConfig] = dc.field(default_factory=list)
@@ -354,8 +387,6 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
     if c.type not in CONTROLLER_TYPES:
         raise ScenarioError(source, "controller.type",
                             f"unknown type {c.type!r} (known: {', '.join(CONTROLLER_TYPES)})")
-    if c.type == "braking_qp":
-        raise ScenarioError(source, "controller.type", "'braking_qp' is not implemented yet")
     _vector(source, "controller.kp", c.kp, NUM_JOINTS, positive=True)
     _vector(source, "controller.kd", c.kd, NUM_JOINTS, positive=True)
     _positive(source, "controller.period", c.period)
@@ -408,6 +439,8 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
     _validate_initial_clearance(s, source)
     if c.type == "erg":
         _validate_erg(s.erg, source)
+    if c.type == "braking_qp":
+        _validate_braking(s.braking, source)
     if len(s.humans) > 1:
         raise ScenarioError(source, "humans", f"one human per scenario is supported, got {len(s.humans)}")
     for i, human in enumerate(s.humans):
@@ -444,6 +477,32 @@ def _validate_initial_clearance(s: Scenario, source: str) -> None:
             raise ScenarioError(source, f"obstacles.{kind}[{j}]",
                                 f"already intersects the robot at robot.initial_q "
                                 f"(clearance {values[j]:.3f} m with the link radii)")
+
+
+def _validate_braking(b: BrakingConfig, source: str) -> None:
+    for name in ("period", "human_speed", "sensor_period", "k_reg", "omega_reg", "headroom",
+                 "range_horizon", "interface_bandwidth"):
+        _positive(source, f"braking.{name}", getattr(b, name))
+    if b.acquisition_time < 0:
+        raise ScenarioError(source, "braking.acquisition_time", "must be >= 0")
+    samples = b.acquisition_time / b.sensor_period
+    if b.acquisition_time > 0 and abs(samples - round(samples)) > 1e-9:
+        raise ScenarioError(source, "braking.acquisition_time",
+                            f"must be a multiple of sensor_period {b.sensor_period:g} s")
+    _vector(source, "braking.kp", b.kp, 6, positive=True)
+    if b.time_scaling not in ("feasible", "capability", "none"):
+        raise ScenarioError(source, "braking.time_scaling",
+                            f"unknown rule {b.time_scaling!r} (known: feasible, capability, none)")
+    if b.separation not in ("workspace", "capsules"):
+        raise ScenarioError(source, "braking.separation",
+                            f"unknown mode {b.separation!r} (known: workspace, capsules)")
+    t = b.trajectory
+    if t.start is not None:
+        _vector(source, "braking.trajectory.start", t.start, 3)
+    for name in ("acceleration", "speed"):
+        _positive(source, f"braking.trajectory.{name}", getattr(t, name))
+    if t.length == 0:
+        raise ScenarioError(source, "braking.trajectory.length", "must not be 0")
 
 
 def _validate_erg(e: ErgConfig, source: str) -> None:

@@ -1,0 +1,225 @@
+"""One tick of the braking-capability velocity controller (seed 001 Fig. 3) on numpy arrays.
+
+    separation d_s ──▶ braking capability (eqs. 4–6) ──▶ |q̇_brake| ──┬──▶ time scaling ṡ
+    trajectory x_traj(s), ṡ dx/ds ──▶ task (eq. 7) ──▶ v_des ─────────┤
+    q ──▶ regularization (eq. 9) ──▶ q̇_reg ────────────────────────────┴──▶ QP (eq. 10) ──▶ q̇_cmd
+
+`BrakingControllerCore.update` takes the measured q, the separation, the trajectory phase
+(s, ṡ) and the flange pose and Jacobian (from any kinematics: the LeafSystem uses Drake's),
+and returns the command, the next phase and what happened (`ControllerStep`, with the QP
+problem for inspection). `BrakingControllerCore.tick` returns the same numbers as a flat
+`TickResult`, either from `update` (implementation "numpy") or from the fused compiled
+tick of `erg_drake.braking.compiled` (implementation "compiled", the default).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from erg_drake.braking.capability import BrakingLimits, BrakingParams, braking_velocity_limits
+from erg_drake.braking.task import (
+    pose_error,
+    regularization_posture,
+    regularization_velocity,
+    task_velocity,
+)
+from erg_drake.braking.trajectory import (
+    CartesianTrajectory,
+    advance_phase,
+    time_scale_capability,
+    time_scale_feasible,
+)
+from erg_drake.braking.velocity_qp import BoxQp, QpSolution, build_velocity_qp, make_qp_solver
+
+TIME_SCALING_RULES = ("feasible", "capability", "none")
+IMPLEMENTATIONS = ("compiled", "numpy")
+_COMPILED_STATUS = {0: "optimal", 1: "solver_failed: max_iterations",
+                    2: "solver_failed: hessian not positive definite", 3: "nonfinite",
+                    4: "infeasible"}
+
+
+def _paper_kp():
+    return (20.0, 20.0, 20.0, 40.0, 40.0, 40.0)
+
+
+@dataclass(frozen=True)
+class BrakingControllerParams:
+    """Parameters of the controller; the defaults are seed 001's (§IV, eq. 11) but for
+    `range_horizon`, which the paper leaves implicit.
+
+    period Δt [s]; human_speed v_h [m/s]; acquisition_time t_acq [s]; response_time t_resp
+    [s], an extra delay in eq. (4) for the velocity interface's lag (0: the paper's eq. 4; see
+    `erg_drake.braking.capability`); kp k_p (6,) [1/s]
+    (translation, then rotation); k_reg k_p,reg [1/s]; omega_reg ω_reg [-];
+    time_scaling: "feasible" (`time_scale_feasible`, with `headroom`), "capability"
+    (`time_scale_capability`) or "none"; max_rate_increase [1/s²]: how fast ṡ may rise
+    again (None: trajectory acceleration / speed, i.e. back to full rate in the time the
+    trajectory takes to reach its top speed); range_horizon T [s] of the joint-range bound
+    q + T q̇ ∈ [q_min, q_max] (None: T = Δt, the printed eq. 10, which oscillates at a limit
+    in closed loop, see `erg_drake.braking.velocity_qp`; 0.02 s, the default, reaches a
+    limit without overshoot with the 1 kHz loop and `JointVelocityInterface`'s default
+    gains); solver: "fast", "osqp" or "clarabel";
+    implementation: "compiled" (one fused numba function, needs solver "fast") or "numpy"
+    (the composed functions, any solver).
+    """
+
+    period: float = 1e-3
+    human_speed: float = 1.6
+    acquisition_time: float = 0.03
+    response_time: float = 0.0
+    kp: tuple = field(default_factory=_paper_kp)
+    k_reg: float = 5.0
+    omega_reg: float = 1e-7
+    time_scaling: str = "feasible"
+    headroom: float = 0.8
+    max_rate_increase: float | None = None
+    range_horizon: float | None = 0.02
+    solver: str = "fast"
+    implementation: str = "compiled"
+
+    def __post_init__(self):
+        object.__setattr__(self, "kp", tuple(float(k) for k in self.kp))
+        if len(self.kp) != 6:
+            raise ValueError(f"kp needs 6 gains (translation, rotation), got {self.kp!r}")
+        if self.time_scaling not in TIME_SCALING_RULES:
+            raise ValueError(
+                f"unknown time_scaling {self.time_scaling!r}; known: {TIME_SCALING_RULES}")
+        if not self.omega_reg > 0:
+            raise ValueError(f"omega_reg must be positive (H ≻ 0), got {self.omega_reg!r}")
+        if self.range_horizon is not None and not self.range_horizon >= self.period:
+            raise ValueError(
+                f"range_horizon must be at least the period, got {self.range_horizon!r}")
+        if not (0 < self.headroom <= 1):
+            raise ValueError(f"headroom must be in (0, 1], got {self.headroom!r}")
+        if self.implementation not in IMPLEMENTATIONS:
+            raise ValueError(
+                f"unknown implementation {self.implementation!r}; known: {IMPLEMENTATIONS}")
+        if self.implementation == "compiled" and self.solver != "fast":
+            raise ValueError(f"implementation 'compiled' needs solver 'fast', got {self.solver!r}")
+
+
+@dataclass(frozen=True)
+class ControllerStep:
+    """The result of one tick.
+
+    qd_command (n,) [rad/s]; phase, rate: the trajectory's s [s] and ṡ [-] after the tick
+    (the command used ṡ = rate at the phase before it); limits: eqs. (4)–(6);
+    p_desired (3,) [m]; pose_error (6,) [m; rad]; v_des (6,); problem and solution of eq. (10).
+    """
+
+    qd_command: np.ndarray
+    phase: float
+    rate: float
+    limits: BrakingLimits
+    p_desired: np.ndarray
+    pose_error: np.ndarray
+    v_des: np.ndarray
+    problem: BoxQp
+    solution: QpSolution
+
+
+class TickResult(NamedTuple):
+    """One tick's numbers (see `ControllerStep`); core_s is the tick's wall time [s]."""
+
+    qd_command: np.ndarray
+    qd_brake: np.ndarray
+    p_desired: np.ndarray
+    pose_error: np.ndarray
+    phase: float
+    rate: float
+    t_col: float
+    t_stop_available: float
+    qp_iterations: int
+    fallback: bool
+    qp_status: str
+    core_s: float
+
+
+class BrakingControllerCore:
+    """Eqs. (4)–(10) and the trajectory's time scaling for one control tick.
+
+    limits: an `erg_drake.robot.PandaLimits` (joint range, q̇_max, q̈_max, jerk);
+    trajectory: a `CartesianTrajectory` in the base frame.
+    """
+
+    def __init__(self, *, limits, trajectory: CartesianTrajectory,
+                 params: BrakingControllerParams = BrakingControllerParams()):
+        self.params = params
+        self.limits = limits
+        self.trajectory = trajectory
+        self.braking = BrakingParams.from_limits(
+            limits, human_speed=params.human_speed, control_period=params.period,
+            acquisition_time=params.acquisition_time, response_time=params.response_time)
+        self.q_reg = regularization_posture(limits.q_min, limits.q_max)
+        self.kp = np.asarray(params.kp, float)
+        self.max_rate_increase = (params.max_rate_increase if params.max_rate_increase is not None
+                                  else trajectory.acceleration / trajectory.speed)
+        self.range_horizon = (params.range_horizon if params.range_horizon is not None
+                              else params.period)
+        self.solver = make_qp_solver(params.solver)
+        self._compiled = None
+        if params.implementation == "compiled":
+            from erg_drake.braking.compiled import CompiledTick
+
+            self._compiled = CompiledTick(self)
+
+    def target_rate(self, qd_brake, jacobian, dp_ds) -> float:
+        """ṡ target from the time-scaling rule (see `BrakingControllerParams.time_scaling`)."""
+        rule = self.params.time_scaling
+        if rule == "none":
+            return 1.0
+        if rule == "capability":
+            return time_scale_capability(qd_brake, self.limits.qd_max)
+        # q̇_nom = J⁺ [dp/ds; 0], the feed-forward's joint velocity at full rate (damped LS).
+        J = np.asarray(jacobian, float)
+        if not np.all(np.isfinite(J)):
+            return 0.0
+        twist = np.concatenate([dp_ds, np.zeros(3)])
+        nominal = J.T @ np.linalg.solve(J @ J.T + 1e-8 * np.eye(6), twist)
+        return time_scale_feasible(qd_brake, nominal, self.params.headroom)
+
+    def update(self, *, q, separation: float, phase: float, rate: float, p, R,
+               jacobian) -> ControllerStep:
+        """One tick. q (n,) [rad]; separation d_s [m]; phase s [s] and rate ṡ [-] before the
+        tick; p (3,) [m] and R (3, 3) the flange pose; jacobian (6, n) rows [v; ω], all in
+        the base frame."""
+        p_params = self.params
+        limits = braking_velocity_limits(separation, self.braking)
+        p_desired, dp_ds, _ = self.trajectory.evaluate(phase)
+        target = self.target_rate(limits.qd_brake, jacobian, dp_ds)
+        next_phase, new_rate = advance_phase(phase, rate, target, p_params.period,
+                                             self.max_rate_increase)
+        v_traj = np.concatenate([new_rate * dp_ds, np.zeros(3)])
+        error = pose_error(p_desired, self.trajectory.rotation, p, R)
+        v_des = task_velocity(error, self.kp, v_traj)
+        qd_reg = regularization_velocity(q, self.q_reg, p_params.k_reg)
+        problem = build_velocity_qp(
+            jacobian=jacobian, v_des=v_des, qd_reg=qd_reg, omega_reg=p_params.omega_reg, q=q,
+            q_min=self.limits.q_min, q_max=self.limits.q_max, horizon=self.range_horizon,
+            qd_brake=limits.qd_brake)
+        solution = self.solver.solve(problem)
+        return ControllerStep(
+            qd_command=solution.x, phase=next_phase, rate=new_rate, limits=limits,
+            p_desired=p_desired, pose_error=error, v_des=v_des, problem=problem,
+            solution=solution)
+
+    def tick(self, *, q, separation: float, phase: float, rate: float, p, R,
+             jacobian) -> TickResult:
+        """`update`'s numbers as a `TickResult`, from the configured implementation."""
+        start = time.perf_counter()
+        if self._compiled is not None:
+            (command, brake, p_desired, error, next_phase, new_rate, t_col, t_avail,
+             iterations, status) = self._compiled(q, separation, phase, rate, p, R, jacobian)
+            return TickResult(command, brake, p_desired, error, next_phase, new_rate, t_col,
+                              t_avail, int(iterations), status != 0, _COMPILED_STATUS[status],
+                              time.perf_counter() - start)
+        step = self.update(q=q, separation=separation, phase=phase, rate=rate, p=p, R=R,
+                           jacobian=jacobian)
+        return TickResult(step.qd_command, step.limits.qd_brake, step.p_desired, step.pose_error,
+                          step.phase, step.rate, step.limits.t_col, step.limits.t_stop_available,
+                          step.solution.iterations, step.solution.fallback, step.solution.status,
+                          time.perf_counter() - start)

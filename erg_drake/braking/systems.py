@@ -1,0 +1,444 @@
+"""LeafSystems of the braking-capability controller (seed 001): thin wrappers of the cores.
+
+- `BrakingVelocityController`: the controller of Fig. 3 at 1 kHz, joint velocity out;
+- `JointVelocityInterface`: the robot's joint-velocity interface for a torque-driven
+  simulated plant (velocity loop + gravity compensation);
+- `SeparationDistanceSource`: human primitives → d_s, with the sensor's acquisition delay.
+
+All state is Drake discrete state; the scratch plant contexts are overwritten on every call.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from erg_drake.braking import separation
+from erg_drake.braking.controller import BrakingControllerCore, BrakingControllerParams
+from erg_drake.braking.task import twist_rows_from_drake
+from erg_drake.braking.trajectory import CartesianTrajectory
+from erg_drake.geometry import ObstacleSet
+from erg_drake.robot import FLANGE_FRAME, NUM_JOINTS, default_segments, panda_limits
+
+
+def _joint_names(prefix: str) -> tuple[str, ...]:
+    return tuple(f"{prefix}_{i + 1}" for i in range(NUM_JOINTS))
+
+
+DIAGNOSTIC_NAMES = (
+    ("separation", "t_col", "t_stop_available")
+    + _joint_names("qd_brake")
+    + ("time_scale", "phase", "tracking_error", "orientation_error",
+       "x_traj_x", "x_traj_y", "x_traj_z", "qp_iterations", "fallback_count",
+       "nonfinite_count", "core_s", "compute_s")
+)
+"""Names of `BrakingVelocityController`'s diagnostics, in order. Units: separation d_s [m],
+t_col [s], t_stop_available t'_stop [s] (eq. 4), qd_brake_i |q̇_brake,i| [rad/s] (eq. 5),
+time_scale ṡ [-], phase s [s], tracking_error ‖p_traj − p‖ [m], orientation_error
+‖log(R_traj Rᵀ)‖ [rad], x_traj_* the desired flange position [m], qp_iterations,
+fallback_count (cumulative ticks whose command is the QP fallback), nonfinite_count
+(cumulative ticks with a non-finite state or a NaN separation), core_s (the core: eqs.
+4–10 and the QP) and compute_s (the whole update, kinematics included) wall time [s]."""
+
+_D = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
+_BRAKE = slice(_D["qd_brake_1"], _D["qd_brake_1"] + NUM_JOINTS)
+
+
+class FlangeKinematics:
+    """Flange pose and twist Jacobian of a plant, on a scratch context overwritten per call.
+
+    `pose_and_jacobian(q)` → (p (3,) [m], R (3, 3), J (6, n) rows [v; ω]), measured and
+    expressed in the world frame (the base frame: `add_panda` welds it at the origin), for
+    the origin of frame `ee_frame`.
+    """
+
+    def __init__(self, plant: MultibodyPlant, ee_frame: str = FLANGE_FRAME):
+        self._plant = plant
+        self._context = plant.CreateDefaultContext()
+        self._frame = plant.GetFrameByName(ee_frame)
+        self._world = plant.world_frame()
+        self._origin = np.zeros(3)
+
+    def pose_and_jacobian(self, q):
+        plant, context = self._plant, self._context
+        plant.SetPositions(context, q)
+        X = self._frame.CalcPoseInWorld(context)
+        J = plant.CalcJacobianSpatialVelocity(
+            context, JacobianWrtVariable.kV, self._frame, self._origin, self._world, self._world)
+        return X.translation(), X.rotation().matrix(), twist_rows_from_drake(J)
+
+
+class BrakingVelocityController(LeafSystem):
+    """Seed 001's optimization-based velocity controller (Fig. 3), discrete at `period`.
+
+    .. pydrake_system::
+
+        name: BrakingVelocityController
+        input_ports:
+        - state
+        - separation_distance
+        output_ports:
+        - velocity_command
+        - diagnostics
+
+    `state` is the measured [q; q̇] (2n); `separation_distance` d_s [m] (1), as the sensor
+    reports it (its acquisition time is t_acq of eq. 4). Every period the controller reads
+    both, computes the flange pose and Jacobian on `controller_plant` (Drake's
+    CalcJacobianSpatialVelocity for "panda_link8", in the world frame), and runs
+    `BrakingControllerCore.tick`: braking capability (eqs. 4–6), trajectory time scaling,
+    task (eq. 7), regularization (eq. 9), QP (eq. 10). Discrete state: the trajectory phase
+    s (from `initial_phase`) and rate ṡ (from 1), the command q̇_cmd (n, from 0) and the
+    diagnostics (DIAGNOSTIC_NAMES); the outputs are that state, so the command computed at
+    t_k is held until t_k+1 (zero-order hold; a discrete plant at the same period applies
+    it from t_k+1). Non-finite state: the command is 0, the phase holds and its rate
+    restarts from 0; a NaN separation counts as d_s = 0 (stop), +inf as nobody around. The
+    command always satisfies the safe box of eq. (6) and, when q is within its range, the
+    joint-range bounds of eq. (10). `limits` default to `panda_limits(controller_plant)`.
+    """
+
+    def __init__(self, *, controller_plant: MultibodyPlant, trajectory: CartesianTrajectory,
+                 params: BrakingControllerParams = BrakingControllerParams(),
+                 limits=None, ee_frame: str = FLANGE_FRAME, initial_phase: float = 0.0):
+        super().__init__()
+        limits = panda_limits(controller_plant) if limits is None else limits
+        self._core = BrakingControllerCore(limits=limits, trajectory=trajectory, params=params)
+        self._kinematics = FlangeKinematics(controller_plant, ee_frame)
+        n = controller_plant.num_velocities()
+        self._n = n
+        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
+        self._separation_port = self.DeclareVectorInputPort(name="separation_distance", size=1)
+        initial = np.zeros(2 + n + len(DIAGNOSTIC_NAMES))
+        initial[0], initial[1] = initial_phase, 1.0
+        self._state_index = self.DeclareDiscreteState(initial)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=params.period, offset_sec=0.0, update=self._update)
+        ticket = {self.discrete_state_ticket(self._state_index)}
+        self._command_port = self.DeclareVectorOutputPort(
+            name="velocity_command", size=n, calc=self._calc_command, prerequisites_of_calc=ticket)
+        self._diagnostics_port = self.DeclareVectorOutputPort(
+            name="diagnostics", size=len(DIAGNOSTIC_NAMES), calc=self._calc_diagnostics,
+            prerequisites_of_calc=ticket)
+
+    @property
+    def core(self) -> BrakingControllerCore:
+        return self._core
+
+    @property
+    def kinematics(self) -> FlangeKinematics:
+        return self._kinematics
+
+    def get_state_input_port(self):
+        return self._state_port
+
+    def get_separation_distance_input_port(self):
+        return self._separation_port
+
+    def get_velocity_command_output_port(self):
+        return self._command_port
+
+    def get_diagnostics_output_port(self):
+        return self._diagnostics_port
+
+    def _update(self, context, discrete_state):
+        start = time.perf_counter()
+        n = self._n
+        new = context.get_discrete_state(self._state_index).get_value().copy()
+        phase, rate = new[0], new[1]
+        diagnostics = new[2 + n:]  # a view: written in place
+        x = self._state_port.Eval(context)
+        d_s = float(self._separation_port.Eval(context)[0])
+        state_finite = bool(np.isfinite(x).all())
+        if not state_finite or math.isnan(d_s):
+            diagnostics[_D["nonfinite_count"]] += 1
+            if math.isnan(d_s):
+                d_s = 0.0
+        diagnostics[_D["separation"]] = d_s
+        if not state_finite:
+            # Stop, hold the phase, and resume from rate 0 (gently) once the state is back.
+            new[1] = 0.0
+            new[2:2 + n] = 0.0
+            diagnostics[_BRAKE] = 0.0
+            diagnostics[_D["time_scale"]] = 0.0
+            diagnostics[_D["core_s"]] = 0.0
+        else:
+            q = x[:n]
+            p, R, J = self._kinematics.pose_and_jacobian(q)
+            step = self._core.tick(q=q, separation=d_s, phase=phase, rate=rate,
+                                   p=p, R=R, jacobian=J)
+            new[0], new[1] = step.phase, step.rate
+            new[2:2 + n] = step.qd_command
+            e = step.pose_error
+            diagnostics[_D["t_col"]] = step.t_col
+            diagnostics[_D["t_stop_available"]] = step.t_stop_available
+            diagnostics[_BRAKE] = step.qd_brake
+            diagnostics[_D["time_scale"]] = step.rate
+            diagnostics[_D["tracking_error"]] = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+            diagnostics[_D["orientation_error"]] = math.sqrt(e[3] ** 2 + e[4] ** 2 + e[5] ** 2)
+            diagnostics[_D["x_traj_x"]:_D["x_traj_z"] + 1] = step.p_desired
+            diagnostics[_D["qp_iterations"]] = step.qp_iterations
+            diagnostics[_D["fallback_count"]] += step.fallback
+            diagnostics[_D["core_s"]] = step.core_s
+        diagnostics[_D["phase"]] = new[0]
+        diagnostics[_D["compute_s"]] = time.perf_counter() - start
+        discrete_state.set_value(self._state_index, new)
+
+    def _calc_command(self, context, output: BasicVector):
+        held = context.get_discrete_state(self._state_index).get_value()
+        output.SetFromVector(held[2:2 + self._n])
+
+    def _calc_diagnostics(self, context, output: BasicVector):
+        held = context.get_discrete_state(self._state_index).get_value()
+        output.SetFromVector(held[2 + self._n:])
+
+
+class JointVelocityInterface(LeafSystem):
+    """Joint-velocity interface for a torque-driven plant: τ = K_v (q̇_cmd − q̇) + g(q) (+ c).
+
+    .. pydrake_system::
+
+        name: JointVelocityInterface
+        input_ports:
+        - state
+        - velocity_command
+        output_ports:
+        - actuation
+
+    `state` [q; q̇] (2n), `velocity_command` q̇_cmd (n) [rad/s], `actuation` τ (n) [N·m],
+    computed from the sampled inputs whenever the plant asks (held by a discrete plant for
+    its period). Gains, one of:
+
+    - `bandwidth` λ [1/s] (scalar or (n,)), the default: K_v(q) = M(q) diag(λ) with the
+      controller model's mass matrix, plus the Coriolis/centrifugal feed-forward c(q, q̇).
+      On a discrete plant of step Δt this makes every joint's velocity error decay as
+      (1 − λΔt)^k whatever the configuration (K_v Δt M⁻¹ = λΔt); with λ = 250 /s and
+      Δt = 1 ms, λΔt = 0.25 (well below the stability bound 2, and below the monotone bound 1):
+      a time constant of ~4 ms.
+    - `kv` (n,) [N·m·s/rad]: constant diagonal gains (the textbook interface). The discrete
+      loop is stable only while the eigenvalues of Δt M(q)⁻¹ K_v stay below 2, and the
+      Panda's joints 1 and 3 are strongly coupled: for the 2.5 kg payload, M⁻¹ diag(M) has
+      eigenvalues up to ~5 at q0 = [0, −π/4, 0, −3π/4, 0, π/2, π/4] and above 100 near
+      q2 = 0 (axes 1 and 3 aligned). Diagonal gains sized on M_ii must therefore be small.
+      `coriolis_feedforward` adds c(q, q̇) here too.
+
+    Gravity and the mass matrix come from `controller_plant` (its payload may differ from the
+    simulated one). No torque clamping here: a discrete plant clamps to its effort limits
+    silently, so the commanded τ (what this port outputs) is what to check. Non-finite
+    inputs never reach the actuators: a non-finite command counts as q̇_cmd = 0 (braking),
+    a non-finite state gives τ = 0, and so does any τ component that overflows.
+    """
+
+    def __init__(self, *, controller_plant: MultibodyPlant, bandwidth=None, kv=None,
+                 coriolis_feedforward: bool = True):
+        super().__init__()
+        n = controller_plant.num_velocities()
+        if bandwidth is not None and kv is not None:
+            raise ValueError("give either bandwidth or kv, not both")
+        if kv is None:
+            bandwidth = 250.0 if bandwidth is None else bandwidth
+            self._bandwidth = np.broadcast_to(np.asarray(bandwidth, float), (n,)).copy()
+            self._kv = None
+            if not np.all(self._bandwidth > 0):
+                raise ValueError(f"bandwidth must be positive, got {bandwidth!r}")
+        else:
+            self._kv = np.asarray(kv, float)
+            self._bandwidth = None
+            if self._kv.shape != (n,) or not np.all(self._kv > 0):
+                raise ValueError(f"kv needs {n} positive gains, got {kv!r}")
+        self._coriolis = bool(coriolis_feedforward)
+        self._plant = controller_plant
+        self._plant_context = controller_plant.CreateDefaultContext()  # scratch
+        self._n = n
+        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
+        self._command_port = self.DeclareVectorInputPort(name="velocity_command", size=n)
+        self._actuation_port = self.DeclareVectorOutputPort(
+            name="actuation", size=n, calc=self._calc_actuation)
+
+    @property
+    def response_time(self) -> float | None:
+        """1/min(λ) [s], the lag of the velocity loop behind a ramp (bandwidth gains only)."""
+        return None if self._bandwidth is None else float(1.0 / np.min(self._bandwidth))
+
+    def get_state_input_port(self):
+        return self._state_port
+
+    def get_velocity_command_input_port(self):
+        return self._command_port
+
+    def get_actuation_output_port(self):
+        return self._actuation_port
+
+    def torque(self, q, v, qd_command) -> np.ndarray:
+        """τ [N·m] for the measured (q, q̇) and the command (finite inputs)."""
+        plant, context = self._plant, self._plant_context
+        plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
+        tau = -plant.CalcGravityGeneralizedForces(context)
+        error = qd_command - v
+        if self._kv is None:
+            tau = tau + plant.CalcMassMatrix(context) @ (self._bandwidth * error)
+        else:
+            tau = tau + self._kv * error
+        if self._coriolis:
+            tau = tau + plant.CalcBiasTerm(context)
+        return tau
+
+    def _calc_actuation(self, context, output):
+        x = self._state_port.Eval(context)
+        n = self._n
+        if not np.all(np.isfinite(x)):
+            output.SetFromVector(np.zeros(n))
+            return
+        command = self._command_port.Eval(context)
+        command = np.where(np.isfinite(command), command, 0.0)
+        with np.errstate(over="ignore", invalid="ignore"):
+            tau = self.torque(x[:n], x[n:], command)
+        output.SetFromVector(np.where(np.isfinite(tau), tau, 0.0))
+
+
+class SeparationDistanceSource(LeafSystem):
+    """Human primitives → separation distance d_s [m], as a sensor with acquisition delay.
+
+    .. pydrake_system::
+
+        name: SeparationDistanceSource
+        input_ports:
+        - obstacles
+        - state
+        output_ports:
+        - separation_distance
+        - measured_distance
+
+    `obstacles` is an abstract `ObstacleSet` (spheres and cylinders are the human; walls are
+    ignored). `mode`:
+
+    - "workspace" (seed 001): a point cloud of `cloud_points` points sampled on the
+      primitives' surfaces (seed `cloud_seed`, seen from `camera` if given), its XY
+      minimum-area ellipse, the distance to the disk (`workspace_center`, `workspace_radius`;
+      default radius `erg_drake.braking.separation.workspace_radius` of `plant` plus
+      `workspace_margin`). The `state` port exists but is not used.
+    - "capsules": the exact distance between the primitives and the robot's link capsules
+      (`segments`, default `erg_drake.robot.default_segments()`) at the measured `state`
+      [q; q̇], on `plant`'s kinematics. Less conservative than the workspace, but eq. (4)
+      then only counts the human's speed: a robot moving towards the human closes the gap
+      faster than v_h, which t_col = d_s/v_h does not see.
+
+    Every `period` the current distance is pushed into a ring buffer of m = delay/period
+    samples held in discrete state; `separation_distance` is the oldest. A consumer
+    sampling it at t sees a distance measured between t − `delay` and t − `delay` + `period`
+    ago; a discrete consumer at the same period (its update at t reads the buffer as of the
+    previous tick) sees exactly t − `delay`. So `delay` is the age bound t_acq of eq. (4).
+    The buffer starts full of the distance at initialization (a sensor that was already
+    running). `measured_distance` is the newest sample, for logging. A non-finite obstacle
+    set or state measures 0 (the controller then stops); no human at all measures
+    `no_human_distance` [m].
+    """
+
+    def __init__(self, *, plant: MultibodyPlant, mode: str = "workspace", period: float = 1e-3,
+                 delay: float = 0.03, segments=None, workspace_center=(0.0, 0.0),
+                 workspace_radius: float | None = None, workspace_margin: float = 0.0,
+                 cloud_points: int = 400, cloud_seed: int = 0, camera=None,
+                 no_human_distance: float = 1e3):
+        super().__init__()
+        if mode not in ("workspace", "capsules"):
+            raise ValueError(f"unknown mode {mode!r}; known: 'workspace', 'capsules'")
+        if not period > 0:
+            raise ValueError(f"period must be positive, got {period!r}")
+        samples = int(round(delay / period))
+        if samples < 1 or abs(samples * period - delay) > 1e-9 * max(delay, 1.0):
+            raise ValueError(
+                f"delay must be a positive multiple of period, got delay={delay!r}, "
+                f"period={period!r}")
+        self._mode = mode
+        self._samples = samples
+        self._segments = default_segments() if segments is None else segments
+        self._plant = plant
+        self._plant_context = plant.CreateDefaultContext()  # scratch
+        self._frames = [plant.GetFrameByName(name) for name in self._segments.frames]
+        self._center = np.asarray(workspace_center, float)
+        self._radius = (workspace_radius if workspace_radius is not None
+                        else separation.workspace_radius(plant, self._segments,
+                                                         margin=workspace_margin))
+        self._cloud_points = int(cloud_points)
+        self._cloud_seed = int(cloud_seed)
+        self._camera = None if camera is None else np.asarray(camera, float)
+        self._no_human = float(no_human_distance)
+        n = plant.num_velocities()
+        self._obstacles_port = self.DeclareAbstractInputPort(
+            name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
+        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
+        self._buffer_index = self.DeclareDiscreteState(np.full(samples, self._no_human))
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=period, offset_sec=0.0, update=self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
+        ticket = {self.discrete_state_ticket(self._buffer_index)}
+        self._distance_port = self.DeclareVectorOutputPort(
+            name="separation_distance", size=1, prerequisites_of_calc=ticket,
+            calc=lambda context, output: output.SetFromVector(self._buffer(context)[:1]))
+        self._measured_port = self.DeclareVectorOutputPort(
+            name="measured_distance", size=1, prerequisites_of_calc=ticket,
+            calc=lambda context, output: output.SetFromVector(self._buffer(context)[-1:]))
+
+    @property
+    def radius(self) -> float:
+        """The workspace disk radius [m] (workspace mode)."""
+        return self._radius
+
+    @property
+    def delay_samples(self) -> int:
+        return self._samples
+
+    def get_obstacles_input_port(self):
+        return self._obstacles_port
+
+    def get_state_input_port(self):
+        return self._state_port
+
+    def get_separation_distance_output_port(self):
+        return self._distance_port
+
+    def _buffer(self, context):
+        return context.get_discrete_state(self._buffer_index).get_value()
+
+    def segment_points(self, q) -> np.ndarray:
+        """Segment end points (P, 3) [m] at q, in the world frame."""
+        self._plant.SetPositions(self._plant_context, q)
+        context = self._plant_context
+        return np.array([f.CalcPoseInWorld(context).translation() for f in self._frames])
+
+    def measure(self, obstacles: ObstacleSet, x) -> float:
+        """The undelayed d_s [m] for an obstacle set and the robot state [q; q̇]."""
+        if not obstacles.is_finite():
+            return 0.0
+        if len(obstacles.spheres) + len(obstacles.cylinders) == 0:
+            return self._no_human
+        if self._mode == "capsules":
+            if not np.all(np.isfinite(x)):
+                return 0.0
+            points = self.segment_points(x[: self._plant.num_positions()])
+            return separation.capsule_separation(points, self._segments.radii,
+                                                 obstacles.spheres, obstacles.cylinders)
+        cloud = separation.sample_surface_points(
+            spheres=obstacles.spheres, cylinders=obstacles.cylinders, count=self._cloud_points,
+            seed=self._cloud_seed, camera=self._camera)
+        if len(cloud) == 0:
+            return self._no_human
+        return separation.workspace_separation(cloud, base_xy=self._center, radius=self._radius)
+
+    def _evaluate_inputs(self, context):
+        obstacles = self._obstacles_port.Eval(context)
+        x = self._state_port.Eval(context) if self._mode == "capsules" else None
+        return self.measure(obstacles, x)
+
+    def _initialize(self, context, discrete_state):
+        discrete_state.set_value(self._buffer_index,
+                                 np.full(self._samples, self._evaluate_inputs(context)))
+
+    def _update(self, context, discrete_state):
+        buffer = self._buffer(context)
+        discrete_state.set_value(
+            self._buffer_index, np.concatenate([buffer[1:], [self._evaluate_inputs(context)]]))
