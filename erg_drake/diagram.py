@@ -37,6 +37,67 @@ BRAKING = "braking_qp"
 LOG_BRAKING_COMMAND = "log_braking_command"
 LOG_BRAKING_DIAGNOSTICS = "log_braking_diagnostics"
 LOG_SEPARATION = "log_separation"
+LOG_EE_TARGET = "log_ee_target"
+LOG_IK_DIAGNOSTICS = "log_ik_diagnostics"
+
+
+class _References:
+    """The q_r port of a scenario (joint steps, or a pose reference through IK)."""
+
+    def __init__(self, port, pose_port=None, plate_port=None, ik=None):
+        self._port, self.pose_port, self.plate_port, self.ik = port, pose_port, plate_port, ik
+
+    def get_output_port(self):
+        return self._port
+
+
+def _pose_steps(scenario: Scenario) -> PiecewisePolynomial:
+    """EE pose steps as a zero-order hold of 7-vectors [xyz, quaternion wxyz]."""
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from erg_drake.pose_reference import pose_vector
+
+    def vector(pose):
+        return pose_vector(RigidTransform(RollPitchYaw(np.radians(pose.rpy_deg)), pose.xyz))
+
+    times, values = [], []
+    for ref in scenario.references:
+        if times and ref.t <= times[-1] + 1e-12:
+            values[-1] = vector(ref.pose)
+        else:
+            times.append(float(ref.t))
+            values.append(vector(ref.pose))
+    times.append(max(times[-1], scenario.duration) + 1.0)
+    values.append(values[-1])
+    return PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(values))
+
+
+def _add_references(builder, scenario: Scenario, controller_plant):
+    uses_pose = scenario.plate is not None or (
+        scenario.references and scenario.references[0].pose is not None)
+    if not uses_pose:
+        source = builder.AddNamedSystem(REFERENCES, TrajectorySource(reference_trajectory(scenario)))
+        return _References(source.get_output_port())
+    from erg_drake.ik import InverseKinematicsSystem
+    from erg_drake.pose_reference import PoseReferenceSource
+
+    plate_port = None
+    if scenario.plate is not None:
+        plate = builder.AddNamedSystem("plate", PoseReferenceSource(
+            waypoints=[(w.t, w.xyz, w.rpy_deg) for w in scenario.plate.waypoints],
+            offset=scenario.plate.offset))
+        pose_port, plate_port = plate.GetOutputPort("pose"), plate.GetOutputPort("plate_pose")
+    else:
+        pose_port = builder.AddNamedSystem(
+            "pose_references", TrajectorySource(_pose_steps(scenario))).get_output_port()
+    ik = builder.AddNamedSystem(REFERENCES, InverseKinematicsSystem(
+        plant=make_panda_plant(), q_initial=scenario.robot.initial_q,
+        period=scenario.erg.period))
+    builder.Connect(pose_port, ik.get_pose_input_port())
+    LogVectorOutput(pose_port, builder, publish_period=scenario.erg.period).set_name(LOG_EE_TARGET)
+    LogVectorOutput(ik.GetOutputPort("diagnostics"), builder,
+                    publish_period=scenario.erg.period).set_name(LOG_IK_DIAGNOSTICS)
+    return _References(ik.GetOutputPort("q_reference"), pose_port, plate_port, ik)
 
 
 def reference_trajectory(scenario: Scenario) -> PiecewisePolynomial:
@@ -92,7 +153,8 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     plant.Finalize()
     plant.SetDefaultPositions(arm, np.asarray(scenario.robot.initial_q, float))
 
-    references = builder.AddNamedSystem(REFERENCES, TrajectorySource(reference_trajectory(scenario)))
+    controller_plant = controller_plant_for(scenario)
+    references = _add_references(builder, scenario, controller_plant)
     obstacle_set = ObstacleSet.from_config(scenario.obstacles)
     if scenario.humans:
         from erg_drake.humans import HumanObstacleSource
@@ -104,7 +166,6 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     else:
         obstacles = builder.AddNamedSystem(OBSTACLES, StaticObstacleSource(obstacles=obstacle_set))
 
-    controller_plant = controller_plant_for(scenario)
     state = plant.get_state_output_port(arm)
     q_applied = None
     if scenario.controller.type in ("pd", "erg"):
@@ -156,6 +217,16 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     if meshcat is not None:
         _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
                            state, obstacles)
+        if getattr(references, "pose_port", None) is not None:
+            from erg_drake.pose_reference import PoseVisualizer
+
+            period = scenario.visualization.publish_period
+            PoseVisualizer.AddToBuilder(builder=builder, pose_port=references.pose_port,
+                                        meshcat=meshcat, path="ee_target", publish_period=period)
+            if references.plate_port is not None:
+                PoseVisualizer.AddToBuilder(builder=builder, pose_port=references.plate_port,
+                                            meshcat=meshcat, path="plate", publish_period=period,
+                                            plate_size=(0.25, 0.2, 0.01), triad_length=0.0)
 
     diagram = builder.Build()
     diagram.set_name(scenario.name or "erg_drake")

@@ -108,6 +108,13 @@ def collect_log(diagram, context, scenario: Scenario) -> dict[str, np.ndarray]:
     out.update(_obstacle_log(diagram, context, scenario))
     if diagram.HasSubsystemNamed(names.GOVERNOR):
         out.update(_erg_log(diagram, context))
+    if diagram.HasSubsystemNamed(names.LOG_IK_DIAGNOSTICS):
+        from erg_drake.ik import DIAGNOSTIC_NAMES as IK_NAMES
+
+        ik_t, target = _sink_data(diagram, context, names.LOG_EE_TARGET)
+        out.update({"ik_t": ik_t, "ee_target": target,
+                    "ik_diagnostics": _sink_data(diagram, context, names.LOG_IK_DIAGNOSTICS)[1],
+                    "ik_diagnostic_names": np.array(IK_NAMES)})
     if diagram.HasSubsystemNamed(names.BRAKING):
         out.update(_braking_log(diagram, context))
     return out

@@ -157,6 +157,22 @@ class Reference:
 
 
 @dc.dataclass
+class PlateWaypoint:
+    t: float = 0.0
+    xyz: list[float] = dc.field(default_factory=lambda: [0.3, 0.0, 0.34])
+    rpy_deg: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, -45.0])
+
+
+@dc.dataclass
+class PlateConfig:
+    """Seed 000 §V-D2: the EE reference follows a hand-held plate, `offset` [m] along its
+    normal (the flange faces the plate). Waypoints are joined by minimum-jerk/slerp."""
+
+    waypoints: list[PlateWaypoint] = dc.field(default_factory=list)
+    offset: float = 0.25
+
+
+@dc.dataclass
 class Wall:
     """Half-space c·p <= d allowed (seed 000 eq. 6); c the unit normal into the wall."""
 
@@ -274,6 +290,8 @@ class Scenario:
     erg: ErgConfig = dc.field(default_factory=ErgConfig)
     braking: BrakingConfig = dc.field(default_factory=BrakingConfig)
     references: list[Reference] = dc.field(default_factory=list)
+    # A moving end-effector pose reference; replaces `references` (turned into q_r by IK).
+    plate: typing.Optional[PlateConfig] = None
     obstacles: Obstacles = dc.field(default_factory=Obstacles)
     humans: list[HumanConfig] = dc.field(default_factory=list)
     plant: PlantConfig = dc.field(default_factory=PlantConfig)
@@ -410,8 +428,12 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
         last_t = ref.t
         if (ref.q is None) == (ref.pose is None):
             raise ScenarioError(source, field, "give exactly one of q or pose")
+        if (ref.pose is None) != (s.references[0].pose is None):
+            raise ScenarioError(source, field, "joint and pose references cannot be mixed")
         if ref.pose is not None:
-            raise ScenarioError(source, f"{field}.pose", "pose references are not implemented yet")
+            _vector(source, f"{field}.pose.xyz", ref.pose.xyz, 3)
+            _vector(source, f"{field}.pose.rpy_deg", ref.pose.rpy_deg, 3)
+            continue
         q = _vector(source, f"{field}.q", ref.q, NUM_JOINTS)
         if c.type == "pd":
             # Without a governor the reference goes straight to the PD+g layer.
@@ -424,6 +446,18 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
                     f"[{limits.q_min[j]:.4g}, {limits.q_max[j]:.4g}] (controller 'pd' has "
                     "no governor to keep it admissible)")
 
+    if s.plate is not None:
+        if s.references:
+            raise ScenarioError(source, "plate", "give either references or plate, not both")
+        if not s.plate.waypoints:
+            raise ScenarioError(source, "plate.waypoints", "needs at least one waypoint")
+        last = -math.inf
+        for i, w in enumerate(s.plate.waypoints):
+            if not w.t > last:
+                raise ScenarioError(source, f"plate.waypoints[{i}].t", f"times must increase, got {w.t!r}")
+            last = w.t
+            _vector(source, f"plate.waypoints[{i}].xyz", w.xyz, 3)
+            _vector(source, f"plate.waypoints[{i}].rpy_deg", w.rpy_deg, 3)
     for i, wall in enumerate(s.obstacles.walls):
         n = _vector(source, f"obstacles.walls[{i}].normal", wall.normal, 3)
         if np.linalg.norm(n) < 1e-9:
