@@ -41,7 +41,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from erg_drake.erg.predictor import ChainModel, _cross, _kinematics, njit
+from erg_drake.erg.predictor import ChainModel, _cross, _kinematics, _solve_spd, njit
 from erg_drake.pose_reference import POSE_VECTOR_SIZE, is_valid_pose_vector, pose_from_vector
 from erg_drake.robot import FLANGE_FRAME
 
@@ -209,31 +209,6 @@ def _null_vector(J, S, W, nv):
 
 
 @njit(cache=True)
-def _cholesky_solve(A, b, L, x):
-    """x = A⁻¹ b for symmetric positive definite A; L is a workspace."""
-    m = b.shape[0]
-    for i in range(m):
-        for j in range(i + 1):
-            acc = A[i, j]
-            for k in range(j):
-                acc -= L[i, k] * L[j, k]
-            if i == j:
-                L[i, i] = np.sqrt(max(acc, 1e-300))
-            else:
-                L[i, j] = acc / L[j, j]
-    for i in range(m):
-        acc = b[i]
-        for k in range(i):
-            acc -= L[i, k] * x[k]
-        x[i] = acc / L[i, i]
-    for i in range(m - 1, -1, -1):
-        acc = x[i]
-        for k in range(i + 1, m):
-            acc -= L[k, i] * x[k]
-        x[i] = acc / L[i, i]
-
-
-@njit(cache=True)
 def _dls_step(Jw, e, bias, free, damping2, null_gain, Jm, A, L, y, r, S, W, nv, dq):
     """dq = b + Jmᵀ (Jm Jmᵀ + λ² I)⁻¹ (e − Jm b), Jm = Jw with locked columns zeroed.
 
@@ -281,7 +256,7 @@ def _dls_step(Jw, e, bias, free, damping2, null_gain, Jm, A, L, y, r, S, W, nv, 
             A[i, k] = acc
             A[k, i] = acc
         A[i, i] += damping2
-    _cholesky_solve(A, r, L, y)
+    _solve_spd(A, r, L, y)
     for j in range(n):
         acc = 0.0
         for i in range(6):

@@ -14,13 +14,7 @@ import numpy as np
 
 from erg_drake.braking.velocity_qp import _cholesky_solve_subset, solve_box_qp_compiled
 
-try:
-    from numba import njit
-except ImportError:  # pragma: no cover - numba is a dependency; keep the code runnable
-    def njit(*args, **kwargs):
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
+from numba import njit
 
 RULE_CODES = {"feasible": 0, "capability": 1, "none": 2}
 

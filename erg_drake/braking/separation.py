@@ -29,13 +29,7 @@ import numpy as np
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
 from erg_drake.robot import BASE_FRAME
 
-try:
-    from numba import njit
-except ImportError:  # pragma: no cover - numba is a dependency; keep the code runnable
-    def njit(*args, **kwargs):
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
+from numba import njit
 
 
 # ---------------------------------------------------------------------------------------

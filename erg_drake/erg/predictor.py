@@ -25,13 +25,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from erg_drake.robot import FLANGE_FRAME
 
-try:
-    from numba import njit
-except ImportError:  # pragma: no cover - numba is a dependency; keep the code runnable
-    def njit(*args, **kwargs):
-        if args and callable(args[0]):
-            return args[0]
-        return lambda f: f
+from numba import njit
 
 
 @dataclass
@@ -335,7 +329,9 @@ def _dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds
 
 @njit(cache=True)
 def _solve_spd(M, b, L, x):
-    """x = M⁻¹ b by Cholesky (M symmetric positive definite); L is a workspace."""
+    """x = M⁻¹ b by Cholesky (M symmetric positive definite); L is a workspace.
+
+    Shared by the rollout and the IK's damped least-squares step."""
     n = b.shape[0]
     for i in range(n):
         for j in range(i + 1):
@@ -343,7 +339,7 @@ def _solve_spd(M, b, L, x):
             for k in range(j):
                 acc -= L[i, k] * L[j, k]
             if i == j:
-                L[i, i] = np.sqrt(acc)
+                L[i, i] = np.sqrt(max(acc, 1e-300))
             else:
                 L[i, j] = acc / L[j, j]
     for i in range(n):
