@@ -166,7 +166,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     else:
         obstacles = builder.AddNamedSystem(OBSTACLES, StaticObstacleSource(obstacles=obstacle_set))
 
-    state = plant.get_state_output_port(arm)
+    state = _measured_state(builder, scenario, plant.get_state_output_port(arm))
     q_applied = None
     if scenario.controller.type in ("pd", "erg"):
         pd = builder.AddNamedSystem(CONTROLLER, PdGravityController(
@@ -193,7 +193,8 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
         actuation = _add_braking(builder, scenario, controller_plant, state, obstacles)
     else:  # validated in scenario.validate
         raise NotImplementedError(scenario.controller.type)
-    builder.Connect(actuation, plant.get_actuation_input_port(arm))
+    builder.Connect(_plant_actuation(builder, scenario, actuation, plant.get_state_output_port(arm)),
+                    plant.get_actuation_input_port(arm))
 
     step = scenario.plant.time_step
     LogVectorOutput(plant.get_state_output_port(arm), builder, publish_period=step).set_name(LOG_STATE)
@@ -216,7 +217,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
 
     if meshcat is not None:
         _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
-                           state, obstacles)
+                           plant.get_state_output_port(arm), obstacles)
         if getattr(references, "pose_port", None) is not None:
             from erg_drake.pose_reference import PoseVisualizer
 
@@ -231,6 +232,41 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     diagram = builder.Build()
     diagram.set_name(scenario.name or "erg_drake")
     return diagram
+
+
+def _measured_state(builder, scenario, true_state):
+    """The state the controllers see: the plant's, or with measurement noise."""
+    f = scenario.faults
+    if f.noise_q == 0 and f.noise_v == 0:
+        return true_state
+    from erg_drake.faults import MeasurementNoise
+
+    noise = builder.AddNamedSystem("measurement_noise", MeasurementNoise(
+        sigma_q=f.noise_q, sigma_v=f.noise_v, period=scenario.plant.time_step, seed=f.noise_seed))
+    builder.Connect(true_state, noise.GetInputPort("state"))
+    return noise.GetOutputPort("measured_state")
+
+
+def _plant_actuation(builder, scenario, commanded, true_state):
+    """The torque the plant receives: the command, delayed and/or minus joint friction."""
+    from pydrake.systems.primitives import DiscreteTimeDelay
+
+    f = scenario.faults
+    port = commanded
+    if f.actuation_delay_steps > 0:
+        delay = builder.AddNamedSystem("actuation_delay", DiscreteTimeDelay(
+            update_sec=scenario.plant.time_step, delay_time_steps=f.actuation_delay_steps,
+            vector_size=commanded.size()))
+        builder.Connect(port, delay.get_input_port())
+        port = delay.get_output_port()
+    if f.friction:
+        from erg_drake.faults import JointFriction
+
+        friction = builder.AddNamedSystem("joint_friction", JointFriction(scale=f.friction_scale))
+        builder.Connect(true_state, friction.GetInputPort("state"))
+        builder.Connect(port, friction.GetInputPort("actuation"))
+        port = friction.GetOutputPort("actuation_with_friction")
+    return port
 
 
 def braking_trajectory(scenario: Scenario, controller_plant: MultibodyPlant):

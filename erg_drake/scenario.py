@@ -98,6 +98,9 @@ class ErgConfig:
     zeta_c: float = 0.40
     kappa_c: float = 150.0
     terms: ErgTerms = dc.field(default_factory=ErgTerms)
+    # Tightens the DSM's limits for robustness to model mismatch: torque, speed and EE
+    # speed limits by this fraction, joint range and obstacles by delta_q/w/s/c.
+    dsm_tightening: float = 0.0
     # Accept a step of q_v only if the rollout from the new q_v keeps every margin >= 0
     # (halving the step up to `max_step_halvings` times, else holding q_v).
     step_guard: bool = True
@@ -263,6 +266,18 @@ class HumanConfig:
 
 
 @dc.dataclass
+class FaultsConfig:
+    """Model mismatch, off by default (erg_drake.faults)."""
+
+    friction: bool = False              # Gaz et al.'s joint friction on the plant
+    friction_scale: float = 1.0
+    noise_q: float = 0.0                # σ of the measured q [rad]
+    noise_v: float = 0.0                # σ of the measured q̇ [rad/s]
+    noise_seed: int = 0
+    actuation_delay_steps: int = 0      # plant periods between command and plant
+
+
+@dc.dataclass
 class PlantConfig:
     time_step: float = 0.001
     # Joint position limits in the simulated plant: off so that a violation shows in the
@@ -294,6 +309,7 @@ class Scenario:
     plate: typing.Optional[PlateConfig] = None
     obstacles: Obstacles = dc.field(default_factory=Obstacles)
     humans: list[HumanConfig] = dc.field(default_factory=list)
+    faults: FaultsConfig = dc.field(default_factory=FaultsConfig)
     plant: PlantConfig = dc.field(default_factory=PlantConfig)
     visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
 
@@ -470,6 +486,12 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
         _vector(source, f"obstacles.cylinders[{i}].p1", cyl.p1, 3)
         _positive(source, f"obstacles.cylinders[{i}].radius", cyl.radius)
 
+    f = s.faults
+    for name in ("noise_q", "noise_v", "friction_scale"):
+        if getattr(f, name) < 0:
+            raise ScenarioError(source, f"faults.{name}", f"must be >= 0, got {getattr(f, name)!r}")
+    if f.actuation_delay_steps < 0:
+        raise ScenarioError(source, "faults.actuation_delay_steps", "must be >= 0")
     _validate_initial_clearance(s, source)
     if c.type == "erg":
         _validate_erg(s.erg, source)
@@ -552,6 +574,8 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
     if e.period > horizon + 1e-12:
         raise ScenarioError(source, "erg.period",
                             f"the prediction horizon {horizon:g} s must cover one period {e.period:g} s")
+    if not 0 <= e.dsm_tightening < 1:
+        raise ScenarioError(source, "erg.dsm_tightening", f"must be in [0, 1), got {e.dsm_tightening!r}")
     if e.guard_extension_steps < 0:
         raise ScenarioError(source, "erg.guard_extension_steps",
                             f"must be >= 0, got {e.guard_extension_steps}")

@@ -34,6 +34,8 @@ class SafetyMarginParams:
     ee_linear_speed: float   # [m/s]
     ee_angular_speed: float  # [rad/s]
     radii: np.ndarray      # segment capsule radii [m]
+    # Subtracted from the wall, sphere and cylinder clearances [m] (robustness margins).
+    obstacle_margins: tuple = (0.0, 0.0, 0.0)
 
 
 def torque_margin(tau, tau_max):
@@ -116,14 +118,15 @@ def raw_margins(prediction, obstacles, params: SafetyMarginParams, terminal_inde
     # Eqs. 39-40 through the compiled kernel (same minimisers as sphere_/cylinder_margin).
     sphere, cylinder = min_capsule_distances(prediction.points, r, obstacles.spheres,
                                              obstacles.cylinders)
+    d_w, d_s, d_c = params.obstacle_margins
     return np.array([
         torque_margin(prediction.tau, params.tau_max),
         joint_range_margin(prediction.q, params.q_min, params.q_max),
         joint_speed_margin(prediction.v, params.qd_max),
         ee_speed_margin(prediction.ee_speed, params.ee_linear_speed, params.ee_angular_speed),
-        wall_margin(prediction.points, obstacles.walls, r),
-        sphere,
-        cylinder,
+        wall_margin(prediction.points, obstacles.walls, r) - d_w,
+        sphere - d_s,
+        cylinder - d_c,
         terminal_energy_margin(prediction.energy[terminal_index], params.e_term),
     ])
 
