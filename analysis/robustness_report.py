@@ -77,7 +77,7 @@ def main(argv=None) -> int:
         rows.append(f"| {name} | {len(scenarios)} | " + " | ".join(cells) + " |")
         print(rows[-1], flush=True)
     text = ("Violations counted over the constraints the ERG enforces in each scenario "
-            "(exp. 3 leaves the EE speed out, as in the paper).\n\n" + "\n".join(rows) + "\n")
+            "(exp. 3 leaves the EE speed out, as in the paper; the worst-usage column still includes its EE speed, ~1.2).\n\n" + "\n".join(rows) + "\n")
     Path(args.out).write_text(text)
     print(f"wrote {args.out}")
     return 0
