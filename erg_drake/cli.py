@@ -3,6 +3,8 @@
   erg-drake run SCENARIO.yaml [--duration S] [--html OUT.html] [--log OUT.npz] [--quiet]
   erg-drake check LOG.npz
   erg-drake plot LOG.npz [...] --out DIR [--timing]
+  erg-drake sweep SPEC.yaml --out DIR [--workers N] [--scheduler ADDRESS] [--limit N] [--save-worst N --by METRIC]
+  erg-drake sweep-report DIR
   erg-drake bench erg | braking
 
 SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_hold).
@@ -67,7 +69,21 @@ def _plot(args) -> int:
     return plots.main(args.logs, args.out, timing=args.timing)
 
 
+def _sweep(args) -> int:
+    from erg_drake import sweep
+
+    return sweep.run_from_args(args)
+
+
+def _sweep_report(args) -> int:
+    from erg_drake import sweep_report
+
+    return sweep_report.run_from_args(args)
+
+
 def make_parser() -> argparse.ArgumentParser:
+    from erg_drake import sweep as sweep_cli, sweep_report as report_cli
+
     parser = argparse.ArgumentParser(prog="erg-drake", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -87,6 +103,12 @@ def make_parser() -> argparse.ArgumentParser:
     plot.add_argument("--timing", action="store_true",
                       help="one bar chart of the governor's compute time per log (Fig. 14)")
     plot.set_defaults(func=_plot)
+    sweep = sub.add_parser("sweep", help="run a sweep of scenarios on a (local or remote) Dask cluster")
+    sweep_cli.add_arguments(sweep)
+    sweep.set_defaults(func=_sweep)
+    report = sub.add_parser("sweep-report", help="summarise a sweep folder (worst runs, plots)")
+    report_cli.add_arguments(report)
+    report.set_defaults(func=_sweep_report)
     bench = sub.add_parser("bench", help="time controller updates")
     bench.add_argument("what", choices=["erg", "braking"])
     bench.set_defaults(func=_bench)

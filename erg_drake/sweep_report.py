@@ -1,0 +1,234 @@
+"""Summary of a sweep folder: worst runs first, counts, and plots.
+
+  erg-drake sweep-report DIR [--by METRIC] [--top N] [--no-plots]
+
+Reads DIR/results.jsonl (complete even for a sweep that is still running or was killed)
+and DIR/sweep.json, prints the worst runs first (by violation depth, then torque usage,
+or by METRIC), the counts of ok, failed and violating runs, the worst value of every
+metric, and writes PNG plots into DIR/report/: a histogram of each main metric and, for
+grid sweeps, every main metric against each grid parameter.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from erg_drake.sweep import JOURNAL, META, read_results, worst_first
+
+REPORT = "report"
+MAIN_METRICS = ("violation_depth", "torque_usage", "joint_speed_usage", "ee_linear_speed_usage",
+                "ee_angular_speed_usage", "joint_range_margin", "wall_clearance",
+                "sphere_clearance", "cylinder_clearance", "max_kinetic_energy",
+                "max_kinetic_energy_in_contact", "realtime_factor", "erg_compute_median_s",
+                "erg_compute_p99_s")
+# Short table headings.
+HEADINGS = {"violation_depth": "depth", "torque_usage": "tau", "joint_speed_usage": "qd",
+            "ee_linear_speed_usage": "ee_v", "ee_angular_speed_usage": "ee_w",
+            "joint_range_margin": "q_marg", "wall_clearance": "wall", "sphere_clearance": "sphere",
+            "cylinder_clearance": "cyl", "max_kinetic_energy": "KE_max", "realtime_factor": "rtf"}
+TABLE_METRICS = ("violation_depth", "torque_usage", "joint_speed_usage", "ee_linear_speed_usage",
+                 "ee_angular_speed_usage", "joint_range_margin", "wall_clearance",
+                 "sphere_clearance", "cylinder_clearance", "max_kinetic_energy", "realtime_factor")
+
+
+def _number(value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    return float(value)
+
+
+def _finite(rows, key):
+    values = [_number(r.get(key)) for r in rows]
+    return [v for v in values if v is not None and math.isfinite(v)]
+
+
+def _cell(value) -> str:
+    if value is None or value == "":
+        return "-"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return "inf" if value == math.inf else f"{value:.4g}"
+    return str(value)
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h)
+              for i, h in enumerate(header)]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths)).rstrip()]
+    lines.append("  ".join("-" * w for w in widths))
+    lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
+    return "\n".join(lines)
+
+
+def _meta(out: Path) -> dict:
+    try:
+        return json.loads((out / META).read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _higher_is_worse(metric: str) -> bool:
+    return not metric.endswith(("_margin", "_clearance", "realtime_factor"))
+
+
+def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool = True) -> str:
+    """The report as text; writes the plots into DIR/report/ when `plots`."""
+    out = Path(out_dir)
+    if not (out / JOURNAL).exists():
+        raise FileNotFoundError(f"{out}: no {JOURNAL} (not a sweep folder?)")
+    rows = read_results(out)
+    meta = _meta(out)
+    parameters = meta.get("parameters", [])
+    ok = [r for r in rows if r.get("status") == "ok"]
+    failed = [r for r in rows if r.get("status") != "ok"]
+    violating = [r for r in ok if r.get("violation_count")]
+    expected = meta.get("cases")
+    if expected is not None and meta.get("limit"):
+        expected = min(expected, meta["limit"])
+    title = f"sweep {meta.get('spec', out)}"
+    lines = [title + (f": {meta['description']}" if meta.get("description") else ""),
+             f"{len(rows)} runs" + (f" of {expected} cases" if expected is not None else "")
+             + f": {len(ok)} ok, {len(failed)} failed, {len(violating)} violating a constraint"]
+
+    if by and ok and not any(_number(r.get(by)) is not None for r in ok):
+        known = sorted({k for r in ok for k, v in r.items() if _number(v) is not None})
+        raise ValueError(f"--by: unknown metric {by!r} (known: {', '.join(known)})")
+    ranked = worst_first(rows, by)
+    metrics = list(TABLE_METRICS)
+    if by and by not in metrics:
+        metrics.insert(0, by)
+    metrics = [m for m in metrics if any(_number(r.get(m)) is not None for r in ok)]
+    header = ["#", "id"] + parameters + [HEADINGS.get(m, m) for m in metrics] + ["violations"]
+    body = [[str(i + 1), r["id"]] + [_cell(r.get(p)) for p in parameters]
+            + [_cell(r.get(m)) for m in metrics] + [r.get("violations") or "-"]
+            for i, r in enumerate(ranked[:top])]
+    order = f"by {by}" if by else "by violation depth, then torque usage"
+    lines += ["", f"worst {min(top, len(ranked))} runs ({order}):", _table(header, body)]
+
+    if failed:
+        body = [[r["id"]] + [_cell(r.get(p)) for p in parameters] + [_shorten(r.get("error", ""))]
+                for r in failed[:top]]
+        lines += ["", f"failed runs ({len(failed)}):", _table(["id"] + parameters + ["error"], body)]
+
+    body = []
+    for metric in MAIN_METRICS:
+        candidates = [r for r in ok if _number(r.get(metric)) is not None
+                      and math.isfinite(_number(r.get(metric)))]
+        if not candidates:
+            continue
+        sign = 1 if _higher_is_worse(metric) else -1
+        worst = max(candidates, key=lambda r: sign * r[metric])
+        values = _finite(candidates, metric)
+        median = sorted(values)[len(values) // 2] if values else math.nan
+        body.append([metric, _cell(float(worst[metric])), worst["id"], _cell(median)])
+    if body:
+        lines += ["", "worst value of each metric over the ok runs:",
+                  _table(["metric", "worst", "run", "median"], body)]
+
+    warm = [r for r in ok if r.get("warm", True)]
+    if warm:
+        wall = sorted(_finite(warm, "wall_time_s"))
+        rtf = sorted(_finite(warm, "realtime_factor"))
+        if wall and rtf:
+            lines += ["", f"timing of {len(warm)} warm runs: median wall time "
+                      f"{wall[len(wall) // 2]:.3g} s, median real-time factor {rtf[len(rtf) // 2]:.3g}"]
+
+    if plots and ok:
+        paths = write_plots(out / REPORT, ok, meta.get("grid", []))
+        lines += ["", f"plots: {len(paths)} PNG files in {out / REPORT}"]
+    return "\n".join(lines)
+
+
+def _shorten(text: str, width: int = 110) -> str:
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def write_plots(folder: Path, rows: list[dict], grid: list[str]) -> list[Path]:
+    """hist_<metric>.png per main metric; <metric>_vs_<parameter>.png... per grid parameter."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    plotted = [m for m in MAIN_METRICS if _finite(rows, m)]
+    for metric in plotted:
+        values = _finite(rows, metric)
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        ax.hist(values, bins=min(40, max(5, len(values) // 5)), color="tab:blue")
+        limit = 1.0 if metric.endswith("_usage") else 0.0 if metric.endswith(
+            ("_margin", "_clearance", "violation_depth")) else None
+        if limit is not None:
+            ax.axvline(limit, color="tab:red", ls="--", lw=1, label="limit")
+            ax.legend(loc="upper left", fontsize=8)
+        ax.set_xlabel(metric)
+        ax.set_ylabel("runs")
+        ax.set_title(f"{metric} ({len(values)} runs)", fontsize=10)
+        paths.append(_save(fig, folder / f"hist_{metric}.png"))
+    for parameter in grid:
+        values = [r.get(parameter) for r in rows]
+        categorical = any(isinstance(v, (bool, str)) or v is None for v in values)
+        labels = sorted({_cell(v) for v in values}) if categorical else None
+        x = [labels.index(_cell(v)) if categorical else float(v) for v in values]
+        columns = 3
+        count = len(plotted)
+        fig, axes = plt.subplots((count + columns - 1) // columns, columns,
+                                 figsize=(4 * columns, 2.8 * ((count + columns - 1) // columns)),
+                                 squeeze=False)
+        for ax, metric in zip(axes.flat, plotted):
+            ys = [_number(r.get(metric)) for r in rows]
+            points = [(xi, y) for xi, y in zip(x, ys) if y is not None and math.isfinite(y)]
+            if points:
+                ax.scatter(*zip(*points), s=14, alpha=0.7)
+            if categorical:
+                ax.set_xticks(range(len(labels)), labels)
+            ax.set_xlabel(parameter, fontsize=8)
+            ax.set_ylabel(metric, fontsize=8)
+        for ax in list(axes.flat)[count:]:
+            ax.set_visible(False)
+        name = parameter.replace("[", "_").replace("]", "").replace(".", "_")
+        paths.append(_save(fig, folder / f"metrics_vs_{name}.png"))
+    return paths
+
+
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("dir", help="sweep output folder (erg-drake sweep --out DIR)")
+    parser.add_argument("--by", metavar="METRIC",
+                        help="rank by this metric (default: violation_depth, then torque_usage)")
+    parser.add_argument("--top", type=int, default=15, help="rows of the worst-runs table")
+    parser.add_argument("--no-plots", action="store_true", help="do not write DIR/report/*.png")
+
+
+def run_from_args(args) -> int:
+    try:
+        print(sweep_report(args.dir, by=args.by, top=args.top, plots=not args.no_plots))
+    except (FileNotFoundError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="erg-drake sweep-report", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    return run_from_args(parser.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
