@@ -67,6 +67,22 @@ class ErgTerms:
 
 
 @dc.dataclass
+class GuardMargins:
+    """How far inside each limit the step guard keeps its prediction (not Δ itself).
+
+    The prediction runs at 2 ms and applies q_v at once; the 1 kHz plant applies it one
+    period later. On 1,000 random cases a guard with zero margins let 0.1-3 mm/mrad and
+    2e-4 rad/s slip past the joint range, walls, cylinders and EE speed.
+    """
+
+    torque: float = 0.5         # [N·m]
+    joint_range: float = 0.005  # [rad]
+    joint_speed: float = 0.02   # [rad/s]
+    ee_speed: float = 0.01      # [m/s] and [rad/s]
+    obstacle: float = 0.003     # [m] walls, spheres, cylinders
+
+
+@dc.dataclass
 class ErgConfig:
     """Trajectory-based ERG parameters (seed 000 §IV-B, §V-B..E defaults)."""
 
@@ -105,9 +121,10 @@ class ErgConfig:
     # (halving the step up to `max_step_halvings` times, else holding q_v).
     step_guard: bool = True
     max_step_halvings: int = 4
-    # The guard also checks margins this many prediction steps beyond T (0.2 s more),
+    # The guard also checks margins this many prediction steps beyond T (0.4 s more),
     # because {V <= e_term} need not be constraint-admissible. 0: only the horizon T.
-    guard_extension_steps: int = 100
+    guard_extension_steps: int = 200
+    guard_margins: GuardMargins = dc.field(default_factory=GuardMargins)
     # Rollout implementation: "fast" (compiled chain model) or "drake" (pydrake reference).
     predictor: str = "fast"
 
@@ -576,6 +593,9 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
                             f"the prediction horizon {horizon:g} s must cover one period {e.period:g} s")
     if not 0 <= e.dsm_tightening < 1:
         raise ScenarioError(source, "erg.dsm_tightening", f"must be in [0, 1), got {e.dsm_tightening!r}")
+    for name in ("torque", "joint_range", "joint_speed", "ee_speed", "obstacle"):
+        if getattr(e.guard_margins, name) < 0:
+            raise ScenarioError(source, f"erg.guard_margins.{name}", "must be >= 0")
     if e.guard_extension_steps < 0:
         raise ScenarioError(source, "erg.guard_extension_steps",
                             f"must be >= 0, got {e.guard_extension_steps}")

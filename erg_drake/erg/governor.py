@@ -48,6 +48,7 @@ class GovernorParams:
     step_guard: bool
     max_step_halvings: int
     guard_extension_steps: int
+    guard_thresholds: np.ndarray  # per TERMS: the smallest raw margin the guard accepts
     navigation: NavigationFieldParams
     margins: sm.SafetyMarginParams
 
@@ -82,11 +83,12 @@ class GovernorCore:
         return self.predict(q, v, q_v, p.prediction_steps + p.guard_extension_steps)
 
     def is_safe_to_hold(self, q, v, q_v, obstacles) -> bool:
-        """Every enabled margin >= 0 over the guard's prediction, terminal energy at T."""
+        """Every enabled margin >= its guard threshold over the guard's prediction
+        (terminal energy at T)."""
         p = self.params
         raw = sm.raw_margins(self.guard_prediction(q, v, q_v), obstacles, p.margins,
                              terminal_index=p.prediction_steps)
-        return sm.all_enabled_margins_nonnegative(raw, p.margins)
+        return sm.all_enabled_margins_nonnegative(raw - p.guard_thresholds, p.margins)
 
     def update(self, q, v, q_v, q_r, obstacles: ObstacleSet) -> GovernorStep:
         p = self.params
@@ -115,6 +117,7 @@ class GovernorCore:
 def governor_params(erg_config, limits, radii) -> GovernorParams:
     """GovernorParams from a scenario's `erg:` block (erg_drake.scenario.ErgConfig)."""
     e = erg_config
+    g = e.guard_margins
     tight = e.dsm_tightening
     kappa = {
         "torque": e.kappa_tau, "joint_range": e.kappa_q, "joint_speed": e.kappa_qd,
@@ -125,6 +128,9 @@ def governor_params(erg_config, limits, radii) -> GovernorParams:
         period=e.period, prediction_dt=e.prediction_dt, prediction_steps=e.prediction_steps,
         step_guard=e.step_guard, max_step_halvings=e.max_step_halvings,
         guard_extension_steps=e.guard_extension_steps,
+        guard_thresholds=np.array([
+            {"torque": g.torque, "joint_range": g.joint_range, "joint_speed": g.joint_speed,
+             "ee_speed": g.ee_speed, "terminal_energy": 0.0}.get(t, g.obstacle) for t in sm.TERMS]),
         navigation=NavigationFieldParams(
             eta=e.eta, delta_q=e.delta_q, zeta_q=e.zeta_q, q_min=limits.q_min, q_max=limits.q_max,
             eta_w=e.eta_w, delta_w=e.delta_w, zeta_w=e.zeta_w, eta_s=e.eta_s, delta_s=e.delta_s,
