@@ -24,8 +24,13 @@ EXPERIMENTS = [
     ("exp1_obstacle_free", "Exp. 1: references reached in a stable, safe way (Δ >= 0)"),
     ("exp2_wall_without_dsm", "Exp. 2: wall violated by almost 2 cm near 4.3 s (hardware)"),
     ("exp3_wall_with_dsm", "Exp. 3: no wall violation; inadmissible reference -> admissible q_v"),
+    ("exp4_plate_virtual_wall", "Exp. 4: follows the plate where admissible, never crosses the virtual wall"),
     ("exp5_human_approach", "Exp. 5: moves away from the human, returns to q0; Δ = 0, standstill at contact"),
+    ("exp6_plate_and_human", "Exp. 6: follows the plate while avoiding arm and head; ERG 1.07 ms mean (C++)"),
     ("box_lift_erg_hold", "(ours) real recorded arm, robot holding q0"),
+    ("braking_human_walking", "Seed 001 Fig. 5: safe band shrinks as t_col falls; robot stopped before the human arrives"),
+    ("braking_human_close", "Seed 001 Fig. 6: ① normal within 0.4 m, ② slower within 0.2 m, ③ resumes"),
+    ("box_lift_braking", "(ours) real recorded arm beside the braking QP, capsule separation"),
 ]
 
 
@@ -38,7 +43,23 @@ def _reach_times(scenario, log):
     return ", ".join(times)
 
 
+def measured_braking(scenario, log) -> str:
+    from erg_drake.metrics import braking_metrics
+
+    b = braking_metrics(log)
+    failed = [c.promise for c in check_log(log) if c.passed is False]
+    compute = log["braking_compute_s"][1:] * 1e6
+    return (f"checks {'all pass' if not failed else 'FAIL: ' + '; '.join(failed)}; command inside the "
+            f"safe box (max excess {b['box_excess_command']:.2g} rad/s), measured ≤ "
+            f"{max(b['box_excess_measured'], 0):.3f} rad/s beyond; ‖q̇‖ at d_s = 0: "
+            f"{b['speed_at_contact']:.2g} rad/s; min d_s {b['min_separation']:.3f} m; final tracking "
+            f"error {b['final_tracking_error'] * 1e3:.2f} mm; controller update "
+            f"{np.median(compute):.0f} µs median (in-loop, LeafSystem)")
+
+
 def measured(name, scenario, log) -> str:
+    if "braking_diagnostics" in log:
+        return measured_braking(scenario, log)
     m = run_metrics(log)
     failed = [c.promise for c in check_log(log) if c.passed is False]
     parts = [f"checks {'all pass' if not failed else 'FAIL: ' + '; '.join(failed)}"]
@@ -52,8 +73,9 @@ def measured(name, scenario, log) -> str:
                      f"{m['max_kinetic_energy_in_contact']:.2f} J")
     parts.append(f"usage τ {m['torque_usage']:.2f}, q̇ {m['joint_speed_usage']:.2f}, EE "
                  f"{m['ee_linear_speed_usage']:.2f}/{m['ee_angular_speed_usage']:.2f}")
-    compute = log["erg_compute_s"][1:] * 1e3
-    parts.append(f"ERG update {np.mean(compute):.2f} ± {np.std(compute):.2f} ms (in-loop)")
+    compute = log["erg_compute_s"][2:] * 1e3  # the first update loads the compiled code
+    parts.append(f"ERG update median {np.median(compute):.2f} ms, mean {np.mean(compute):.2f} "
+                 f"± {np.std(compute):.2f} ms (in-loop)")
     return "; ".join(parts)
 
 
@@ -73,7 +95,7 @@ def main(argv=None) -> int:
         logs[name] = log
         rows.append(f"| `{name}` | {paper} | {measured(name, scenario, log)} |")
         print(rows[-1], flush=True)
-    plots.plot_timing(logs, out)
+    plots.plot_timing({k: v for k, v in logs.items() if "erg_compute_s" in v}, out)
     rows.append("")
     rows.append("Paper timing: ERG 1.07 ms mean per update for exp. 6 (C++, Ryzen 9 3900X).")
     (out / "report.md").write_text("\n".join(rows) + "\n")
