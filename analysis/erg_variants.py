@@ -14,16 +14,13 @@ from erg_drake.metrics import run_metrics
 from erg_drake.resources import diagrams_dir
 from erg_drake.runlog import run_scenario
 from erg_drake.scenario import load_scenario
+from erg_drake.sweep import set_field
 
 
 def variant(name, base, **changes):
     s = copy.deepcopy(base)
     for path, value in changes.items():
-        target = s
-        *parents, leaf = path.split(".")
-        for p in parents:
-            target = getattr(target, p)
-        setattr(target, leaf, value)
+        set_field(s, path, value)
     m = run_metrics(run_scenario(s, quiet=True).log)
     print(f"{name:58s} tau {m['torque_usage']:5.2f}  qd {m['joint_speed_usage']:5.2f}  "
           f"ee {m['ee_linear_speed_usage']:5.2f}/{m['ee_angular_speed_usage']:5.2f}  "

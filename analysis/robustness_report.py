@@ -20,6 +20,7 @@ from erg_drake.random_cases import random_static_case
 from erg_drake.resources import diagrams_dir
 from erg_drake.runlog import run_scenario
 from erg_drake.scenario import load_scenario
+from erg_drake.sweep import set_field
 
 FAULTS = [
     ("none", {}),
@@ -36,11 +37,7 @@ MITIGATION = {"erg.dsm_tightening": 0.05}
 def apply(scenario, changes):
     s = copy.deepcopy(scenario)
     for path, value in changes.items():
-        target = s
-        *parents, leaf = path.split(".")
-        for p in parents:
-            target = getattr(target, p)
-        setattr(target, leaf, value)
+        set_field(s, path, value)
     return s
 
 

@@ -652,16 +652,20 @@ def _resolve_files(scenario: Scenario, base_dir) -> None:
             human.file = str(found.resolve())
 
 
-def load_scenario(path) -> Scenario:
-    """Loads a scenario file; raises ScenarioError naming the file, field and problem."""
-    path = Path(path)
+def read_source(path) -> str:
+    """A scenario or sweep file's text; ScenarioError("file not found" ...) otherwise."""
     try:
-        text = path.read_text()
+        return Path(path).read_text()
     except FileNotFoundError:
         raise ScenarioError(str(path), "", "file not found") from None
     except OSError as e:
         raise ScenarioError(str(path), "", f"cannot read: {e.strerror}") from None
-    return load_scenario_text(text, source=str(path), base_dir=path.parent)
+
+
+def load_scenario(path) -> Scenario:
+    """Loads a scenario file; raises ScenarioError naming the file, field and problem."""
+    path = Path(path)
+    return load_scenario_text(read_source(path), source=str(path), base_dir=path.parent)
 
 
 def dump_scenario(scenario: Scenario) -> str:

@@ -77,7 +77,8 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from erg_drake.resources import diagrams_dir
-from erg_drake.scenario import Scenario, ScenarioError, dump_scenario, load_scenario, validate
+from erg_drake.scenario import (
+    Scenario, ScenarioError, dump_scenario, load_scenario, read_source, validate)
 
 JOURNAL = "results.jsonl"
 TABLE = "results.csv"
@@ -315,13 +316,7 @@ def load_sweep_spec_text(text: str, source: str = "<sweep>") -> SweepSpec:
 
 def load_sweep_spec(path) -> SweepSpec:
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ScenarioError(str(path), "", "file not found") from None
-    except OSError as e:
-        raise ScenarioError(str(path), "", f"cannot read: {e.strerror}") from None
-    return load_sweep_spec_text(text, source=str(path))
+    return load_sweep_spec_text(read_source(path), source=str(path))
 
 
 # ---------------------------------------------------------------------------------------

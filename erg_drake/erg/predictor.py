@@ -328,6 +328,14 @@ def _dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds
 
 
 @njit(cache=True)
+def _dynamics_workspace(n):
+    """Arrays _kinematics and _dynamics write into, for n joints."""
+    return (np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, n)), np.empty(n), np.empty(n),
+            np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3)),
+            np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty((n, 3)), np.empty((n, 3, 3)))
+
+
+@njit(cache=True)
 def _solve_spd(M, b, L, x):
     """x = M⁻¹ b by Cholesky (M symmetric positive definite); L is a workspace.
 
@@ -409,23 +417,10 @@ def trajectory_points(model: ChainModel, Q, V):
 def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee_body,
              ee_offset, kp, kd, q0, v0, q_v, dt, steps, Q, V, TAU, P, EE, E):
     n = q0.shape[0]
-    R = np.empty((n, 3, 3))
-    o = np.empty((n, 3))
-    M = np.empty((n, n))
+    R, o, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic = _dynamics_workspace(n)
     L = np.zeros((n, n))
-    h = np.empty(n)
-    g = np.empty(n)
     qdd = np.empty(n)
     rhs = np.empty(n)
-    z = np.empty((n, 3))
-    c = np.empty((n, 3))
-    Iw = np.empty((n, 3, 3))
-    ac = np.empty((n, 3))
-    ws = np.empty((n, 3))
-    wds = np.empty((n, 3))
-    cm = np.empty(n)
-    cc = np.empty((n, 3))
-    Ic = np.empty((n, 3, 3))
     q = q0.copy()
     v = v0.copy()
     for k in range(steps + 1):
@@ -536,20 +531,7 @@ def drake_point_jacobians(plant: MultibodyPlant, context, frames, q):
 @njit(cache=True)
 def _trajectory_kinetic_energy(R_pf, p_pf, mass, com, I_com, gravity, Q, V, E):
     n = Q.shape[1]
-    R = np.empty((n, 3, 3))
-    o = np.empty((n, 3))
-    M = np.empty((n, n))
-    h = np.empty(n)
-    g = np.empty(n)
-    z = np.empty((n, 3))
-    c = np.empty((n, 3))
-    Iw = np.empty((n, 3, 3))
-    ac = np.empty((n, 3))
-    ws = np.empty((n, 3))
-    wds = np.empty((n, 3))
-    cm = np.empty(n)
-    cc = np.empty((n, 3))
-    Ic = np.empty((n, 3, 3))
+    R, o, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic = _dynamics_workspace(n)
     for k in range(Q.shape[0]):
         _kinematics(R_pf, p_pf, Q[k], R, o)
         _dynamics(mass, com, I_com, gravity, R, o, V[k], M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic)
