@@ -39,6 +39,7 @@ LOG_BRAKING_DIAGNOSTICS = "log_braking_diagnostics"
 LOG_SEPARATION = "log_separation"
 LOG_EE_TARGET = "log_ee_target"
 LOG_IK_DIAGNOSTICS = "log_ik_diagnostics"
+LOG_OBSTACLE_AGE = "log_obstacle_age"
 
 
 class _References:
@@ -165,6 +166,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
             motion=make_motion(human), model=human_model(human), static_obstacles=obstacle_set))
     else:
         obstacles = builder.AddNamedSystem(OBSTACLES, StaticObstacleSource(obstacles=obstacle_set))
+    sensed = _sensed_obstacles(builder, scenario, obstacles)
 
     state = _measured_state(builder, scenario, plant.get_state_output_port(arm))
     q_applied = None
@@ -179,7 +181,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
             governor = builder.AddNamedSystem(GOVERNOR, make_governor(scenario, controller_plant))
             builder.Connect(state, governor.get_state_input_port())
             builder.Connect(references.get_output_port(), governor.get_q_target_input_port())
-            builder.Connect(obstacles.GetOutputPort("obstacles"), governor.get_obstacles_input_port())
+            builder.Connect(sensed, governor.get_obstacles_input_port())
             q_applied = governor.GetOutputPort("q_applied")
             period = scenario.erg.period
             LogVectorOutput(q_applied, builder, publish_period=period).set_name(LOG_ERG_Q_APPLIED)
@@ -190,7 +192,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
             builder.ExportOutput(governor.GetOutputPort("diagnostics"), "erg_diagnostics")
         builder.Connect(q_applied, pd.get_q_applied_input_port())
     elif scenario.controller.type == "braking_qp":
-        actuation = _add_braking(builder, scenario, controller_plant, state, obstacles)
+        actuation = _add_braking(builder, scenario, controller_plant, state, sensed)
     else:  # validated in scenario.validate
         raise NotImplementedError(scenario.controller.type)
     builder.Connect(_plant_actuation(builder, scenario, actuation, plant.get_state_output_port(arm)),
@@ -282,7 +284,27 @@ def braking_trajectory(scenario: Scenario, controller_plant: MultibodyPlant):
                           speed=t.speed, dwell=t.dwell, cyclic=t.cyclic)
 
 
-def _add_braking(builder, scenario, controller_plant, state, obstacles):
+def _sensed_obstacles(builder, scenario, source):
+    """The obstacles the controllers see: the truth, or a faulty stream made conservative."""
+    f = scenario.faults
+    if f.obstacle_period <= 0:
+        return source.GetOutputPort("obstacles")
+    from erg_drake.sensing import AgedObstacles, ObstacleSensor
+
+    sensor = builder.AddNamedSystem("obstacle_sensor", ObstacleSensor(
+        period=f.obstacle_period, latency=f.obstacle_latency, noise=f.obstacle_noise,
+        drop_rate=f.obstacle_drop_rate, freeze_after=f.obstacle_freeze_after, seed=f.obstacle_seed))
+    builder.Connect(source.GetOutputPort("obstacles"), sensor.GetInputPort("obstacles"))
+    aged = builder.AddNamedSystem("aged_obstacles", AgedObstacles(
+        speed=f.obstacle_speed_bound, max_age=f.obstacle_max_age))
+    builder.Connect(sensor.GetOutputPort("obstacles"), aged.GetInputPort("obstacles"))
+    builder.Connect(sensor.GetOutputPort("obstacle_age"), aged.GetInputPort("obstacle_age"))
+    LogVectorOutput(sensor.GetOutputPort("obstacle_age"), builder,
+                    publish_period=scenario.erg.period).set_name(LOG_OBSTACLE_AGE)
+    return aged.GetOutputPort("obstacles")
+
+
+def _add_braking(builder, scenario, controller_plant, state, obstacles_port):
     """Separation sensor → braking QP (1 kHz) → joint-velocity interface; returns τ."""
     from erg_drake.braking.controller import BrakingControllerParams
     from erg_drake.braking.systems import (
@@ -297,7 +319,7 @@ def _add_braking(builder, scenario, controller_plant, state, obstacles):
         plant=controller_plant, mode=b.separation, period=b.sensor_period,
         delay=b.acquisition_time if b.acquisition_time > 0 else b.sensor_period,
         segments=segments_for(scenario), cloud_points=200))
-    builder.Connect(obstacles.GetOutputPort("obstacles"), sensor.GetInputPort("obstacles"))
+    builder.Connect(obstacles_port, sensor.GetInputPort("obstacles"))
     if sensor.HasInputPort("state"):
         builder.Connect(state, sensor.GetInputPort("state"))
     controller = builder.AddNamedSystem(BRAKING, BrakingVelocityController(

@@ -108,6 +108,9 @@ def collect_log(diagram, context, scenario: Scenario) -> dict[str, np.ndarray]:
     out.update(_obstacle_log(diagram, context, scenario))
     if diagram.HasSubsystemNamed(names.GOVERNOR):
         out.update(_erg_log(diagram, context))
+    if diagram.HasSubsystemNamed(names.LOG_OBSTACLE_AGE):
+        age_t, age = _sink_data(diagram, context, names.LOG_OBSTACLE_AGE)
+        out.update({"obstacle_age_t": age_t, "obstacle_age": age[:, 0]})
     if diagram.HasSubsystemNamed(names.LOG_IK_DIAGNOSTICS):
         from erg_drake.ik import DIAGNOSTIC_NAMES as IK_NAMES
 

@@ -292,6 +292,16 @@ class FaultsConfig:
     noise_v: float = 0.0                # σ of the measured q̇ [rad/s]
     noise_seed: int = 0
     actuation_delay_steps: int = 0      # plant periods between command and plant
+    # Obstacle sensing (erg_drake.sensing): on when obstacle_period > 0.
+    obstacle_period: float = 0.0        # [s] between captures (0: perfect, instantaneous)
+    obstacle_latency: float = 0.0       # [s] from capture to delivery
+    obstacle_noise: float = 0.0         # σ on sphere centres / cylinder ends [m]
+    obstacle_drop_rate: float = 0.0     # probability that a capture is lost
+    obstacle_freeze_after: typing.Optional[float] = None  # [s]: no capture afterwards
+    obstacle_seed: int = 0
+    # Old data are inflated by this speed × age [m/s]; beyond max age the controllers stop.
+    obstacle_speed_bound: float = 2.0
+    obstacle_max_age: float = 0.2       # [s]
 
 
 @dc.dataclass
@@ -509,6 +519,14 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
             raise ScenarioError(source, f"faults.{name}", f"must be >= 0, got {getattr(f, name)!r}")
     if f.actuation_delay_steps < 0:
         raise ScenarioError(source, "faults.actuation_delay_steps", "must be >= 0")
+    for name in ("obstacle_period", "obstacle_latency", "obstacle_noise", "obstacle_speed_bound"):
+        if getattr(f, name) < 0:
+            raise ScenarioError(source, f"faults.{name}", f"must be >= 0, got {getattr(f, name)!r}")
+    if not 0 <= f.obstacle_drop_rate < 1:
+        raise ScenarioError(source, "faults.obstacle_drop_rate", "must be in [0, 1)")
+    if f.obstacle_period > 0 and not f.obstacle_max_age > f.obstacle_latency:
+        raise ScenarioError(source, "faults.obstacle_max_age",
+                            f"must exceed obstacle_latency = {f.obstacle_latency!r}")
     _validate_initial_clearance(s, source)
     if c.type == "erg":
         _validate_erg(s.erg, source)

@@ -1,0 +1,85 @@
+"""Obstacle sensing faults: latency, age, freeze, drops; stale data stop both controllers."""
+
+import numpy as np
+import pytest
+
+from erg_drake.geometry import ObstacleSet
+from erg_drake.metrics import braking_metrics
+from erg_drake.resources import diagrams_dir
+from erg_drake.runlog import run_scenario
+from erg_drake.scenario import load_scenario_text
+from erg_drake.sensing import AgedObstacles, ObstacleSensor, inflate_for_age
+
+
+def step(system, context, t):
+    """The sensor's periodic update at time t (its only unrestricted update event)."""
+    context.SetTime(t)
+    after = context.Clone()
+    system.CalcForcedUnrestrictedUpdate(context, after.get_mutable_state())
+    context.SetAbstractState(0, after.get_abstract_state(0).get_value())
+
+
+def truth_at(x):
+    return ObstacleSet(walls=[], spheres=[[x, 0, 0, 0.1]], cylinders=[])
+
+
+def run_sensor(sensor, times):
+    context = sensor.CreateDefaultContext()
+    out = []
+    for t in times:
+        sensor.GetInputPort("obstacles").FixValue(context, truth_at(t))  # the truth moves with t
+        step(sensor, context, t)
+        out.append((sensor.GetOutputPort("obstacles").Eval(context).spheres[0, 0],
+                    sensor.GetOutputPort("obstacle_age").Eval(context)[0]))
+    return np.array(out)
+
+
+def test_latency_delivers_old_captures_with_their_age():
+    times = np.arange(0, 0.2, 0.01)
+    out = run_sensor(ObstacleSensor(period=0.01, latency=0.05), times)
+    later = times >= 0.05
+    np.testing.assert_allclose(out[later, 0], times[later] - 0.05, atol=1e-12)
+    np.testing.assert_allclose(out[later, 1], 0.05, atol=1e-12)
+
+
+def test_frozen_stream_ages_and_drops_are_repeatable():
+    times = np.arange(0, 0.3, 0.01)
+    out = run_sensor(ObstacleSensor(period=0.01, freeze_after=0.1), times)
+    assert np.all(out[times > 0.1, 0] == pytest.approx(0.1))
+    np.testing.assert_allclose(out[times > 0.1, 1], times[times > 0.1] - 0.1, atol=1e-12)
+    a = run_sensor(ObstacleSensor(period=0.01, drop_rate=0.5, seed=3), times)
+    b = run_sensor(ObstacleSensor(period=0.01, drop_rate=0.5, seed=3), times)
+    np.testing.assert_array_equal(a, b)
+    assert a[:, 1].max() >= 0.02  # some captures were lost
+
+
+def test_aged_obstacles_inflate_then_go_non_finite():
+    obstacles = ObstacleSet(walls=[[1, 0, 0, 0.5]], spheres=[[0.5, 0, 0, 0.1]],
+                            cylinders=[[0, 0, 0, 0, 0, 1, 0.05]])
+    grown = inflate_for_age(obstacles, 0.1, 2.0)
+    assert grown.spheres[0, 3] == pytest.approx(0.3) and grown.cylinders[0, 6] == pytest.approx(0.25)
+    np.testing.assert_array_equal(grown.walls, obstacles.walls)
+    system = AgedObstacles(speed=2.0, max_age=0.2)
+    context = system.CreateDefaultContext()
+    system.GetInputPort("obstacles").FixValue(context, obstacles)
+    system.GetInputPort("obstacle_age").FixValue(context, [0.3])
+    assert not system.GetOutputPort("obstacles").Eval(context).is_finite()
+
+
+FREEZE = "faults: {obstacle_period: 0.01, obstacle_latency: 0.03, obstacle_freeze_after: 3.0, obstacle_max_age: 0.2}\n"
+
+
+def test_frozen_stream_holds_the_governor():
+    text = (diagrams_dir() / "exp5_human_approach.yaml").read_text() + FREEZE
+    log = run_scenario(load_scenario_text(text), duration=6.0, quiet=True).log
+    held = log["erg_t"] > 3.25
+    assert np.max(np.abs(np.diff(log["q_v"][held], axis=0))) == 0.0
+    assert log["obstacle_age"].max() > 2.5
+
+
+def test_frozen_stream_brakes_the_qp():
+    text = (diagrams_dir() / "braking_human_close.yaml").read_text() + FREEZE
+    log = run_scenario(load_scenario_text(text), duration=4.5, quiet=True).log
+    after = log["t"] > 3.6
+    assert np.max(np.linalg.norm(log["v"][after], axis=1)) < 1e-2
+    assert braking_metrics(log)["box_excess_command"] <= 1e-12
