@@ -121,9 +121,10 @@ def format_table(checks: list[Check]) -> str:
 
 
 def main(path) -> int:
+    from erg_drake.runlog import load_log
+
     try:
-        with np.load(path) as data:
-            log = {k: data[k] for k in data.files}
+        log = load_log(path)
     except (OSError, ValueError) as e:
         raise SystemExit(f"error: {path}: cannot read run log: {e}")
     checks = check_log(log)

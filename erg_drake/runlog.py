@@ -9,6 +9,7 @@ cylinders [K,Nc,7] sampled at obstacle_t; segment_frames, segment_radii; scenari
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -26,6 +27,7 @@ from erg_drake.robot import NUM_JOINTS, default_segments
 from erg_drake.scenario import Scenario, dump_scenario
 
 HTML_MARKER = "data:application/octet-binary;base64"
+LOG_CHUNK_SECONDS = 5.0  # [s] of simulated time between drains of the loggers
 PROGRESS_MIN_DURATION = 3.0  # [s] of simulated time before a progress line is shown
 
 
@@ -85,16 +87,43 @@ class RunResult:
         return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
 
 
-def _sink_data(diagram, context, name):
-    sink = diagram.GetSubsystemByName(name)
-    log = sink.FindLog(context)
-    return log.sample_times().copy(), log.data().T.copy()
+def drain_sinks(diagram, context, clear: bool = True) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Every logger's samples so far, {name: (times (K,), data (K, m))}; cleared if asked,
+    so that a long run's loggers do not grow (the caller keeps or writes the chunk)."""
+    out = {}
+    for system in diagram.GetSystems():
+        name = system.get_name()
+        if not name.startswith("log_"):
+            continue
+        log = system.FindMutableLog(context)
+        out[name] = (log.sample_times().copy(), log.data().T.copy())
+        if clear:
+            log.Clear()
+    return out
 
 
-def collect_log(diagram, context, scenario: Scenario) -> dict[str, np.ndarray]:
-    """The run log of a simulated diagram built by build_diagram."""
-    t, x = _sink_data(diagram, context, names.LOG_STATE)
-    _, tau = _sink_data(diagram, context, names.LOG_ACTUATION)
+def merge_chunks(chunks) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Concatenates drained chunks in order; a sample logged twice at one time (the final
+    forced publish after a periodic one) is kept once, the later."""
+    merged: dict[str, list] = {}
+    for chunk in chunks:
+        for name, (t, x) in chunk.items():
+            merged.setdefault(name, []).append((t, x))
+    out = {}
+    for name, parts in merged.items():
+        t = np.concatenate([t for t, _ in parts])
+        x = np.concatenate([x for _, x in parts]).reshape(len(t), -1)
+        keep = np.append(t[1:] > t[:-1], True) if len(t) else np.zeros(0, dtype=bool)
+        out[name] = (t[keep], x[keep])
+    return out
+
+
+def collect_log(diagram, context, scenario: Scenario, sinks=None) -> dict[str, np.ndarray]:
+    """The run log of a simulated diagram built by build_diagram (from `sinks`, the
+    merged logger data, or the loggers themselves)."""
+    sinks = drain_sinks(diagram, context, clear=False) if sinks is None else sinks
+    t, x = sinks[names.LOG_STATE]
+    _, tau = sinks[names.LOG_ACTUATION]
     n = NUM_JOINTS
     segments = default_segments(scenario.robot.segment_radii)
     out = {
@@ -103,32 +132,32 @@ def collect_log(diagram, context, scenario: Scenario) -> dict[str, np.ndarray]:
         "segment_radii": np.array(segments.radii),
         "scenario_yaml": np.array(dump_scenario(scenario)),
     }
-    if diagram.HasSubsystemNamed(names.LOG_Q_APPLIED):
-        out["q_applied"] = _sink_data(diagram, context, names.LOG_Q_APPLIED)[1]
-    out.update(_obstacle_log(diagram, context, scenario))
-    if diagram.HasSubsystemNamed(names.GOVERNOR):
-        out.update(_erg_log(diagram, context))
-    if diagram.HasSubsystemNamed(names.LOG_OBSTACLE_AGE):
-        age_t, age = _sink_data(diagram, context, names.LOG_OBSTACLE_AGE)
+    if names.LOG_Q_APPLIED in sinks:
+        out["q_applied"] = sinks[names.LOG_Q_APPLIED][1]
+    out.update(_obstacle_log(diagram, sinks))
+    if names.LOG_ERG_DIAGNOSTICS in sinks:
+        out.update(_erg_log(sinks))
+    if names.LOG_OBSTACLE_AGE in sinks:
+        age_t, age = sinks[names.LOG_OBSTACLE_AGE]
         out.update({"obstacle_age_t": age_t, "obstacle_age": age[:, 0]})
-    if diagram.HasSubsystemNamed(names.LOG_IK_DIAGNOSTICS):
+    if names.LOG_IK_DIAGNOSTICS in sinks:
         from erg_drake.ik import DIAGNOSTIC_NAMES as IK_NAMES
 
-        ik_t, target = _sink_data(diagram, context, names.LOG_EE_TARGET)
+        ik_t, target = sinks[names.LOG_EE_TARGET]
         out.update({"ik_t": ik_t, "ee_target": target,
-                    "ik_diagnostics": _sink_data(diagram, context, names.LOG_IK_DIAGNOSTICS)[1],
+                    "ik_diagnostics": sinks[names.LOG_IK_DIAGNOSTICS][1],
                     "ik_diagnostic_names": np.array(IK_NAMES)})
-    if diagram.HasSubsystemNamed(names.BRAKING):
-        out.update(_braking_log(diagram, context))
+    if names.LOG_BRAKING_DIAGNOSTICS in sinks:
+        out.update(_braking_log(sinks))
     return out
 
 
-def _braking_log(diagram, context):
+def _braking_log(sinks):
     from erg_drake.braking.systems import DIAGNOSTIC_NAMES
 
-    braking_t, command = _sink_data(diagram, context, names.LOG_BRAKING_COMMAND)
-    _, diag = _sink_data(diagram, context, names.LOG_BRAKING_DIAGNOSTICS)
-    _, measured = _sink_data(diagram, context, names.LOG_SEPARATION)
+    braking_t, command = sinks[names.LOG_BRAKING_COMMAND]
+    _, diag = sinks[names.LOG_BRAKING_DIAGNOSTICS]
+    _, measured = sinks[names.LOG_SEPARATION]
     column = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
     return {
         # separation_now: the sensor's newest sample (the true d_s, before its delay).
@@ -139,13 +168,13 @@ def _braking_log(diagram, context):
     }
 
 
-def _erg_log(diagram, context):
+def _erg_log(sinks):
     from erg_drake.erg.governor import DIAGNOSTIC_NAMES
     from erg_drake.erg.safety_margin import TERMS
 
-    erg_t, q_v = _sink_data(diagram, context, names.LOG_ERG_Q_APPLIED)
-    _, q_r = _sink_data(diagram, context, names.LOG_ERG_Q_TARGET)
-    _, diag = _sink_data(diagram, context, names.LOG_ERG_DIAGNOSTICS)
+    erg_t, q_v = sinks[names.LOG_ERG_Q_APPLIED]
+    _, q_r = sinks[names.LOG_ERG_Q_TARGET]
+    _, diag = sinks[names.LOG_ERG_DIAGNOSTICS]
     column = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
     terms = [column[f"dsm_{t}"] for t in TERMS]
     return {
@@ -156,10 +185,10 @@ def _erg_log(diagram, context):
     }
 
 
-def _obstacle_log(diagram, context, scenario):
+def _obstacle_log(diagram, sinks):
     nw, ns, nc = names.obstacle_counts(diagram.GetSubsystemByName(names.OBSTACLES))
-    if diagram.HasSubsystemNamed(names.LOG_OBSTACLES):
-        obstacle_t, flat = _sink_data(diagram, context, names.LOG_OBSTACLES)
+    if names.LOG_OBSTACLES in sinks:
+        obstacle_t, flat = sinks[names.LOG_OBSTACLES]
     else:
         obstacle_t, flat = np.zeros(1), np.zeros((1, 0))
     k = len(obstacle_t)
@@ -182,6 +211,45 @@ def _atomic_write(path: Path, write) -> int:
         os.unlink(tmp)
         raise
     return path.stat().st_size
+
+
+def _keep_chunk(chunk, chunks: list, parts: Path | None, scenario: Scenario) -> None:
+    if parts is None:
+        chunks.append(chunk)
+        return
+    parts.mkdir(parents=True, exist_ok=True)
+    index = len(list(parts.glob("chunk_*.npz")))
+    arrays = {f"{name}__t": t for name, (t, _) in chunk.items()}
+    arrays.update({f"{name}__x": x for name, (_, x) in chunk.items()})
+    arrays["scenario_yaml"] = np.array(dump_scenario(scenario))
+    _atomic_write(parts / f"chunk_{index:05d}.npz", lambda f: np.savez(f, **arrays))
+
+
+def _read_parts(parts: Path) -> list:
+    chunks = []
+    for path in sorted(parts.glob("chunk_*.npz")):
+        with np.load(path) as data:
+            names_ = {k[:-3] for k in data.files if k.endswith("__t")}
+            chunks.append({n: (data[f"{n}__t"], data[f"{n}__x"]) for n in names_})
+    return chunks
+
+
+def load_log(path) -> dict[str, np.ndarray]:
+    """A run log; if the run was killed before it finished, rebuilt from LOG.parts/."""
+    path = Path(path)
+    if path.exists():
+        with np.load(path) as data:
+            return {k: data[k] for k in data.files}
+    parts = Path(f"{path}.parts")
+    if not parts.is_dir() or not list(parts.glob("chunk_*.npz")):
+        raise FileNotFoundError(f"{path}: no run log and no partial log ({parts.name}/)")
+    from erg_drake.scenario import load_scenario_text
+
+    with np.load(sorted(parts.glob("chunk_*.npz"))[0]) as data:
+        scenario = load_scenario_text(str(data["scenario_yaml"]), source=str(parts))
+    log = collect_log(build_diagram(scenario), None, scenario, sinks=merge_chunks(_read_parts(parts)))
+    log["partial"] = np.array(True)
+    return log
 
 
 def save_log(path: Path, log: dict[str, np.ndarray]) -> None:
@@ -213,11 +281,20 @@ def run_scenario(
     start = time.perf_counter()
     simulator.Initialize()
     show_progress = not quiet and duration >= PROGRESS_MIN_DURATION
-    chunk = max(duration / 20, 0.1)
+    chunk = min(max(duration / 20, 0.1), LOG_CHUNK_SECONDS)
+    # Long runs drain their loggers every LOG_CHUNK_SECONDS: with a log path each chunk is
+    # written at once to LOG.parts/ (a killed run leaves a readable log, `load_log`), and
+    # memory stays flat; without one the chunks stay in memory.
+    parts = Path(f"{log}.parts") if log is not None else None
+    chunks: list = []
+    last_drain = 0.0
     t = 0.0
     while t < duration - 1e-12 and not trips:
         t = min(t + chunk, duration)
         simulator.AdvanceTo(t)
+        if t - last_drain >= LOG_CHUNK_SECONDS - 1e-9 and t < duration - 1e-12:
+            _keep_chunk(drain_sinks(diagram, simulator.get_context()), chunks, parts, scenario)
+            last_drain = t
         if show_progress:
             wall = time.perf_counter() - start
             print(f"\r{scenario.name}: simulated {t:6.2f} / {duration:.2f} s "
@@ -227,11 +304,15 @@ def run_scenario(
         print(file=stream)
     context = simulator.get_context()
     diagram.ForcedPublish(context)  # the loggers' sample at t = duration
-    result = RunResult(log=collect_log(diagram, context, scenario), wall_time_s=wall,
+    _keep_chunk(drain_sinks(diagram, context), chunks, None, scenario)
+    sinks = merge_chunks(_read_parts(parts) + chunks if parts is not None else chunks)
+    result = RunResult(log=collect_log(diagram, context, scenario, sinks=sinks), wall_time_s=wall,
                        sim_time_s=context.get_time())
     if log is not None:
         result.log_path = Path(log)
         save_log(result.log_path, result.log)
+        if parts is not None and parts.exists():
+            shutil.rmtree(parts)
     if visualizer is not None:
         visualizer.StopRecording()
         visualizer.PublishRecording()
