@@ -632,12 +632,8 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
 # ---------------------------------------------------------------------------------------
 
 
-def load_scenario_text(text: str, source: str = "<string>", base_dir=None) -> Scenario:
-    """Parses and validates scenario YAML text; raises ScenarioError.
-
-    Relative human motion files are resolved against `base_dir` (the scenario file's
-    folder), else the working directory, else diagrams/.
-    """
+def parse_yaml(text: str, source: str):
+    """The raw YAML tree ({} when empty); a syntax error names its line and column."""
     try:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as e:
@@ -645,9 +641,16 @@ def load_scenario_text(text: str, source: str = "<string>", base_dir=None) -> Sc
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         problem = getattr(e, "problem", None) or str(e).splitlines()[0]
         raise ScenarioError(source, "", f"YAML syntax error: {where}{problem}") from None
-    if raw is None:
-        raw = {}
-    _check_node(raw, Scenario, "", source)
+    return {} if raw is None else raw
+
+
+def load_scenario_text(text: str, source: str = "<string>", base_dir=None) -> Scenario:
+    """Parses and validates scenario YAML text; raises ScenarioError.
+
+    Relative human motion files are resolved against `base_dir` (the scenario file's
+    folder), else the working directory, else diagrams/.
+    """
+    _check_node(parse_yaml(text, source), Scenario, "", source)
     try:
         scenario = yaml_load_typed(schema=Scenario, data=text)
     except Exception as e:  # structural errors are caught above; keep any other one short

@@ -78,7 +78,7 @@ from pydrake.common.yaml import yaml_load_typed
 
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario import (
-    Scenario, ScenarioError, dump_scenario, load_scenario, read_source, validate)
+    Scenario, ScenarioError, dump_scenario, load_scenario, parse_yaml, read_source, validate)
 
 JOURNAL = "results.jsonl"
 TABLE = "results.csv"
@@ -300,14 +300,7 @@ def _check_raw(raw, source: str) -> None:
 
 def load_sweep_spec_text(text: str, source: str = "<sweep>") -> SweepSpec:
     """Parses and checks sweep YAML text; raises ScenarioError("file: field: problem")."""
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise ScenarioError(source, "", f"YAML syntax error: {where}{problem}") from None
-    _check_raw({} if raw is None else raw, source)
+    _check_raw(parse_yaml(text, source), source)
     try:
         return yaml_load_typed(schema=SweepSpec, data=text)
     except Exception as e:  # structural errors are caught above; keep any other one short
