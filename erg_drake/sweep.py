@@ -73,7 +73,6 @@ import traceback
 import typing
 from pathlib import Path
 
-import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from erg_drake.resources import diagrams_dir
