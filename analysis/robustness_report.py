@@ -5,7 +5,7 @@
 For each fault (scenario `faults:` / `robot.controller_payload`) and each of exps. 1 and 3
 plus N seeded random static cases, counts the runs with a violated constraint and the
 worst usage/clearance, without mitigation and with `erg.dsm_tightening` (torque and speed
-limits tightened by 5 %, joint range and obstacles by the static margins δ). Writes a
+limits tightened by 10 %, joint range and obstacles by the static margins δ). Writes a
 Markdown table.
 """
 
@@ -31,7 +31,7 @@ FAULTS = [
     ("measurement noise σ_q 1e-3 rad, σ_v 1e-2 rad/s", {"faults.noise_q": 1e-3, "faults.noise_v": 1e-2}),
     ("actuation delay 1 period", {"faults.actuation_delay_steps": 1}),
 ]
-MITIGATION = {"erg.dsm_tightening": 0.05}
+MITIGATION = {"erg.dsm_tightening": 0.10}
 
 
 def apply(scenario, changes):
@@ -59,7 +59,7 @@ def main(argv=None) -> int:
                  load_scenario(diagrams_dir() / "exp3_wall_with_dsm.yaml")]
     scenarios += [random_static_case(base, seed) for seed in range(args.cases)]
     rows = ["| fault | runs | violating (no mitigation) | worst usage / margin [m] | "
-            "violating (DSM tightened 5 %, δ) | worst usage / margin [m] |", "|---|---|---|---|---|---|"]
+            "violating (DSM tightened 10 %, δ) | worst usage / margin [m] |", "|---|---|---|---|---|---|"]
     for name, changes in FAULTS:
         cells = []
         for mitigation in ({}, MITIGATION):
