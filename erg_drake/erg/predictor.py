@@ -363,8 +363,8 @@ def _solve_spd(M, b, L, x):
 
 
 @njit(cache=True)
-def _points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset, P, EE):
-    """Point positions P (Np, 3) and EE [linear, angular] speed EE (2,) at one sample."""
+def _point_positions(R, o, point_body, point_offset, P):
+    """Base-frame positions P (Np, 3) of points fixed in the joint bodies (-1: the base)."""
     for p in range(point_body.shape[0]):
         b = point_body[p]
         for i in range(3):
@@ -373,6 +373,12 @@ def _points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offse
             else:
                 P[p, i] = (o[b, i] + R[b, i, 0] * point_offset[p, 0]
                            + R[b, i, 1] * point_offset[p, 1] + R[b, i, 2] * point_offset[p, 2])
+
+
+@njit(cache=True)
+def _points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset, P, EE):
+    """Point positions P (Np, 3) and EE [linear, angular] speed EE (2,) at one sample."""
+    _point_positions(R, o, point_body, point_offset, P)
     # EE twist: ω = Σ_{j<=b} z_j q̇_j, ṗ = Σ_{j<=b} z_j × (p − o_j) q̇_j.
     b = ee_body
     pe0 = o[b, 0] + R[b, 0, 0] * ee_offset[0] + R[b, 0, 1] * ee_offset[1] + R[b, 0, 2] * ee_offset[2]
@@ -493,14 +499,9 @@ def _point_jacobians(R_pf, p_pf, point_body, point_offset, q, P, J):
     o = np.empty((n, 3))
     _kinematics(R_pf, p_pf, q, R, o)
     J[:] = 0.0
+    _point_positions(R, o, point_body, point_offset, P)
     for p in range(point_body.shape[0]):
         b = point_body[p]
-        for i in range(3):
-            if b < 0:
-                P[p, i] = point_offset[p, i]
-            else:
-                P[p, i] = (o[b, i] + R[b, i, 0] * point_offset[p, 0]
-                           + R[b, i, 1] * point_offset[p, 1] + R[b, i, 2] * point_offset[p, 2])
         for j in range(b + 1):
             x0, x1, x2 = _cross(R[j, 0, 2], R[j, 1, 2], R[j, 2, 2],
                                 P[p, 0] - o[j, 0], P[p, 1] - o[j, 1], P[p, 2] - o[j, 2])
