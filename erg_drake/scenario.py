@@ -114,8 +114,11 @@ class ErgConfig:
     zeta_c: float = 0.40
     kappa_c: float = 150.0
     terms: ErgTerms = dc.field(default_factory=ErgTerms)
-    # Tightens the DSM's limits for robustness to model mismatch: torque, speed and EE
-    # speed limits by this fraction, joint range and obstacles by delta_q/w/s/c.
+    # Robustness to model mismatch (off by default, as in the paper, whose δ act in
+    # the NF only): the DSM enforces the joint range shrunk and the obstacles grown by the static
+    # safety margins delta_q/w/s/c, and the torque, joint-speed and EE-speed limits
+    # tightened by the fraction dsm_tightening.
+    dsm_static_margins: bool = False
     dsm_tightening: float = 0.0
     # Accept a step of q_v only if the rollout from the new q_v keeps every margin >= 0
     # (halving the step up to `max_step_halvings` times, else holding q_v).
@@ -541,13 +544,29 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
 
 
 def _validate_initial_clearance(s: Scenario, source: str) -> None:
-    """Static obstacles must not already contain the initial configuration's links."""
+    """Static obstacles must not already contain the initial configuration's links.
+
+    With erg.dsm_static_margins the DSM enforces the constraints tightened by δ, so the
+    initial configuration must also respect δ (else Δ = 0 from the start: q_v never moves).
+    """
     from erg_drake.erg.navigation_field import point_radii
     from erg_drake.erg.predictor import ChainModel, point_jacobians
     from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
     from erg_drake.geometry import ObstacleSet, wall_clearance
-    from erg_drake.robot import default_segments, make_panda_plant
+    from erg_drake.robot import default_segments, make_panda_plant, panda_limits
 
+    static = s.controller.type == "erg" and s.erg.dsm_static_margins
+    margin = {kind: getattr(s.erg, f"delta_{kind[0]}") if static else 0.0
+              for kind in ("walls", "spheres", "cylinders")}
+    if static:
+        limits = panda_limits(make_panda_plant())
+        q0 = np.asarray(s.robot.initial_q, float)
+        room = np.minimum(q0 - limits.q_min, limits.q_max - q0)
+        j = int(np.argmin(room))
+        if room[j] < s.erg.delta_q:
+            raise ScenarioError(source, f"robot.initial_q[{j}]",
+                                f"is {room[j]:.3f} rad from its limit, inside erg.delta_q = "
+                                f"{s.erg.delta_q:g} (erg.dsm_static_margins is on)")
     obstacles = ObstacleSet.from_config(s.obstacles)
     if not any(obstacles.counts):
         return
@@ -568,6 +587,10 @@ def _validate_initial_clearance(s: Scenario, source: str) -> None:
             raise ScenarioError(source, f"obstacles.{kind}[{j}]",
                                 f"already intersects the robot at robot.initial_q "
                                 f"(clearance {values[j]:.3f} m with the link radii)")
+        if values[j] < margin[kind]:
+            raise ScenarioError(source, f"obstacles.{kind}[{j}]",
+                                f"is {values[j]:.3f} m from the robot at robot.initial_q, inside "
+                                f"erg.delta_{kind[0]} = {margin[kind]:g} (erg.dsm_static_margins is on)")
 
 
 def _validate_braking(b: BrakingConfig, source: str) -> None:

@@ -62,3 +62,67 @@ def test_bad_fault_values():
         load_scenario_text(text + "faults: {noise_q: -1.0}\n")
     with pytest.raises(ValueError, match="erg.dsm_tightening: must be in"):
         load_scenario_text(text.replace("  kappa_e: 7.5\n", "  kappa_e: 7.5\n  dsm_tightening: 1.5\n"))
+
+
+def test_static_margins_and_limit_tightening_are_separate_options():
+    from erg_drake.erg.governor import governor_params
+    from erg_drake.robot import default_segments, make_panda_plant, panda_limits
+
+    limits, radii = panda_limits(make_panda_plant()), default_segments().radii
+    erg = load_scenario(diagrams_dir() / "static_safety_base.yaml").erg
+    plain = governor_params(erg, limits, radii).margins
+    np.testing.assert_array_equal(plain.q_min, limits.q_min)
+    assert plain.obstacle_margins == (0.0, 0.0, 0.0)
+    erg.dsm_tightening = 0.1
+    tight = governor_params(erg, limits, radii).margins
+    np.testing.assert_allclose(tight.tau_max, 0.9 * limits.tau_max)
+    np.testing.assert_allclose(tight.qd_max, 0.9 * limits.qd_max)
+    assert tight.ee_angular_speed == pytest.approx(0.9 * limits.ee_angular_speed)
+    np.testing.assert_array_equal(tight.q_max, limits.q_max)  # δ stay out of the DSM
+    assert tight.obstacle_margins == (0.0, 0.0, 0.0)
+    erg.dsm_tightening, erg.dsm_static_margins, erg.delta_c = 0.0, True, 0.03
+    static = governor_params(erg, limits, radii).margins
+    np.testing.assert_allclose(static.q_min, limits.q_min + 0.1)
+    np.testing.assert_allclose(static.q_max, limits.q_max - 0.1)
+    assert static.obstacle_margins == (0.01, 0.01, 0.03)
+    np.testing.assert_array_equal(static.tau_max, limits.tau_max)
+
+
+def test_static_margins_in_the_dsm_keep_the_wall_delta_away():
+    # exp. 3 comes within 3.3 cm of the wall; with δ_w = 5 cm enforced by the DSM it must
+    # stay 5 cm away (the NF alone does not: δ_w only sets where its repulsion peaks).
+    text = (diagrams_dir() / "exp3_wall_with_dsm.yaml").read_text()
+    text = text.replace("  delta_w: 0.01\n", "  delta_w: 0.05\n  dsm_static_margins: true\n")
+    scenario = load_scenario_text(text)
+    assert scenario.erg.dsm_static_margins and scenario.erg.delta_w == 0.05
+    m = run_metrics(run_scenario(scenario, quiet=True).log)
+    assert 0.05 <= m["wall_clearance"] < 0.06
+
+
+def test_static_margins_need_the_initial_configuration_outside_delta():
+    text = (diagrams_dir() / "exp3_wall_with_dsm.yaml").read_text()
+    on = text.replace("  delta_w: 0.01\n", "  delta_w: 0.05\n  dsm_static_margins: true\n")
+    on = on.replace("offset: 0.55", "offset: 0.2")  # the arm starts 3 mm from the wall
+    with pytest.raises(ValueError, match=r"obstacles.walls\[0\]: is 0.003 m from the robot at "
+                                         r"robot.initial_q, inside erg.delta_w = 0.05"):
+        load_scenario_text(on)
+    load_scenario_text(on.replace("  dsm_static_margins: true\n", ""))  # δ in the NF only: fine
+    near_limit = text.replace("  delta_q: 0.1\n", "  delta_q: 0.1\n  dsm_static_margins: true\n")
+    near_limit = near_limit.replace("  payload: flange_mass_2p5kg\n", "  payload: flange_mass_2p5kg\n"
+                                    "  initial_q: [2.85, -0.785, 0, -2.356, 0, 1.571, 0.785]\n")
+    assert "2.85" in near_limit
+    with pytest.raises(ValueError, match=r"robot.initial_q\[0\]: is 0.047 rad from its limit, "
+                                         r"inside erg.delta_q = 0.1"):
+        load_scenario_text(near_limit)
+
+
+def test_enforced_constraints_follow_the_dsm_terms():
+    from erg_drake.metrics import CONSTRAINTS, enforced_constraints, enforced_violations
+
+    exp3 = {"controller": {"type": "erg"}, "erg": {"terms": {"ee_speed": False}}}
+    assert "ee_linear_speed" not in enforced_constraints(exp3)
+    assert enforced_violations(["wall", "ee_angular_speed"], exp3) == ["wall"]
+    exp2 = {"controller": {"type": "erg"}, "erg": {"terms": {"ee_speed": False, "wall": False}}}
+    assert enforced_violations(["wall", "torque"], exp2) == ["torque"]
+    assert enforced_constraints({"controller": {"type": "erg"}}) == list(CONSTRAINTS)
+    assert enforced_constraints({"controller": {"type": "braking_qp"}}) == list(CONSTRAINTS)

@@ -119,6 +119,7 @@ def governor_params(erg_config, limits, radii) -> GovernorParams:
     e = erg_config
     g = e.guard_margins
     tight = e.dsm_tightening
+    static = e.dsm_static_margins
     kappa = {
         "torque": e.kappa_tau, "joint_range": e.kappa_q, "joint_speed": e.kappa_qd,
         "ee_speed": e.kappa_ee, "wall": e.kappa_w, "sphere": e.kappa_s, "cylinder": e.kappa_c,
@@ -139,13 +140,13 @@ def governor_params(erg_config, limits, radii) -> GovernorParams:
             kappa={k: v * e.kappa_scale for k, v in kappa.items()},
             enabled={t: bool(getattr(e.terms, t)) for t in sm.TERMS},
             e_term=e.e_term, tau_max=limits.tau_max * (1 - tight),
-            q_min=limits.q_min + (e.delta_q if tight else 0.0),
-            q_max=limits.q_max - (e.delta_q if tight else 0.0),
+            q_min=limits.q_min + (e.delta_q if static else 0.0),
+            q_max=limits.q_max - (e.delta_q if static else 0.0),
             qd_max=limits.qd_max * (1 - tight),
             ee_linear_speed=limits.ee_linear_speed * (1 - tight),
             ee_angular_speed=limits.ee_angular_speed * (1 - tight),
             radii=np.asarray(radii, float),
-            obstacle_margins=(e.delta_w, e.delta_s, e.delta_c) if tight else (0.0, 0.0, 0.0)),
+            obstacle_margins=(e.delta_w, e.delta_s, e.delta_c) if static else (0.0, 0.0, 0.0)),
     )
 
 
