@@ -90,6 +90,33 @@ def run_metrics(log) -> dict[str, float]:
     return out
 
 
+# run_metrics violation name -> the ERG term (seed 000 eq. 33) that enforces it.
+_ENFORCING_TERM = {"torque": "torque", "joint_range": "joint_range", "joint_speed": "joint_speed",
+                   "ee_linear_speed": "ee_speed", "ee_angular_speed": "ee_speed",
+                   "wall": "wall", "sphere": "sphere", "cylinder": "cylinder"}
+
+
+CONSTRAINTS = tuple(_ENFORCING_TERM)
+
+
+def enforced_constraints(scenario: dict) -> list[str]:
+    """The run_metrics constraints the run's controller enforces (scenario as a dict).
+
+    An ERG run enforces the constraints whose DSM term is on (exp. 2 turns the wall term
+    off, exp. 3 the EE speed term); for other controllers every constraint counts.
+    """
+    if (scenario.get("controller") or {}).get("type", "pd") != "erg":
+        return list(CONSTRAINTS)
+    terms = (scenario.get("erg") or {}).get("terms") or {}
+    return [c for c in CONSTRAINTS if terms.get(_ENFORCING_TERM[c], True)]
+
+
+def enforced_violations(violations, scenario: dict) -> list[str]:
+    """The violations of constraints the run's controller enforces."""
+    enforced = enforced_constraints(scenario)
+    return [v for v in violations if v in enforced]
+
+
 def braking_metrics(log) -> dict[str, float]:
     """Seed 001's promises on a braking-QP run (braking ticks, 1 kHz).
 

@@ -15,11 +15,19 @@ grid point):
     erg.kappa_w: [50, 100, 150]
     erg.terms.wall: [true, false]
     obstacles.walls[0].offset: [0.5, 0.55]
+  variants:                              # named axes of named sets of field values
+    fault:
+      none: {}
+      heavy_plant: {robot.controller_payload: franka_hand_0p7kg}
+      light_plant: {robot.payload: franka_hand_0p7kg, robot.controller_payload: flange_mass_2p5kg}
   random: {kind: static_obstacles, count: 1000, seed: 0}   # case i uses seed + i
 
 `grid` is a mapping (in flow style, quote paths with an index: {"a.b[0]": [...]}); its
-values are numbers, booleans, strings or null, checked against the field's type. Random
-kinds: static_obstacles (random_static_case), human_approach (random_human_approach_case).
+values are numbers, booleans, strings or null, checked against the field's type. A
+`variants` axis takes one of its named sets of fields at a time (for settings that go
+together, such as a plant and a model payload); its name is a row column holding the
+variant's name. Every variant of every axis meets every grid point; a grid path must not
+also be set by a variant. Random kinds: static_obstacles (random_static_case), human_approach (random_human_approach_case).
 
 Every case is resolved to a full scenario before it is run; its run id is the first 12
 hex digits of the SHA-256 of that scenario's YAML (`dump_scenario`), so the same case
@@ -110,6 +118,8 @@ class SweepSpec:
     duration: typing.Optional[float] = None
     # Dotted Scenario field path (list items as name[i]) -> the values it takes.
     grid: typing.Optional[dict[str, list[GridValue]]] = None
+    # Axis name -> variant name -> {dotted field path: value}.
+    variants: typing.Optional[dict[str, dict[str, dict[str, GridValue]]]] = None
     random: typing.Optional[RandomCases] = None
 
 
@@ -258,9 +268,9 @@ def _check_raw(raw, source: str) -> None:
             raise ScenarioError(source, "duration", f"expected a number, got {duration!r}")
         if not (math.isfinite(duration) and duration > 0):
             raise ScenarioError(source, "duration", f"must be > 0 and finite, got {duration!r}")
-    grid, random = raw.get("grid"), raw.get("random")
-    if grid is None and random is None:
-        raise ScenarioError(source, "", "give a grid, random cases, or both")
+    grid, random, variants = raw.get("grid"), raw.get("random"), raw.get("variants")
+    if grid is None and random is None and variants is None:
+        raise ScenarioError(source, "", "give a grid, variants, random cases, or a mix")
     if grid is not None:
         if not isinstance(grid, dict) or not grid:
             raise ScenarioError(source, "grid", "expected a mapping from field paths to value lists")
@@ -278,6 +288,8 @@ def _check_raw(raw, source: str) -> None:
                     raise ScenarioError(source, f"{field}[{i}]", problem)
                 if value in values[:i]:
                     raise ScenarioError(source, f"{field}[{i}]", f"duplicate value {value!r}")
+    if variants is not None:
+        _check_variants(variants, grid or {}, source)
     if random is not None:
         if not isinstance(random, dict):
             raise ScenarioError(source, "random", f"expected a mapping, got {random!r}")
@@ -295,6 +307,51 @@ def _check_raw(raw, source: str) -> None:
                 raise ScenarioError(source, f"random.{key}", f"expected an integer, got {value!r}")
             if value < minimum:
                 raise ScenarioError(source, f"random.{key}", f"must be >= {minimum}, got {value}")
+
+
+_AXIS_NAME = re.compile(r"^[A-Za-z_]\w*$")
+
+
+def _check_variants(variants, grid, source: str) -> None:
+    if not isinstance(variants, dict) or not variants:
+        raise ScenarioError(source, "variants",
+                            "expected a mapping from axis names to named variants")
+    for axis, named in variants.items():
+        field = f"variants.{axis}"
+        if not isinstance(axis, str) or not _AXIS_NAME.match(axis):
+            raise ScenarioError(source, field, "an axis name is a plain identifier (it becomes "
+                                "a row column), e.g. fault")
+        if axis in grid or axis in ("random.seed",) + _ROW_KEYS:
+            raise ScenarioError(source, field, f"the axis name {axis!r} is already a row column")
+        if not isinstance(named, dict) or not named:
+            raise ScenarioError(source, field, "expected a mapping from variant names to "
+                                "{field path: value} mappings")
+        for name, changes in named.items():
+            where = f"{field}.{name}"
+            if not isinstance(name, str) or not name:
+                raise ScenarioError(source, where, "a variant name is a non-empty string")
+            if changes is None:
+                changes = {}
+            if not isinstance(changes, dict):
+                raise ScenarioError(source, where, f"expected a mapping of field values, got {changes!r}")
+            for path, value in changes.items():
+                try:
+                    schema = field_schema(str(path))
+                except ValueError as e:
+                    raise ScenarioError(source, f"{where}.{path}", str(e)) from None
+                if path in grid:
+                    raise ScenarioError(source, f"{where}.{path}", "is also a grid axis")
+                problem = _value_problem(value, schema)
+                if problem:
+                    raise ScenarioError(source, f"{where}.{path}", problem)
+    paths = {}
+    for axis, named in variants.items():
+        for changes in named.values():
+            for path in changes or {}:
+                other = paths.setdefault(path, axis)
+                if other != axis:
+                    raise ScenarioError(source, f"variants.{axis}", f"sets {path}, which axis "
+                                        f"{other!r} sets too (a case would depend on their order)")
 
 
 def load_sweep_spec_text(text: str, source: str = "<sweep>") -> SweepSpec:
@@ -373,23 +430,38 @@ class Sweep:
                 set_field(copy.deepcopy(self.base), path, values[0])
             except ValueError as e:
                 raise ScenarioError(self.source, f"grid.{path}", str(e)) from None
+        # [(axis, [(variant name, {path: value})])]
+        self.variant_axes = [(axis, [(name, dict(changes or {})) for name, changes in named.items()])
+                             for axis, named in (self.spec.variants or {}).items()]
+        for axis, named in self.variant_axes:
+            for name, changes in named:
+                for path, value in changes.items():
+                    try:
+                        set_field(copy.deepcopy(self.base), path, value)
+                    except ValueError as e:
+                        raise ScenarioError(self.source, f"variants.{axis}.{name}.{path}",
+                                            str(e)) from None
 
     @property
     def parameters(self) -> list[str]:
-        """The swept parameters, as row columns: grid paths, and random.seed."""
-        names = [path for path, _ in self.axes]
+        """The swept parameters, as row columns: random.seed, variant axes, grid paths."""
+        names = [axis for axis, _ in self.variant_axes] + [path for path, _ in self.axes]
         return (["random.seed"] if self.spec.random else []) + names
 
     def __len__(self) -> int:
         count = self.spec.random.count if self.spec.random else 1
-        return count * math.prod(len(values) for _, values in self.axes)
+        return (count * math.prod(len(named) for _, named in self.variant_axes)
+                * math.prod(len(values) for _, values in self.axes))
 
     def cases(self, limit: typing.Optional[int] = None) -> typing.Iterator[Case]:
-        """The cases in order (random case outer, last grid axis fastest), resolved lazily."""
+        """The cases in order (random case outer, then variant axes, last grid axis
+        fastest), resolved lazily."""
         total = len(self) if limit is None else min(limit, len(self))
         random = self.spec.random
         seeds = range(random.seed, random.seed + random.count) if random else [None]
-        points = list(itertools.product(*[values for _, values in self.axes]))
+        points = [(variants, values) for variants in itertools.product(
+                      *[named for _, named in self.variant_axes])
+                  for values in itertools.product(*[values for _, values in self.axes])]
         index = 0
         for seed in seeds:
             if index >= total:
@@ -400,24 +472,29 @@ class Sweep:
                     base = _random_kinds()[random.kind](self.base, seed=seed)
                 except Exception as e:
                     base_error = error_summary(e)
-            for point in points:
+            for variants, point in points:
                 if index >= total:
                     return
                 params = ({"random.seed": seed} if seed is not None else {})
-                params.update({path: value for (path, _), value in zip(self.axes, point)})
-                yield self._case(index, base, base_error, params)
+                changes = {}
+                for (axis, _), (name, fields) in zip(self.variant_axes, variants):
+                    params[axis] = name
+                    changes.update(fields)
+                grid = {path: value for (path, _), value in zip(self.axes, point)}
+                params.update(grid)
+                changes.update(grid)
+                yield self._case(index, base, base_error, params, changes)
                 index += 1
 
-    def _case(self, index, base, error, params) -> Case:
+    def _case(self, index, base, error, params, changes) -> Case:
         scenario = copy.deepcopy(base)
         if error is None:
             try:
-                for path, value in params.items():
-                    if path != "random.seed":
-                        set_field(scenario, path, value)
+                for path, value in changes.items():
+                    set_field(scenario, path, value)
                 if self.spec.duration is not None:
                     scenario.duration = float(self.spec.duration)
-                if self.axes:  # (random cases come validated; the duration is checked)
+                if changes:  # (random cases come validated; the duration is checked)
                     validate(scenario, source=scenario.name)
             except Exception as e:
                 error = error_summary(e)
@@ -453,11 +530,20 @@ def violation_depth(metrics: dict) -> float:
     return max([0.0] + [float(x) for x in excess if math.isfinite(x)])
 
 
+def _constraint_of(column: str) -> str:
+    """run_metrics column -> constraint name (torque_usage -> torque, wall_clearance -> wall)."""
+    for suffix in ("_usage", "_margin", "_clearance"):
+        if column.endswith(suffix):
+            return column[: -len(suffix)]
+    return ""
+
+
 def metrics_row(log: dict) -> dict:
     """run_metrics flattened into row columns, plus violation depth and ERG compute time."""
     import numpy as np
+    import yaml
 
-    from erg_drake.metrics import run_metrics
+    from erg_drake.metrics import enforced_constraints, run_metrics
 
     metrics = run_metrics(log)
     violations = metrics.pop("violations")
@@ -465,6 +551,14 @@ def metrics_row(log: dict) -> dict:
     row["violations"] = ";".join(violations)
     row["violation_count"] = len(violations)
     row["violation_depth"] = violation_depth(row)
+    # The same over the constraints the controller enforces (what a robustness table counts).
+    enforced = enforced_constraints(yaml.safe_load(str(log["scenario_yaml"])) or {})
+    row["enforced_violations"] = ";".join(v for v in violations if v in enforced)
+    row["enforced_violation_count"] = sum(v in enforced for v in violations)
+    row["enforced_violation_depth"] = violation_depth(
+        {k: v for k, v in row.items() if _constraint_of(k) in enforced})
+    usage = [row[k] for k in row if k.endswith("_usage") and _constraint_of(k) in enforced]
+    row["enforced_usage"] = max(usage) if usage else math.nan
     compute = np.asarray(log.get("erg_compute_s", []), float)[1:]
     row["erg_compute_median_s"] = float(np.median(compute)) if compute.size else math.nan
     row["erg_compute_p99_s"] = float(np.percentile(compute, 99)) if compute.size else math.nan
@@ -723,6 +817,10 @@ def dask_client(workers: typing.Optional[int] = None, scheduler: typing.Optional
         yield client
 
 
+# Row columns written by the runner (variant axes must not take these names).
+_ROW_KEYS = ("id", "case", "name", "status", "error")
+
+
 def _row(case: Case, result: dict) -> dict:
     return {"id": case.run_id, "case": case.index, "name": case.name, **case.params, **result}
 
@@ -837,6 +935,7 @@ def _write_meta(out: Path, sweep: Sweep, limit) -> None:
             "spec_sha256": hashlib.sha256(sweep.text.encode()).hexdigest(),
             "base": str(sweep.base_path.resolve()), "description": sweep.spec.description,
             "parameters": sweep.parameters, "grid": [p for p, _ in sweep.axes],
+            "variants": [a for a, _ in sweep.variant_axes],
             "cases": len(sweep), "limit": limit}
     path = out / META
     if path.exists():

@@ -1,12 +1,18 @@
 """Summary of a sweep folder: worst runs first, counts, and plots.
 
   erg-drake sweep-report DIR [--by METRIC] [--top N] [--no-plots]
+                          [--group-by COLUMN[,COLUMN...] [--markdown FILE]]
 
 Reads DIR/results.jsonl (complete even for a sweep that is still running or was killed)
 and DIR/sweep.json, prints the worst runs first (by violation depth, then torque usage,
 or by METRIC), the counts of ok, failed and violating runs, the worst value of every
 metric, and writes PNG plots into DIR/report/: a histogram of each main metric and, for
 grid sweeps, every main metric against each grid parameter.
+
+--group-by summarises the runs per value of the given row columns (variant axes, grid
+paths, random.seed): runs, failed runs, runs violating a constraint their controller
+enforces (and which), the worst enforced violation depth and usage, and the smallest
+joint-range margin and obstacle clearance. --markdown also writes that table to FILE.
 """
 
 from __future__ import annotations
@@ -76,8 +82,10 @@ def _higher_is_worse(metric: str) -> bool:
     return not metric.endswith(("_margin", "_clearance", "realtime_factor"))
 
 
-def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool = True) -> str:
-    """The report as text; writes the plots into DIR/report/ when `plots`."""
+def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool = True,
+                 group_by: list[str] | None = None, markdown=None) -> str:
+    """The report as text; writes the plots into DIR/report/ when `plots`, and the
+    per-group table to `markdown` (a path) when given with `group_by`."""
     out = Path(out_dir)
     if not (out / JOURNAL).exists():
         raise FileNotFoundError(f"{out}: no {JOURNAL} (not a sweep folder?)")
@@ -138,10 +146,79 @@ def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool =
             lines += ["", f"timing of {len(warm)} warm runs: median wall time "
                       f"{wall[len(wall) // 2]:.3g} s, median real-time factor {rtf[len(rtf) // 2]:.3g}"]
 
+    if group_by:
+        unknown = [c for c in group_by if not any(c in r for r in rows)]
+        if unknown:
+            raise ValueError(f"--group-by: no column {', '.join(map(repr, unknown))} in the "
+                             f"rows (parameters: {', '.join(parameters) or 'none'})")
+        columns = list(group_by) + list(GROUP_COLUMNS)
+        body = [summary_cells(g, columns) for g in group_summary(rows, group_by)]
+        lines += ["", f"by {', '.join(group_by)} (violations of enforced constraints):",
+                  _table(columns, body)]
+        if markdown is not None:
+            from erg_drake.sweep import _atomic_text
+
+            _atomic_text(Path(markdown), lambda f: f.write(group_markdown(rows, group_by)))
+            lines += [f"table: {markdown}"]
+
     if plots and ok:
-        paths = write_plots(out / REPORT, ok, meta.get("grid", []))
+        paths = write_plots(out / REPORT, ok, meta.get("variants", []) + meta.get("grid", []))
         lines += ["", f"plots: {len(paths)} PNG files in {out / REPORT}"]
     return "\n".join(lines)
+
+
+GROUP_COLUMNS = ("runs", "failed", "violating", "violated constraints", "worst depth",
+                 "worst usage", "min joint margin [rad]", "min clearance [m]")
+
+
+def _enforced_count(row) -> int:
+    # Journals written before the enforced columns existed count every violation.
+    return int(row.get("enforced_violation_count", row.get("violation_count") or 0) or 0)
+
+
+def group_summary(rows: list[dict], by: list[str]) -> list[dict]:
+    """One summary per distinct value of the `by` columns, in first-appearance order."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(tuple(_cell(row.get(c)) for c in by), []).append(row)
+    summaries = []
+    for key, members in groups.items():
+        ok = [r for r in members if r.get("status") == "ok"]
+        violated: dict[str, int] = {}
+        for r in ok:
+            names = r.get("enforced_violations", r.get("violations")) or ""
+            for name in filter(None, names.split(";")):
+                violated[name] = violated.get(name, 0) + 1
+        clearances = [v for k in ("wall_clearance", "sphere_clearance", "cylinder_clearance")
+                      for v in _finite(ok, k)]
+        depth = _finite(ok, "enforced_violation_depth") or _finite(ok, "violation_depth")
+        summaries.append({
+            **dict(zip(by, key)), "runs": len(members), "failed": len(members) - len(ok),
+            "violating": sum(_enforced_count(r) > 0 for r in ok),
+            "violated constraints": ", ".join(f"{n} ({c})" for n, c in violated.items()) or "-",
+            "worst depth": max(depth, default=math.nan),
+            "worst usage": max(_finite(ok, "enforced_usage"), default=math.nan),
+            "min joint margin [rad]": min(_finite(ok, "joint_range_margin"), default=math.nan),
+            "min clearance [m]": min(clearances, default=math.inf)})
+    return summaries
+
+
+def summary_cells(summary: dict, columns: list[str]) -> list[str]:
+    cells = []
+    for c in columns:
+        value = summary[c]
+        if isinstance(value, float) and math.isfinite(value):
+            value = f"{value:.3f}" if c != "worst depth" else f"{value:.3g}"
+        cells.append(_cell(value))
+    return cells
+
+
+def group_markdown(rows: list[dict], by: list[str]) -> str:
+    """group_summary as a Markdown table."""
+    columns = list(by) + list(GROUP_COLUMNS)
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(summary_cells(s, columns)) + " |" for s in group_summary(rows, by)]
+    return "\n".join(lines) + "\n"
 
 
 def _shorten(text: str, width: int = 110) -> str:
@@ -212,11 +289,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="rank by this metric (default: violation_depth, then torque_usage)")
     parser.add_argument("--top", type=int, default=15, help="rows of the worst-runs table")
     parser.add_argument("--no-plots", action="store_true", help="do not write DIR/report/*.png")
+    parser.add_argument("--group-by", metavar="COLUMNS",
+                        help="comma-separated row columns to summarise by (e.g. fault,mitigation)")
+    parser.add_argument("--markdown", metavar="FILE",
+                        help="with --group-by: also write the summary as a Markdown table")
 
 
 def run_from_args(args) -> int:
+    group_by = [c.strip() for c in args.group_by.split(",") if c.strip()] if args.group_by else None
+    if args.markdown and not group_by:
+        print("error: --markdown: needs --group-by", file=sys.stderr)
+        return 2
     try:
-        print(sweep_report(args.dir, by=args.by, top=args.top, plots=not args.no_plots))
+        print(sweep_report(args.dir, by=args.by, top=args.top, plots=not args.no_plots,
+                           group_by=group_by, markdown=args.markdown))
     except (FileNotFoundError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

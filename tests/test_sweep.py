@@ -10,7 +10,7 @@ from erg_drake.resources import diagrams_dir
 from erg_drake.scenario import ScenarioError, dump_scenario, load_scenario, load_scenario_text
 from erg_drake.sweep import (Journal, Sweep, field_schema, load_sweep_spec_text, main, run_case,
                              run_id_of, set_field, violation_depth, worst_first)
-from erg_drake.sweep_report import sweep_report
+from erg_drake.sweep_report import group_markdown, group_summary, sweep_report
 
 SWEEPS = diagrams_dir() / "sweeps"
 GRID = """\
@@ -78,7 +78,7 @@ def test_field_schema_and_set_field():
 BAD_SPECS = {
     "unknown_key": (GRID + "colour: red\n", "colour: unknown key"),
     "missing_base": ("grid: {erg.kappa_w: [1]}\n", "base: required"),
-    "no_cases": ("base: exp3_wall_with_dsm.yaml\n", "give a grid, random cases, or both"),
+    "no_cases": ("base: exp3_wall_with_dsm.yaml\n", "give a grid, variants, random cases, or a mix"),
     "bad_field": (GRID.replace("erg.kappa_w", "erg.kapa_w"),
                   "grid.erg.kapa_w: unknown field 'kapa_w' in erg"),
     "bad_section": (GRID.replace("erg.kappa_w", "ergo.kappa_w"),
@@ -105,6 +105,23 @@ BAD_SPECS = {
                     "random.seed: expected an integer, got 1.5"),
     "duration": (GRID.replace("duration: 2.0", "duration: -1"), "duration: must be > 0"),
     "yaml_syntax": ("base: [unclosed\n", "YAML syntax error: line"),
+    "variant_bad_field": (GRID + "variants:\n  fault:\n    a: {faults.frcition: true}\n",
+                          "variants.fault.a.faults.frcition: unknown field 'frcition' in faults"),
+    "variant_wrong_type": (GRID + "variants:\n  fault:\n    a: {faults.friction: 1}\n",
+                           "variants.fault.a.faults.friction: expected true or false, got 1"),
+    "variant_sets_grid_path": (GRID + "variants:\n  m:\n    a: {erg.kappa_w: 10}\n",
+                               "variants.m.a.erg.kappa_w: is also a grid axis"),
+    "variant_axis_is_a_column": (GRID + "variants:\n  status:\n    a: {}\n",
+                                 "variants.status: the axis name 'status' is already a row column"),
+    "variant_axis_name": (GRID + "variants:\n  fault-x:\n    a: {}\n",
+                          "variants.fault-x: an axis name is a plain identifier"),
+    "variant_empty_axis": (GRID + "variants:\n  fault: {}\n",
+                           "variants.fault: expected a mapping from variant names"),
+    "variant_not_mapping": (GRID + "variants:\n  fault:\n    a: [1]\n",
+                            "variants.fault.a: expected a mapping of field values"),
+    "variant_two_axes_one_path": (
+        GRID + "variants:\n  a:\n    x: {faults.friction: true}\n  b:\n    y: {faults.friction: false}\n",
+        "variants.b: sets faults.friction, which axis 'a' sets too"),
 }
 
 
@@ -189,6 +206,9 @@ def test_run_case_returns_a_flat_row_and_failures_as_rows():
     assert 0 < row["torque_usage"] < 1 and row["sphere_clearance"] == math.inf
     assert row["erg_compute_median_s"] > 0 and row["erg_compute_p99_s"] >= row["erg_compute_median_s"]
     assert row["sim_time_s"] == pytest.approx(0.3)
+    # exp. 3 leaves the EE speed out of the DSM: its usage is not an enforced one.
+    assert row["enforced_usage"] == max(row["torque_usage"], row["joint_speed_usage"])
+    assert row["enforced_violation_count"] == 0 and row["enforced_violation_depth"] == 0
     assert all(not isinstance(v, (list, dict)) for v in row.values())
     json.dumps(row)
     bad = run_case(text.replace("kappa_w: 100.0", "kappa_w: -1.0"), "x")
@@ -248,6 +268,13 @@ def test_report_lists_worst_first_counts_and_writes_plots(tmp_path):
     assert not (report / "hist_sphere_clearance.png").exists()  # no finite value
     with pytest.raises(ValueError, match="unknown metric 'nope'"):
         sweep_report(tmp_path, by="nope", plots=False)
+    markdown = tmp_path / "table.md"
+    text = sweep_report(tmp_path, plots=False, group_by=["erg.terms.wall"], markdown=markdown)
+    assert "by erg.terms.wall (violations of enforced constraints):" in text
+    # Rows without the enforced columns (older journals) count every violation.
+    assert markdown.read_text().splitlines()[3].startswith("| false | 2 | 0 | 1 | wall (1) | 0.02 |")
+    with pytest.raises(ValueError, match="--group-by: no column 'fault'"):
+        sweep_report(tmp_path, plots=False, group_by=["fault"])
 
 
 def test_case_text_names_shipped_human_files_relative_to_diagrams(tmp_path):
@@ -256,3 +283,81 @@ def test_case_text_names_shipped_human_files_relative_to_diagrams(tmp_path):
     assert "file: data/humans/upper_limb_box_lift.c3d" in case.text
     assert str(diagrams_dir()) not in case.text
     assert load_scenario_text(case.text).humans[0].file.endswith("upper_limb_box_lift.c3d")
+
+
+VARIANTS = """\
+base: static_safety_base.yaml
+duration: 1.0
+variants:
+  fault:
+    none: {}
+    light_plant: {robot.payload: franka_hand_0p7kg, robot.controller_payload: flange_mass_2p5kg}
+  margins:
+    none: {}
+    delta: {erg.dsm_static_margins: true, erg.delta_w: 0.02}
+grid:
+  erg.dsm_tightening: [0.0, 0.1]
+random: {kind: static_obstacles, count: 2, seed: 5}
+"""
+
+
+def test_variants_cross_each_other_the_grid_and_the_random_cases(tmp_path):
+    sweep = Sweep(write(tmp_path, VARIANTS))
+    assert sweep.parameters == ["random.seed", "fault", "margins", "erg.dsm_tightening"]
+    cases = list(sweep.cases())
+    assert len(sweep) == len(cases) == 2 * 2 * 2 * 2
+    assert [(c.params["random.seed"], c.params["fault"], c.params["margins"],
+             c.params["erg.dsm_tightening"]) for c in cases[:5]] == [
+        (5, "none", "none", 0.0), (5, "none", "none", 0.1), (5, "none", "delta", 0.0),
+        (5, "none", "delta", 0.1), (5, "light_plant", "none", 0.0)]
+    assert len({c.run_id for c in cases}) == len(cases)
+    case = next(c for c in cases if c.params == {"random.seed": 6, "fault": "light_plant",
+                                                 "margins": "delta", "erg.dsm_tightening": 0.1})
+    scenario = load_scenario_text(case.text)
+    assert (scenario.robot.payload, scenario.robot.controller_payload) == (
+        "franka_hand_0p7kg", "flange_mass_2p5kg")
+    assert scenario.erg.dsm_static_margins and scenario.erg.delta_w == 0.02
+    assert scenario.erg.dsm_tightening == 0.1 and scenario.duration == 1.0
+    plain = load_scenario_text(cases[0].text)
+    assert plain.robot.controller_payload is None and not plain.erg.dsm_static_margins
+    # Same random obstacles for every variant of a seed.
+    assert scenario.obstacles == load_scenario_text(
+        next(c for c in cases if c.params["random.seed"] == 6).text).obstacles
+
+
+def test_shipped_robustness_sweep_crosses_faults_margins_and_tightening():
+    sweep = Sweep("robustness")
+    assert sweep.parameters == ["random.seed", "fault", "margins", "erg.dsm_tightening"]
+    faults = dict(next(named for axis, named in sweep.variant_axes if axis == "fault"))
+    assert faults["payload_plant_2p5_model_0p7"] == {"robot.controller_payload": "franka_hand_0p7kg"}
+    assert sweep.base.robot.payload == "flange_mass_2p5kg"
+    first = list(sweep.cases(limit=64))
+    assert all(c.error is None for c in first)
+
+
+def test_group_summary_counts_enforced_violations_per_group():
+    rows = [
+        {"id": "a", "status": "ok", "fault": "none", "erg.dsm_tightening": 0.0, "joint_range_margin": 0.3,
+         "wall_clearance": 0.05, "sphere_clearance": math.inf, "enforced_usage": 0.9,
+         "enforced_violation_count": 0, "enforced_violations": "", "enforced_violation_depth": 0.0,
+         # Violates a constraint its ERG does not enforce: not counted.
+         "violation_count": 1, "violations": "ee_linear_speed"},
+        {"id": "b", "status": "ok", "fault": "heavy", "erg.dsm_tightening": 0.0, "joint_range_margin": 0.2,
+         "wall_clearance": -0.006, "cylinder_clearance": 0.2, "enforced_usage": 1.05,
+         "enforced_violation_count": 2, "enforced_violations": "torque;wall",
+         "enforced_violation_depth": 0.05},
+        {"id": "c", "status": "ok", "fault": "heavy", "erg.dsm_tightening": 0.0, "joint_range_margin": 0.1,
+         "wall_clearance": 0.02, "enforced_usage": 0.97, "enforced_violation_count": 1,
+         "enforced_violations": "wall", "enforced_violation_depth": 0.001},
+        {"id": "d", "status": "failed", "fault": "heavy", "erg.dsm_tightening": 0.0, "error": "boom"},
+    ]
+    none, heavy = group_summary(rows, ["fault", "erg.dsm_tightening"])
+    assert (none["fault"], none["runs"], none["failed"], none["violating"]) == ("none", 1, 0, 0)
+    assert none["violated constraints"] == "-" and none["min clearance [m]"] == 0.05
+    assert (heavy["runs"], heavy["failed"], heavy["violating"]) == (3, 1, 2)
+    assert heavy["violated constraints"] == "torque (1), wall (2)"
+    assert heavy["worst depth"] == 0.05 and heavy["worst usage"] == 1.05
+    assert heavy["min joint margin [rad]"] == 0.1 and heavy["min clearance [m]"] == -0.006
+    table = group_markdown(rows, ["fault"]).splitlines()
+    assert table[0].startswith("| fault | runs | failed | violating |") and len(table) == 4
+    assert table[3].startswith("| heavy | 3 | 1 | 2 | torque (1), wall (2) | 0.05 | 1.050 | 0.100 | -0.006 |")
