@@ -68,6 +68,21 @@ def bench_erg(fast_samples: int = 400, reference_samples: int = 40) -> None:
         no_guard.update(*states[0], obstacles)
         t_ng, _ = _time(no_guard, states, obstacles)
         print(_line(f"{name} governor update without step guard", t_ng))
+        robust = make_governor(_with_payload_set(scenario), controller_plant_for(scenario)).core
+        robust.update(*states[0], obstacles)
+        t_rb, _ = _time(robust, states, obstacles)
+        print(_line(f"{name} governor update with a payload hypothesis", t_rb))
+        print(f"{name} ratio payload hypothesis / nominal (medians): "
+              f"{np.median(t_rb) / np.median(t_fast):.2f}x")
+
+
+def _with_payload_set(scenario):
+    import copy
+
+    s = copy.deepcopy(scenario)
+    s.erg.predictor = "fast"
+    s.erg.payload_hypotheses = ["franka_hand_0p7kg", "flange_mass_2p5kg"]
+    return s
 
 
 def _without_guard(scenario):

@@ -137,9 +137,14 @@ def make_governor(scenario: Scenario, controller_plant: MultibodyPlant) -> ErgGo
     """The ERG of the scenario's `erg:` block on the controller's model."""
     segments = segments_for(scenario)
     params = governor_params(scenario.erg, panda_limits(controller_plant), segments.radii)
+    r = scenario.robot
+    model_payload = r.controller_payload if r.controller_payload is not None else r.payload
+    hypotheses = [make_panda_plant(payload=name)
+                  for name in dict.fromkeys(scenario.erg.payload_hypotheses)
+                  if name != model_payload]  # the model itself is always rolled out
     core = GovernorCore(plant=controller_plant, point_frames=segments.frames,
                         kp=scenario.controller.kp, kd=scenario.controller.kd, params=params,
-                        predictor=scenario.erg.predictor)
+                        predictor=scenario.erg.predictor, hypothesis_plants=hypotheses)
     return ErgGovernor(core=core)
 
 

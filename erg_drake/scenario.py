@@ -120,6 +120,10 @@ class ErgConfig:
     # tightened by the fraction dsm_tightening.
     dsm_static_margins: bool = False
     dsm_tightening: float = 0.0
+    # Payloads the plant may carry besides the controller's model (names as in
+    # robot.payload): Δ is the smallest over the model and a rollout of each, with the
+    # controller's gravity compensation (erg_drake.erg.governor). Each costs a rollout.
+    payload_hypotheses: list[str] = dc.field(default_factory=list)
     # Accept a step of q_v only if the rollout from the new q_v keeps every margin >= 0
     # (halving the step up to `max_step_halvings` times, else holding q_v).
     step_guard: bool = True
@@ -634,6 +638,10 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
                             f"the prediction horizon {horizon:g} s must cover one period {e.period:g} s")
     if not 0 <= e.dsm_tightening < 1:
         raise ScenarioError(source, "erg.dsm_tightening", f"must be in [0, 1), got {e.dsm_tightening!r}")
+    for i, name in enumerate(e.payload_hypotheses):
+        if name not in payload_names():
+            raise ScenarioError(source, f"erg.payload_hypotheses[{i}]",
+                                f"unknown payload {name!r} (known: {', '.join(payload_names())})")
     for name in ("torque", "joint_range", "joint_speed", "ee_speed", "obstacle"):
         if getattr(e.guard_margins, name) < 0:
             raise ScenarioError(source, f"erg.guard_margins.{name}", "must be >= 0")

@@ -126,3 +126,10 @@ def test_enforced_constraints_follow_the_dsm_terms():
     assert enforced_violations(["wall", "torque"], exp2) == ["torque"]
     assert enforced_constraints({"controller": {"type": "erg"}}) == list(CONSTRAINTS)
     assert enforced_constraints({"controller": {"type": "braking_qp"}}) == list(CONSTRAINTS)
+
+
+def test_unknown_payload_hypothesis_is_named():
+    text = (diagrams_dir() / "exp1_obstacle_free.yaml").read_text()
+    text = text.replace("  kappa_e: 7.5\n", "  kappa_e: 7.5\n  payload_hypotheses: [franka_hand_0p7kg, brick]\n")
+    with pytest.raises(ValueError, match=r"erg.payload_hypotheses\[1\]: unknown payload 'brick'"):
+        load_scenario_text(text)

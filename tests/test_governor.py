@@ -159,3 +159,29 @@ def test_without_the_guard_long_steps_do_cross_margins(exp1, rng):
     governor = governor_for(exp1, kappa_scale=1.0, step_guard=False)
     bad, total = crossings(governor, guard_cases(governor, rng, 40))
     assert bad > 0, f"no unguarded crossing in {total} cases"
+
+
+def test_payload_hypotheses_take_the_smallest_margin_and_guard_each(exp1, rng):
+    # exp. 1's model carries 2.5 kg; the hypothesis is the 0.7 kg hand on the same arm.
+    nominal = governor_for(exp1).core
+    robust = governor_for(exp1, payload_hypotheses=["franka_hand_0p7kg", "flange_mass_2p5kg"]).core
+    assert (nominal.hypotheses, robust.hypotheses) == (0, 1)  # the model's own payload is skipped
+    obstacles = ObstacleSet.empty()
+    smaller = 0
+    for _ in range(6):
+        q = Q0 + rng.uniform(-0.4, 0.4, 7)
+        v = rng.uniform(-0.5, 0.5, 7)
+        q_v = q + rng.uniform(-0.3, 0.3, 7)
+        d0, s0, r0 = nominal.margins(q, v, q_v, obstacles)
+        d1, s1, r1 = robust.margins(q, v, q_v, obstacles)
+        light = sm.dynamic_safety_margin(robust.predict(q, v, q_v, hypothesis=1), obstacles,
+                                         robust.params.margins)
+        assert d1 == pytest.approx(min(d0, light[0]), abs=1e-12)
+        np.testing.assert_allclose(r1, np.minimum(r0, light[2]), atol=1e-12)
+        smaller += d1 < d0 - 1e-9
+        assert robust.is_safe_to_hold(q, v, q_v, obstacles) == (
+            nominal.is_safe_to_hold(q, v, q_v, obstacles) and sm.all_enabled_margins_nonnegative(
+                sm.raw_margins(robust.guard_prediction(q, v, q_v, 1), obstacles, robust.params.margins,
+                               terminal_index=robust.params.prediction_steps)
+                - robust.params.guard_thresholds, robust.params.margins))
+    assert smaller >= 1  # the hypothesis binds somewhere: the light arm moves faster

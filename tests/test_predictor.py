@@ -51,15 +51,53 @@ def test_fast_rollout_with_other_payloads(rng):
         np.testing.assert_allclose(b.tau, a.tau, atol=1e-9)
 
 
-def test_rollout_equals_drake_simulation_of_the_closed_loop(plant, rng):
-    """A discrete plant at the prediction step driven by PdGravityController is eq. 32."""
+def test_mismatched_controller_model_fast_matches_drake_and_differs_from_nominal(plant, rng):
+    light = make_panda_plant(payload="franka_hand_0p7kg")
+    drake = DrakePredictor(plant=light, controller_plant=plant, point_frames=FRAMES, kp=KP, kd=KD)
+    fast = FastPredictor(plant=light, controller_plant=plant, point_frames=FRAMES, kp=KP, kd=KD)
+    nominal = FastPredictor(plant=light, point_frames=FRAMES, kp=KP, kd=KD)
+    for _ in range(3):
+        q, v, q_v = random_case(rng)
+        a, b = drake.rollout(q, v, q_v, 0.002, 100), fast.rollout(q, v, q_v, 0.002, 100)
+        for name in ("q", "v", "tau", "points", "ee_speed", "energy"):
+            np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=0, atol=1e-9,
+                                       err_msg=name)
+        # τ̂ carries the controller's (2.5 kg) gravity, not the plant's (0.7 kg).
+        c = nominal.rollout(q, v, q_v, 0.002, 100)
+        assert np.max(np.abs(b.tau[0] - c.tau[0])) > 1.0 and np.max(np.abs(b.q - c.q)) > 1e-3
+    with pytest.raises(ValueError, match="kinematics"):
+        FastPredictor(plant=light, controller_plant=_shifted_base_plant(), point_frames=FRAMES,
+                      kp=KP, kd=KD)
+
+
+def _shifted_base_plant():
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from erg_drake.robot import BASE_FRAME, models_dir, urdf_path
+
+    shifted = MultibodyPlant(0.0)
+    parser = Parser(shifted)
+    parser.package_map().AddPackageXml(str(models_dir() / "package.xml"))
+    (arm,) = parser.AddModels(str(urdf_path()))
+    shifted.WeldFrames(shifted.world_frame(), shifted.GetFrameByName(BASE_FRAME, arm),
+                       RigidTransform([0.0, 0.0, 0.1]))
+    shifted.Finalize()
+    return shifted
+
+
+@pytest.mark.parametrize("sim_payload", ["flange_mass_2p5kg", "franka_hand_0p7kg"])
+def test_rollout_equals_drake_simulation_of_the_closed_loop(plant, rng, sim_payload):
+    """A discrete plant at the prediction step driven by PdGravityController is eq. 32,
+    also when the plant carries another payload than the controller's model."""
     dt, steps = 0.002, 100
     q, v, _ = random_case(rng)
     # Small enough to stay inside the effort limits, which the simulated plant clamps.
     v, q_v = 0.2 * v, q + rng.uniform(-0.1, 0.1, 7)
     builder = DiagramBuilder()
     sim_plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=dt), builder)
-    add_panda(sim_plant, payload="flange_mass_2p5kg", position_limits=False)
+    add_panda(sim_plant, payload=sim_payload, position_limits=False)
     sim_plant.Finalize()
     pd = builder.AddSystem(PdGravityController(controller_plant=plant, kp=KP, kd=KD))
     source = builder.AddSystem(ConstantVectorSource(q_v))
@@ -75,8 +113,9 @@ def test_rollout_equals_drake_simulation_of_the_closed_loop(plant, rng):
     simulator.AdvanceTo(steps * dt)
     diagram.ForcedPublish(context)
     x = logger.FindLog(context).data().T
-    prediction = FastPredictor(plant=plant, point_frames=FRAMES, kp=KP, kd=KD).rollout(
-        q, v, q_v, dt, steps)
+    model = make_panda_plant(payload=sim_payload)
+    prediction = FastPredictor(plant=model, controller_plant=plant, point_frames=FRAMES,
+                               kp=KP, kd=KD).rollout(q, v, q_v, dt, steps)
     assert x.shape[0] >= steps + 1
     assert np.all(np.abs(prediction.tau) < plant.GetEffortUpperLimits())
     np.testing.assert_allclose(prediction.q, x[: steps + 1, :7], atol=1e-6)

@@ -14,6 +14,11 @@ prediction looks further ahead than T (`guard_extension_steps` more samples): wi
 constraint-admissible (near gravity-loaded configurations the PD transient after T can
 still exceed a torque limit), so a safe 200 ms alone does not make the held q_v safe
 forever. The extension is a longer look, not a proof of invariance.
+
+With `hypothesis_plants` (erg.payload_hypotheses) the plant may differ from the
+controller's model: each hypothesis is rolled out with the controller's gravity term in
+τ̂ and its own dynamics, Δ is the smallest over the model and every hypothesis, and the
+guard checks them all. Vertices of a payload set, not a proof for the set between them.
 """
 
 from __future__ import annotations
@@ -62,33 +67,54 @@ class GovernorStep:
 class GovernorCore:
     """The governor's update on numpy arrays: rollout, DSM, NF, guarded step."""
 
-    def __init__(self, *, plant, point_frames, kp, kd, params: GovernorParams, predictor: str = "fast"):
+    def __init__(self, *, plant, point_frames, kp, kd, params: GovernorParams, predictor: str = "fast",
+                 hypothesis_plants=()):
         self.params = params
-        self._predictor = make_predictor(predictor, plant=plant, point_frames=point_frames,
-                                         kp=kp, kd=kd)
+        self._predictors = [make_predictor(predictor, plant=plant, point_frames=point_frames,
+                                           kp=kp, kd=kd)]
+        self._predictors += [make_predictor(predictor, plant=other, controller_plant=plant,
+                                            point_frames=point_frames, kp=kp, kd=kd)
+                             for other in hypothesis_plants]
         self._chain = ChainModel.from_plant(plant, point_frames)
 
-    def predict(self, q, v, q_v, steps=None):
+    @property
+    def hypotheses(self) -> int:
+        """Plant hypotheses besides the controller's model."""
+        return len(self._predictors) - 1
+
+    def predict(self, q, v, q_v, steps=None, hypothesis: int = 0):
+        """The rollout on the controller's model (0) or on plant hypothesis i (i >= 1)."""
         p = self.params
-        return self._predictor.rollout(q, v, q_v, p.prediction_dt, steps or p.prediction_steps)
+        return self._predictors[hypothesis].rollout(q, v, q_v, p.prediction_dt,
+                                                    steps or p.prediction_steps)
 
     def margins(self, q, v, q_v, obstacles):
-        """Δ, the κ-scaled terms and the raw margins of holding q_v from (q, q̇)."""
-        return sm.dynamic_safety_margin(self.predict(q, v, q_v), obstacles, self.params.margins)
+        """Δ, the κ-scaled terms and the raw margins of holding q_v from (q, q̇): each the
+        smallest over the model and the plant hypotheses."""
+        results = [sm.dynamic_safety_margin(self.predict(q, v, q_v, hypothesis=h), obstacles,
+                                            self.params.margins)
+                   for h in range(len(self._predictors))]
+        if len(results) == 1:
+            return results[0]
+        return (min(r[0] for r in results), np.min([r[1] for r in results], axis=0),
+                np.min([r[2] for r in results], axis=0))
 
-    def guard_prediction(self, q, v, q_v) -> Prediction:
+    def guard_prediction(self, q, v, q_v, hypothesis: int = 0) -> Prediction:
         """The prediction over T continued for the guard's extension (same step, so the
         energy at sample prediction_steps is V(T))."""
         p = self.params
-        return self.predict(q, v, q_v, p.prediction_steps + p.guard_extension_steps)
+        return self.predict(q, v, q_v, p.prediction_steps + p.guard_extension_steps, hypothesis)
 
     def is_safe_to_hold(self, q, v, q_v, obstacles) -> bool:
         """Every enabled margin >= its guard threshold over the guard's prediction
-        (terminal energy at T)."""
+        (terminal energy at T), on the model and on every plant hypothesis."""
         p = self.params
-        raw = sm.raw_margins(self.guard_prediction(q, v, q_v), obstacles, p.margins,
-                             terminal_index=p.prediction_steps)
-        return sm.all_enabled_margins_nonnegative(raw - p.guard_thresholds, p.margins)
+        for h in range(len(self._predictors)):
+            raw = sm.raw_margins(self.guard_prediction(q, v, q_v, h), obstacles, p.margins,
+                                 terminal_index=p.prediction_steps)
+            if not sm.all_enabled_margins_nonnegative(raw - p.guard_thresholds, p.margins):
+                return False
+        return True
 
     def update(self, q, v, q_v, q_r, obstacles: ObstacleSet) -> GovernorStep:
         p = self.params

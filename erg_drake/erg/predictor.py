@@ -8,6 +8,10 @@ rolled out with symplectic Euler:
     q̂̇_k+1 = q̂̇_k + dt q̂̈_k
     q̂_k+1  = q̂_k + dt q̂̇_k+1
 
+With a `controller_plant` other than `plant`, g in τ̂ comes from the controller's model and
+M, C and g in q̂̈ from `plant`: the prediction of a plant the controller does not model
+exactly (e.g. another payload), as used by the governor's payload hypotheses.
+
 Two implementations return the same `Prediction`:
 
 - `DrakePredictor`: one pydrake call per quantity per step (the reference);
@@ -53,9 +57,13 @@ class Prediction:
 class DrakePredictor:
     """Reference rollout: one pydrake call per quantity per prediction step."""
 
-    def __init__(self, *, plant: MultibodyPlant, point_frames, kp, kd, ee_frame: str = FLANGE_FRAME):
+    def __init__(self, *, plant: MultibodyPlant, point_frames, kp, kd, ee_frame: str = FLANGE_FRAME,
+                 controller_plant: MultibodyPlant | None = None):
         self._plant = plant
         self._context = plant.CreateDefaultContext()  # scratch, overwritten on every call
+        self._controller = controller_plant
+        if controller_plant is not None:
+            self._controller_context = controller_plant.CreateDefaultContext()
         self._frames = [plant.GetFrameByName(name) for name in point_frames]
         self._ee = plant.GetFrameByName(ee_frame)
         self._kp = np.asarray(kp, float)
@@ -75,7 +83,11 @@ class DrakePredictor:
         for k in range(steps + 1):
             plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
             g = -plant.CalcGravityGeneralizedForces(context)
-            tau = self._kp * (q_v - q) - self._kd * v + g
+            g_controller = g
+            if self._controller is not None:
+                self._controller.SetPositions(self._controller_context, q)
+                g_controller = -self._controller.CalcGravityGeneralizedForces(self._controller_context)
+            tau = self._kp * (q_v - q) - self._kd * v + g_controller
             Q[k], V[k], TAU[k] = q, v, tau
             for i, frame in enumerate(self._frames):
                 P[k, i] = frame.CalcPoseInWorld(context).translation()
@@ -328,6 +340,31 @@ def _dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds
 
 
 @njit(cache=True)
+def _gravity(mass, com, gravity, R, o, g):
+    """g(q) alone (the τ that holds the chain still): for joint k, minus the moment about
+    its axis of the weight of bodies k..n−1, from their composite mass and centre."""
+    n = mass.shape[0]
+    m_sum, c0, c1, c2 = 0.0, 0.0, 0.0, 0.0  # composite mass and mass-weighted centre
+    for k in range(n - 1, -1, -1):
+        m = mass[k]
+        m_sum += m
+        for i in range(3):
+            ci = o[k, i] + R[k, i, 0] * com[k, 0] + R[k, i, 1] * com[k, 1] + R[k, i, 2] * com[k, 2]
+            if i == 0:
+                c0 += m * ci
+            elif i == 1:
+                c1 += m * ci
+            else:
+                c2 += m * ci
+        # r × (m_sum·gravity), r = centre − o_k, projected on z_k = R[k][:, 2].
+        r0, r1, r2 = c0 - m_sum * o[k, 0], c1 - m_sum * o[k, 1], c2 - m_sum * o[k, 2]
+        t0 = r1 * gravity[2] - r2 * gravity[1]
+        t1 = r2 * gravity[0] - r0 * gravity[2]
+        t2 = r0 * gravity[1] - r1 * gravity[0]
+        g[k] = -(R[k, 0, 2] * t0 + R[k, 1, 2] * t1 + R[k, 2, 2] * t2)
+
+
+@njit(cache=True)
 def _dynamics_workspace(n):
     """Arrays _kinematics and _dynamics write into, for n joints."""
     return (np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, n)), np.empty(n), np.empty(n),
@@ -421,9 +458,13 @@ def trajectory_points(model: ChainModel, Q, V):
 
 @njit(cache=True)
 def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee_body,
-             ee_offset, kp, kd, q0, v0, q_v, dt, steps, Q, V, TAU, P, EE, E):
+             ee_offset, kp, kd, q0, v0, q_v, dt, steps, Q, V, TAU, P, EE, E,
+             mismatch, c_mass, c_com, c_I_com):
+    """The rollout; with `mismatch`, τ̂'s gravity term comes from the controller's model
+    (c_mass, c_com, c_I_com: same kinematics, other inertias)."""
     n = q0.shape[0]
     R, o, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic = _dynamics_workspace(n)
+    g_c = np.empty(n)
     L = np.zeros((n, n))
     qdd = np.empty(n)
     rhs = np.empty(n)
@@ -432,8 +473,12 @@ def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee
     for k in range(steps + 1):
         _kinematics(R_pf, p_pf, q, R, o)
         _dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic)
+        if mismatch:
+            _gravity(c_mass, c_com, gravity, R, o, g_c)
+        else:
+            g_c[:] = g
         for i in range(n):
-            TAU[k, i] = kp[i] * (q_v[i] - q[i]) - kd[i] * v[i] + g[i]
+            TAU[k, i] = kp[i] * (q_v[i] - q[i]) - kd[i] * v[i] + g_c[i]
             Q[k, i] = q[i]
             V[k, i] = v[i]
         _points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset, P[k], EE[k])
@@ -457,10 +502,18 @@ def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee
 class FastPredictor:
     """The same rollout as DrakePredictor on a ChainModel, compiled with numba."""
 
-    def __init__(self, *, plant: MultibodyPlant, point_frames, kp, kd, ee_frame: str = FLANGE_FRAME):
+    def __init__(self, *, plant: MultibodyPlant, point_frames, kp, kd, ee_frame: str = FLANGE_FRAME,
+                 controller_plant: MultibodyPlant | None = None):
         self._model = ChainModel.from_plant(plant, point_frames, ee_frame)
         self._kp = np.asarray(kp, float)
         self._kd = np.asarray(kd, float)
+        self._controller = self._model
+        if controller_plant is not None:
+            self._controller = ChainModel.from_plant(controller_plant, point_frames, ee_frame)
+            if not (np.allclose(self._controller.R_pf, self._model.R_pf, atol=1e-12)
+                    and np.allclose(self._controller.p_pf, self._model.p_pf, atol=1e-12)):
+                raise ValueError("controller_plant must have the plant's kinematics")
+        self._mismatch = controller_plant is not None
 
     @property
     def model(self) -> ChainModel:
@@ -478,7 +531,8 @@ class FastPredictor:
         _rollout(m.R_pf, m.p_pf, m.mass, m.com, m.I_com, m.gravity, m.point_body,
                  m.point_offset, m.ee_body, m.ee_offset, self._kp, self._kd,
                  np.asarray(q, float), np.asarray(v, float), np.asarray(q_v, float),
-                 float(dt), int(steps), Q, V, TAU, P, EE, E)
+                 float(dt), int(steps), Q, V, TAU, P, EE, E, self._mismatch,
+                 self._controller.mass, self._controller.com, self._controller.I_com)
         return Prediction(Q, V, TAU, P, EE, E)
 
 
