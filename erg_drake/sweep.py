@@ -118,7 +118,8 @@ class SweepSpec:
     duration: typing.Optional[float] = None
     # Dotted Scenario field path (list items as name[i]) -> the values it takes.
     grid: typing.Optional[dict[str, list[GridValue]]] = None
-    # Axis name -> variant name -> {dotted field path: value}.
+    # Axis name -> variant name -> {dotted field path: value (a list for a list field)};
+    # filled from the checked YAML, not by the typed loader.
     variants: typing.Optional[dict[str, dict[str, dict[str, GridValue]]]] = None
     random: typing.Optional[RandomCases] = None
 
@@ -160,8 +161,9 @@ def _parse_path(path: str) -> list[tuple[str, list[int]]]:
     return parts
 
 
-def field_schema(path: str):
-    """The type of the Scenario field at a dotted path; ValueError if it is not a scalar."""
+def field_schema(path: str, lists: bool = False):
+    """The type of the Scenario field at a dotted path; ValueError if it is not a scalar
+    (or, with `lists`, a list of scalars)."""
     schema, where = Scenario, ""
     for name, indices in _parse_path(path):
         schema = _unwrap_optional(schema)
@@ -178,7 +180,10 @@ def field_schema(path: str):
                 raise ValueError(f"{where} is not a list")
             (schema,) = typing.get_args(schema)
             where += f"[{i}]"
-    if _unwrap_optional(schema) not in (float, int, bool, str):
+    base = _unwrap_optional(schema)
+    if lists and typing.get_origin(base) is list and typing.get_args(base)[0] in (float, int, bool, str):
+        return schema
+    if base not in (float, int, bool, str):
         raise ValueError(f"not a scalar field ({getattr(schema, '__name__', schema)}); "
                          "sweep its items or fields instead, e.g. robot.initial_q[0]")
     return schema
@@ -188,6 +193,17 @@ def _value_problem(value, schema) -> typing.Optional[str]:
     """Why `value` cannot be assigned to a field of type `schema`, or None."""
     optional = _unwrap_optional(schema) is not schema
     base = _unwrap_optional(schema)
+    if typing.get_origin(base) is list:
+        if value is None and optional:
+            return None
+        if not isinstance(value, list):
+            return f"expected a list, got {value!r}"
+        (item,) = typing.get_args(base)
+        for i, element in enumerate(value):
+            problem = _value_problem(element, item)
+            if problem:
+                return f"item {i}: {problem}"
+        return None
     if value is None:
         return None if optional else f"expected a {base.__name__}, got null"
     if base is float:
@@ -209,9 +225,12 @@ def _value_problem(value, schema) -> typing.Optional[str]:
 def set_field(scenario: Scenario, path: str, value) -> None:
     """Assigns `value` to the field at `path` (ValueError if the path is not in scenario)."""
     parts = _parse_path(path)
-    schema = field_schema(path)
-    if value is not None and _unwrap_optional(schema) is float:
+    schema = field_schema(path, lists=True)
+    base = _unwrap_optional(schema)
+    if value is not None and base is float:
         value = float(value)
+    elif value is not None and typing.get_origin(base) is list:
+        value = [float(v) if typing.get_args(base)[0] is float else v for v in value]
     target, where = scenario, ""
     for k, (name, indices) in enumerate(parts):
         last = k == len(parts) - 1
@@ -336,7 +355,7 @@ def _check_variants(variants, grid, source: str) -> None:
                 raise ScenarioError(source, where, f"expected a mapping of field values, got {changes!r}")
             for path, value in changes.items():
                 try:
-                    schema = field_schema(str(path))
+                    schema = field_schema(str(path), lists=True)
                 except ValueError as e:
                     raise ScenarioError(source, f"{where}.{path}", str(e)) from None
                 if path in grid:
@@ -356,11 +375,19 @@ def _check_variants(variants, grid, source: str) -> None:
 
 def load_sweep_spec_text(text: str, source: str = "<sweep>") -> SweepSpec:
     """Parses and checks sweep YAML text; raises ScenarioError("file: field: problem")."""
-    _check_raw(parse_yaml(text, source), source)
+    raw = parse_yaml(text, source)
+    _check_raw(raw, source)
+    variants = raw.pop("variants", None)
     try:
-        return yaml_load_typed(schema=SweepSpec, data=text)
+        # The typed loader has no field of scalars-or-lists: variants are taken as checked.
+        spec = yaml_load_typed(schema=SweepSpec, data=text) if variants is None else \
+            yaml_load_typed(schema=SweepSpec, data=json.dumps(raw))
     except Exception as e:  # structural errors are caught above; keep any other one short
         raise ScenarioError(source, "", str(e).splitlines()[0]) from None
+    if variants is not None:
+        spec.variants = {axis: {name: dict(changes or {}) for name, changes in named.items()}
+                         for axis, named in variants.items()}
+    return spec
 
 
 def load_sweep_spec(path) -> SweepSpec:
@@ -485,6 +512,39 @@ class Sweep:
                 changes.update(grid)
                 yield self._case(index, base, base_error, params, changes)
                 index += 1
+
+    def case_for(self, params: dict) -> Case:
+        """The one case with these row parameters (every column of `parameters`), e.g.
+        {"random.seed": 2, "fault": "none", "erg.dsm_tightening": 0.1}; ValueError if the
+        sweep has no such case."""
+        if set(params) != set(self.parameters):
+            raise ValueError(f"give exactly the parameters {self.parameters}, got {sorted(params)}")
+        random = self.spec.random
+        offset = 0
+        base, error = self.base, None
+        if random:
+            seed = params["random.seed"]
+            if not (isinstance(seed, int) and random.seed <= seed < random.seed + random.count):
+                raise ValueError(f"random.seed {seed!r} is not in this sweep")
+            offset = seed - random.seed
+            try:
+                base = _random_kinds()[random.kind](self.base, seed=seed)
+            except Exception as e:
+                error = error_summary(e)
+        position, changes, ordered = 0, {}, ({"random.seed": params["random.seed"]} if random else {})
+        axes = [(axis, [name for name, _ in named], dict(named)) for axis, named in self.variant_axes]
+        axes += [(path, values, None) for path, values in self.axes]
+        for axis, choices, named in axes:
+            value = params[axis]
+            matches = [i for i, c in enumerate(choices)
+                       if c == value and isinstance(c, bool) == isinstance(value, bool)]
+            if not matches:
+                raise ValueError(f"{axis}: {value!r} is not one of {choices}")
+            position = position * len(choices) + matches[0]
+            ordered[axis] = choices[matches[0]]
+            changes.update(named[value] if named is not None else {axis: choices[matches[0]]})
+        per_seed = math.prod(len(choices) for _, choices, _ in axes)
+        return self._case(offset * per_seed + position, base, error, ordered, changes)
 
     def _case(self, index, base, error, params, changes) -> Case:
         scenario = copy.deepcopy(base)

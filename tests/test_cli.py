@@ -11,6 +11,7 @@ import pytest
 
 from erg_drake.cli import main
 from erg_drake.resources import diagrams_dir
+from erg_drake.scenario import load_scenario
 
 PD_SCENARIO = diagrams_dir() / "pd_steps.yaml"
 CONTRACT_FIELDS = {"t", "q", "v", "tau", "walls", "spheres", "cylinders", "obstacle_t",
@@ -112,3 +113,8 @@ def test_missing_file(tmp_path, capsys):
 def test_bad_duration_flag(tmp_path, capsys):
     assert main(["run", str(PD_SCENARIO), "--duration", "-1"]) != 0
     assert "--duration: must be > 0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("path", sorted(diagrams_dir().glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_scenario_is_valid(path):
+    assert load_scenario(path).duration > 0  # parsed and validated (a bad file raises)

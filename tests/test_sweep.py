@@ -119,6 +119,12 @@ BAD_SPECS = {
                            "variants.fault: expected a mapping from variant names"),
     "variant_not_mapping": (GRID + "variants:\n  fault:\n    a: [1]\n",
                             "variants.fault.a: expected a mapping of field values"),
+    "variant_list_item": (GRID + "variants:\n  m:\n    a: {erg.payload_hypotheses: [hand, 3]}\n",
+                          "variants.m.a.erg.payload_hypotheses: item 1: expected a string, got 3"),
+    "variant_list_for_scalar": (GRID + "variants:\n  m:\n    a: {erg.eta: [1, 2]}\n",
+                                "variants.m.a.erg.eta: expected a number, got [1, 2]"),
+    "grid_list_field": (GRID + "  erg.payload_hypotheses: [[a]]\n",
+                        "grid.erg.payload_hypotheses: not a scalar field"),
     "variant_two_axes_one_path": (
         GRID + "variants:\n  a:\n    x: {faults.friction: true}\n  b:\n    y: {faults.friction: false}\n",
         "variants.b: sets faults.friction, which axis 'a' sets too"),
@@ -361,3 +367,33 @@ def test_group_summary_counts_enforced_violations_per_group():
     table = group_markdown(rows, ["fault"]).splitlines()
     assert table[0].startswith("| fault | runs | failed | violating |") and len(table) == 4
     assert table[3].startswith("| heavy | 3 | 1 | 2 | torque (1), wall (2) | 0.05 | 1.050 | 0.100 | -0.006 |")
+
+
+def test_a_variant_sets_a_list_field(tmp_path):
+    spec = ("base: exp1_obstacle_free.yaml\nvariants:\n  model:\n    nominal: {}\n"
+            "    payload_set: {erg.payload_hypotheses: [franka_hand_0p7kg, flange_mass_2p5kg]}\n")
+    nominal, payload_set = Sweep(write(tmp_path, spec)).cases()
+    assert load_scenario_text(nominal.text).erg.payload_hypotheses == []
+    assert load_scenario_text(payload_set.text).erg.payload_hypotheses == [
+        "franka_hand_0p7kg", "flange_mass_2p5kg"]
+    assert payload_set.params == {"model": "payload_set"}
+
+
+def test_case_for_resolves_one_case_as_the_sweep_does(tmp_path):
+    sweep = Sweep(write(tmp_path, VARIANTS))
+    for case in list(sweep.cases())[::5]:
+        again = sweep.case_for(dict(case.params))
+        assert (again.index, again.run_id, again.params) == (case.index, case.run_id, case.params)
+    with pytest.raises(ValueError, match="fault: 'heavy' is not one of"):
+        sweep.case_for({"random.seed": 5, "fault": "heavy", "margins": "none", "erg.dsm_tightening": 0.0})
+    with pytest.raises(ValueError, match="random.seed 9 is not in this sweep"):
+        sweep.case_for({"random.seed": 9, "fault": "none", "margins": "none", "erg.dsm_tightening": 0.0})
+    with pytest.raises(ValueError, match="give exactly the parameters"):
+        sweep.case_for({"fault": "none"})
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in SWEEPS.glob("*.yaml")))
+def test_every_shipped_sweep_resolves_its_first_cases(name):
+    sweep = Sweep(name)
+    cases = list(sweep.cases(limit=3))
+    assert cases and all(c.error is None for c in cases)
