@@ -25,9 +25,11 @@ grid point):
 `grid` is a mapping (in flow style, quote paths with an index: {"a.b[0]": [...]}); its
 values are numbers, booleans, strings or null, checked against the field's type. A
 `variants` axis takes one of its named sets of fields at a time (for settings that go
-together, such as a plant and a model payload); its name is a row column holding the
-variant's name. Every variant of every axis meets every grid point; a grid path must not
-also be set by a variant. Random kinds: static_obstacles (random_static_case), human_approach (random_human_approach_case).
+together, such as a plant and a model payload; a list field such as
+erg.payload_hypotheses takes a list); its name is a row column holding the variant's
+name. Every variant of every axis meets every grid point; a grid path must not also be
+set by a variant. Random kinds: static_obstacles (random_static_case), human_approach
+(random_human_approach_case).
 
 Every case is resolved to a full scenario before it is run; its run id is the first 12
 hex digits of the SHA-256 of that scenario's YAML (`dump_scenario`), so the same case
@@ -985,26 +987,45 @@ def run_sweep(spec_path, out_dir, *, workers: typing.Optional[int] = None,
             else:
                 save_worst(client, out, worst_first(rows, by)[:count], texts, html=html)
 
-    rows = read_results(out)
+    # Every case of this invocation was seen: record their ids, so that the table and the
+    # report leave out rows of cases the sweep file no longer has.
+    _write_meta(out, sweep, limit, ids=list(texts), warn=False)
+    rows = current_results(out)
     write_table(out / TABLE, rows)
     return rows
 
 
-def _write_meta(out: Path, sweep: Sweep, limit) -> None:
+def current_results(out_dir) -> list[dict]:
+    """read_results, without rows of cases that are not in the sweep's last finished
+    invocation (the journal keeps rows of cases a changed sweep file no longer has)."""
+    rows = read_results(out_dir)
+    try:
+        ids = json.loads((Path(out_dir) / META).read_text()).get("ids")
+    except (OSError, ValueError):
+        ids = None
+    if ids is None:
+        return rows
+    keep = set(ids)
+    return [r for r in rows if r.get("id") in keep]
+
+
+def _write_meta(out: Path, sweep: Sweep, limit, ids=None, warn: bool = True) -> None:
     meta = {"spec": str(sweep.path.resolve()),
             "spec_sha256": hashlib.sha256(sweep.text.encode()).hexdigest(),
             "base": str(sweep.base_path.resolve()), "description": sweep.spec.description,
             "parameters": sweep.parameters, "grid": [p for p, _ in sweep.axes],
             "variants": [a for a, _ in sweep.variant_axes],
             "cases": len(sweep), "limit": limit}
+    if ids is not None:
+        meta["ids"] = ids
     path = out / META
-    if path.exists():
+    if path.exists() and warn:
         with contextlib.suppress(ValueError, OSError):
             old = json.loads(path.read_text())
             if old.get("spec_sha256") != meta["spec_sha256"]:
                 print(f"warning: {path}: the sweep file changed since this folder was "
-                      "started; rows of cases that changed stay in the journal",
-                      file=sys.stderr)
+                      "started; rows of cases that changed stay in the journal (the table "
+                      "and the report leave them out)", file=sys.stderr)
     _atomic_text(path, lambda f: json.dump(meta, f, indent=2))
 
 

@@ -23,7 +23,7 @@ import math
 import sys
 from pathlib import Path
 
-from erg_drake.sweep import JOURNAL, META, read_results, worst_first
+from erg_drake.sweep import JOURNAL, META, current_results, read_results, worst_first
 
 REPORT = "report"
 MAIN_METRICS = ("violation_depth", "torque_usage", "joint_speed_usage", "ee_linear_speed_usage",
@@ -89,7 +89,8 @@ def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool =
     out = Path(out_dir)
     if not (out / JOURNAL).exists():
         raise FileNotFoundError(f"{out}: no {JOURNAL} (not a sweep folder?)")
-    rows = read_results(out)
+    rows = current_results(out)
+    stale = len(read_results(out)) - len(rows)
     meta = _meta(out)
     parameters = meta.get("parameters", [])
     ok = [r for r in rows if r.get("status") == "ok"]
@@ -102,6 +103,8 @@ def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool =
     lines = [title + (f": {meta['description']}" if meta.get("description") else ""),
              f"{len(rows)} runs" + (f" of {expected} cases" if expected is not None else "")
              + f": {len(ok)} ok, {len(failed)} failed, {len(violating)} violating a constraint"]
+    if stale:
+        lines.append(f"({stale} journal rows of cases no longer in the sweep file left out)")
 
     if by and ok and not any(_number(r.get(by)) is not None for r in ok):
         known = sorted({k for r in ok for k, v in r.items() if _number(v) is not None})

@@ -397,3 +397,20 @@ def test_every_shipped_sweep_resolves_its_first_cases(name):
     sweep = Sweep(name)
     cases = list(sweep.cases(limit=3))
     assert cases and all(c.error is None for c in cases)
+
+
+def test_current_results_leave_out_rows_of_cases_the_sweep_no_longer_has(tmp_path):
+    from erg_drake.sweep import current_results
+
+    journal = Journal(tmp_path / "results.jsonl")
+    for row in _rows():
+        journal.append(row)
+    meta = {"spec": "grid.yaml", "parameters": ["erg.kappa_w", "erg.terms.wall"],
+            "grid": ["erg.kappa_w", "erg.terms.wall"], "cases": 5, "limit": None}
+    (tmp_path / "sweep.json").write_text(json.dumps(meta))
+    assert len(current_results(tmp_path)) == 5  # no ids recorded (yet): every row
+    (tmp_path / "sweep.json").write_text(json.dumps({**meta, "ids": ["run0", "run2", "run4"]}))
+    assert [r["id"] for r in current_results(tmp_path)] == ["run0", "run2", "run4"]
+    text = sweep_report(tmp_path, plots=False)
+    assert "3 runs of 5 cases: 2 ok, 1 failed" in text
+    assert "(2 journal rows of cases no longer in the sweep file left out)" in text
