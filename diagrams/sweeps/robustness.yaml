@@ -1,13 +1,13 @@
 # Model mismatch vs. the ERG (robustness study): every fault with and without the static
-# safety margins δ in the DSM and the tightened torque/speed limits, on seeded random
-# static-obstacle cases (3 s each, every DSM term on). 7 faults x 3 margins x 5
-# tightenings x 24 cases = 2520 runs, about 25 min on 2 workers:
+# safety margins δ in the DSM or payload hypotheses, and tightened torque/speed limits, on
+# seeded random static-obstacle cases (3 s each, every DSM term on). 7 faults x 4 margins x 5
+# tightenings x 24 cases = 3360 runs, about 35 min on 2 workers:
 #   erg-drake sweep robustness --out sweeps/robustness
 #   erg-drake sweep-report sweeps/robustness --group-by fault,margins,erg.dsm_tightening
 # analysis/robustness_report.py runs it (and the same axes on exps. 1 and 3) and writes
 # analysis/robustness.md.
 base: static_safety_base.yaml
-description: faults x DSM static margins x DSM limit tightening on random static cases
+description: faults x DSM margins (δ, payload set) x DSM limit tightening on random static cases
 variants:
   fault:
     none: {}
@@ -28,6 +28,9 @@ variants:
     delta_paper: {erg.dsm_static_margins: true}
     delta_2cm: {erg.dsm_static_margins: true, erg.delta_w: 0.02, erg.delta_s: 0.02,
                 erg.delta_c: 0.02}
+    # The DSM also rolls out both payloads on the controller's gravity compensation and
+    # takes the smallest margin (no δ in the DSM).
+    payload_set: {erg.payload_hypotheses: [franka_hand_0p7kg, flange_mass_2p5kg]}
 grid:
   erg.dsm_tightening: [0.0, 0.05, 0.10, 0.20, 0.30]
 random:
