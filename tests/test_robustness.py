@@ -4,7 +4,9 @@ Payload mismatch breaks the ERG's guarantees in two different ways: a heavier pl
 modelled overshoots the joint range (the static margin δ_q in the DSM absorbs it,
 tighter limits do not); a lighter one exceeds the EE angular speed limit (δ does not
 help, and on some cases not even 10 % tighter limits). Rolling out both payloads
-(erg.payload_hypotheses) removes both without tightening anything.
+(erg.payload_hypotheses) removes both without tightening anything. And with old obstacle
+data (latency, a frozen stream) a robot reaching toward a moving arm touches it unless the
+data age inflates the obstacles and stops the governor (robustness_sensing.yaml).
 """
 
 import pytest
@@ -51,3 +53,20 @@ def test_lighter_plant_beats_tightened_limits_but_not_the_payload_set(cases):
     assert good["enforced_violation_count"] == 0 and good["enforced_usage"] <= 1.0
     heavy = run(cases, 2, "payload_plant_2p5_model_0p7", "payload_set", 0.0)
     assert heavy["enforced_violation_count"] == 0 and heavy["joint_range_margin"] > 0
+
+
+@pytest.mark.parametrize("sensing, speed", [("latency_100ms", 1.2), ("frozen_after_0p2s", 0.6)])
+def test_old_obstacle_data_touch_the_arm_unless_aged(sensing, speed):
+    # The robot reaches toward where the arm moves (sensing_reach.yaml).
+    sweep = Sweep("robustness_sensing")
+
+    def row(aging):
+        case = sweep.case_for({"sensing": sensing, "aging": aging, "references[0].t": 0.3,
+                               "humans[0].approaches[0].speed": speed, "faults.obstacle_seed": 0})
+        result = run_case(case.text, case.run_id)
+        assert result["status"] == "ok", result["error"]
+        return result
+
+    naive, aged = row("none"), row("inflate_and_hold")
+    assert "cylinder" in naive["enforced_violations"] and naive["max_kinetic_energy_in_contact"] > 0.1
+    assert aged["enforced_violation_count"] == 0 and aged["cylinder_clearance"] > 0.1
