@@ -35,6 +35,10 @@ class ReflexError(RuntimeError):
     """The simulated robot stopped as the real one would: a hardware limit was exceeded."""
 
 
+class WallTimeout(RuntimeError):
+    """A run took longer than its wall-clock limit (checked between simulation chunks)."""
+
+
 def _reflex_monitor(diagram, scenario, trips: list):
     """A Simulator monitor that ends the run at the first limit a Franka would refuse."""
     from pydrake.systems.framework import EventStatus
@@ -264,8 +268,13 @@ def run_scenario(
     log: str | Path | None = None,
     quiet: bool = False,
     stream: TextIO = sys.stderr,
+    wall_timeout: float | None = None,
 ) -> RunResult:
-    """Simulates the scenario; writes the log and the HTML recording only on success."""
+    """Simulates the scenario; writes the log and the HTML recording only on success.
+
+    With `wall_timeout` [s], raises WallTimeout once the simulation has taken longer (it
+    is checked after each chunk of at most 5 simulated seconds; nothing is written).
+    """
     duration = scenario.duration if duration is None else duration
     meshcat = Meshcat() if html is not None else None
     diagram = build_diagram(scenario, meshcat=meshcat)
@@ -292,6 +301,11 @@ def run_scenario(
     while t < duration - 1e-12 and not trips:
         t = min(t + chunk, duration)
         simulator.AdvanceTo(t)
+        if wall_timeout is not None and time.perf_counter() - start > wall_timeout:
+            if parts is not None and parts.exists():
+                shutil.rmtree(parts)
+            raise WallTimeout(f"{scenario.name}: stopped at {t:.2f} of {duration:.2f} s simulated, "
+                              f"over the wall-clock limit of {wall_timeout:g} s")
         if t - last_drain >= LOG_CHUNK_SECONDS - 1e-9 and t < duration - 1e-12:
             _keep_chunk(drain_sinks(diagram, simulator.get_context()), chunks, parts, scenario)
             last_drain = t

@@ -1,6 +1,7 @@
 """Headless sweeps: many scenario runs on a Dask cluster, one row of metrics per run.
 
   erg-drake sweep SPEC.yaml --out DIR [--workers N] [--scheduler ADDRESS] [--limit N]
+                  [--timeout S] [--retry-failed]
                   [--save-worst N [--by METRIC]] [--no-html] [--no-progress]
 
 SPEC is a sweep file, or the name of a shipped sweep in diagrams/sweeps/ (e.g.
@@ -43,7 +44,9 @@ scheduler instead (dask-jobqueue, SLURM, ...: its workers need erg_drake install
 DIR/results.jsonl is the sweep's journal: one JSON row per finished run, appended and
 fsync'ed as each run finishes. Running the same command again resumes a killed sweep: the
 finished run ids are skipped, a line torn by the kill is dropped, and every run id appears
-exactly once. DIR/results.csv (the same rows as a table, in case order) is rewritten at the
+exactly once. With --retry-failed the failed runs are run again (a later row of a run
+replaces a failed one, never an ok one). --timeout S fails a run whose simulation takes
+more than S wall-clock seconds (checked between chunks of at most 5 simulated seconds). DIR/results.csv (the same rows as a table, in case order) is rewritten at the
 end of every invocation. DIR/sweep.json records the spec, its parameters and case count
 for `erg-drake sweep-report DIR`.
 
@@ -636,8 +639,9 @@ def _worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
-def run_case(text: str, run_id: str) -> dict:
-    """Builds and runs one resolved scenario; never raises: failures become a row."""
+def run_case(text: str, run_id: str, timeout: typing.Optional[float] = None) -> dict:
+    """Builds and runs one resolved scenario; never raises: failures (a wall-clock
+    `timeout` [s] too) become a row."""
     from erg_drake.runlog import run_scenario
     from erg_drake.scenario import load_scenario_text
 
@@ -646,7 +650,8 @@ def run_case(text: str, run_id: str) -> dict:
     _RUNS_IN_PROCESS[0] += 1
     start = time.perf_counter()
     try:
-        result = run_scenario(load_scenario_text(text, source=run_id), quiet=True)
+        result = run_scenario(load_scenario_text(text, source=run_id), quiet=True,
+                              wall_timeout=timeout)
         measured = {"sim_time_s": result.sim_time_s, "realtime_factor": result.realtime_factor,
                     **metrics_row(result.log)}
         status, error = "ok", ""
@@ -684,18 +689,21 @@ def _fsync_dir(folder: Path) -> None:
 
 
 class Journal:
-    """Append-only JSON lines, one row per finished run, fsync'ed per row."""
+    """Append-only JSON lines, one row per finished run, fsync'ed per row.
+
+    Reading keeps one row per run id: the first, unless it failed and a later row exists
+    (a retry)."""
 
     def __init__(self, path):
         self.path = Path(path)
 
     def read(self, repair: bool = False) -> list[dict]:
-        """The rows, first one per run id. A torn last line (a killed writer) is ignored,
-        and cut off the file when `repair`."""
+        """The rows, one per run id. A torn last line (a killed writer) is ignored, and
+        cut off the file when `repair`."""
         if not self.path.exists():
             return []
         data = self.path.read_bytes()
-        rows, seen, good_end, offset = [], set(), 0, 0
+        rows, seen, good_end, offset = [], {}, 0, 0
         for number, line in enumerate(data.splitlines(keepends=True), start=1):
             end = offset + len(line)
             complete = line.endswith(b"\n")
@@ -709,9 +717,12 @@ class Journal:
                     raise ScenarioError(str(self.path), f"line {number}",
                                         "not a JSON row (the journal is damaged)") from None
             if row is not None and complete:
-                if row.get("id") not in seen:
-                    seen.add(row.get("id"))
+                position = seen.get(row.get("id"))
+                if position is None:
+                    seen[row.get("id")] = len(rows)
                     rows.append(row)
+                elif rows[position].get("status") != "ok":  # a retry of a failed run
+                    rows[position] = row
                 good_end = end
             elif not line.strip() and complete:
                 good_end = end
@@ -898,8 +909,12 @@ def _parse_save(save_logs_for):
 
 def run_sweep(spec_path, out_dir, *, workers: typing.Optional[int] = None,
               scheduler: typing.Optional[str] = None, limit: typing.Optional[int] = None,
-              save_logs_for=None, html: bool = True, progress: bool = True) -> list[dict]:
+              save_logs_for=None, html: bool = True, progress: bool = True,
+              timeout: typing.Optional[float] = None, retry_failed: bool = False) -> list[dict]:
     """Runs (or resumes) a sweep; returns the rows of DIR/results.jsonl in case order.
+
+    `timeout`: wall-clock seconds per run (run_scenario's wall_timeout); `retry_failed`:
+    run the failed runs of earlier invocations again.
 
     `save_logs_for`: N or (N, metric): re-run the N worst runs of this invocation (see
     worst_first) and save DIR/runs/<id>.npz (+ .html when `html`, + .yaml).
@@ -914,7 +929,7 @@ def run_sweep(spec_path, out_dir, *, workers: typing.Optional[int] = None,
     out.mkdir(parents=True, exist_ok=True)
     journal = Journal(out / JOURNAL)
     previous = journal.read(repair=True)
-    finished = {r["id"]: r for r in previous}
+    finished = {r["id"]: r for r in previous if r.get("status") == "ok" or not retry_failed}
     _write_meta(out, sweep, limit)
 
     total = len(sweep) if limit is None else min(limit, len(sweep))
@@ -953,7 +968,7 @@ def run_sweep(spec_path, out_dir, *, workers: typing.Optional[int] = None,
                     finished[case.run_id] = row
                     bar.update(failed=True)
                     continue
-                future = client.submit(run_case, case.text, case.run_id,
+                future = client.submit(run_case, case.text, case.run_id, timeout,
                                        key=f"erg-run-{case.run_id}", pure=False)
                 pending[future.key] = case
                 done.add(future)
@@ -1077,6 +1092,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="use the Dask scheduler at this address (e.g. tcp://host:8786)")
     parser.add_argument("--limit", type=int, metavar="N", help="only the first N cases")
+    parser.add_argument("--timeout", type=float, metavar="S",
+                        help="fail a run whose simulation takes more than S wall-clock seconds")
+    parser.add_argument("--retry-failed", action="store_true",
+                        help="run the failed runs of earlier invocations again")
     parser.add_argument("--save-worst", type=int, metavar="N", default=0,
                         help="re-run the N worst runs and save their logs in DIR/runs/")
     parser.add_argument("--by", metavar="METRIC",
@@ -1095,10 +1114,14 @@ def run_from_args(args) -> int:
     if args.save_worst < 0:
         print(f"error: --save-worst: must be >= 0, got {args.save_worst}", file=sys.stderr)
         return 2
+    if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
+        print(f"error: --timeout: must be > 0 s, got {args.timeout}", file=sys.stderr)
+        return 2
     try:
         rows = run_sweep(args.spec, args.out, workers=args.workers, scheduler=args.scheduler,
                          limit=args.limit, save_logs_for=(args.save_worst, args.by),
-                         html=not args.no_html, progress=not args.no_progress)
+                         html=not args.no_html, progress=not args.no_progress,
+                         timeout=args.timeout, retry_failed=args.retry_failed)
     except ScenarioError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

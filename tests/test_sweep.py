@@ -190,6 +190,9 @@ def test_journal_drops_a_torn_last_line_and_keeps_one_row_per_id(tmp_path):
     assert journal.path.read_text().endswith("}\n")
     journal.append({"id": "c", "status": "ok"})
     assert [r["id"] for r in journal.read()] == ["a", "b", "c"]
+    journal.append({"id": "b", "status": "ok", "error": ""})  # a retry replaces the failure
+    journal.append({"id": "b", "status": "failed", "error": "Y"})  # and is not undone
+    assert [(r["id"], r["status"]) for r in journal.read()] == [("a", "ok"), ("b", "ok"), ("c", "ok")]
     journal.path.write_text('{"id": "a"}\n{garbage\n{"id": "b"}\n')
     with pytest.raises(ScenarioError, match="line 2: not a JSON row"):
         journal.read()
@@ -414,3 +417,12 @@ def test_current_results_leave_out_rows_of_cases_the_sweep_no_longer_has(tmp_pat
     text = sweep_report(tmp_path, plots=False)
     assert "3 runs of 5 cases: 2 ok, 1 failed" in text
     assert "(2 journal rows of cases no longer in the sweep file left out)" in text
+
+
+def test_run_case_stops_at_its_wall_clock_limit():
+    scenario = load_scenario(diagrams_dir() / "exp3_wall_with_dsm.yaml")
+    text = dump_scenario(scenario)
+    row = run_case(text, "slow", timeout=0.01)
+    assert row["status"] == "failed"
+    assert row["error"].startswith("WallTimeout: exp3_wall_with_dsm: stopped at ")
+    assert "of 8.00 s simulated, over the wall-clock limit of 0.01 s" in row["error"]

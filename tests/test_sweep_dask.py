@@ -179,3 +179,18 @@ def test_killed_sweep_resumes_with_every_run_exactly_once(tmp_path):
     again = subprocess.run(command, capture_output=True, text=True, timeout=TIMEOUT, cwd=tmp_path)
     assert again.returncode == 0, again.stderr
     assert journal.read_bytes() == after  # a finished sweep runs nothing
+
+
+@pytest.mark.slow
+def test_timed_out_runs_fail_and_retry_failed_runs_them_again(tmp_path):
+    out = tmp_path / "grid"
+    rows = run_sweep(GRID, out, workers=2, progress=False, timeout=1e-3)
+    assert len(rows) == 4 and all(r["status"] == "failed" for r in rows)
+    assert all(r["error"].startswith("WallTimeout: ") and "wall-clock limit of 0.001 s" in r["error"]
+               for r in rows)
+    again = run_sweep(GRID, out, workers=2, progress=False)  # a plain resume keeps them
+    assert all(r["status"] == "failed" for r in again)
+    retried = run_sweep(GRID, out, workers=2, progress=False, retry_failed=True)
+    assert [r["id"] for r in retried] == [r["id"] for r in rows]
+    assert all(r["status"] == "ok" for r in retried)
+    assert len((out / JOURNAL).read_text().splitlines()) == 8  # the journal keeps both
