@@ -29,16 +29,21 @@ def random_case(rng):
     return q, rng.uniform(-1.5, 1.5, 7), q + rng.uniform(-0.6, 0.6, 7)
 
 
+def assert_same_rollout(drake, fast, q, v, q_v):
+    """Both predictors' 100-step rollouts agree to 1e-9 in every quantity; returns fast's."""
+    a, b = drake.rollout(q, v, q_v, 0.002, 100), fast.rollout(q, v, q_v, 0.002, 100)
+    for name in ("q", "v", "tau", "points", "ee_speed", "energy"):
+        np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=0, atol=1e-9,
+                                   err_msg=name)
+    assert b.energy_terminal == pytest.approx(a.energy_terminal, abs=1e-9)
+    return b
+
+
 def test_fast_rollout_reproduces_the_drake_reference(plant, rng):
     drake = DrakePredictor(plant=plant, point_frames=FRAMES, kp=KP, kd=KD)
     fast = FastPredictor(plant=plant, point_frames=FRAMES, kp=KP, kd=KD)
     for _ in range(5):
-        q, v, q_v = random_case(rng)
-        a, b = drake.rollout(q, v, q_v, 0.002, 100), fast.rollout(q, v, q_v, 0.002, 100)
-        for name in ("q", "v", "tau", "points", "ee_speed", "energy"):
-            np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=0, atol=1e-9,
-                                       err_msg=name)
-        assert b.energy_terminal == pytest.approx(a.energy_terminal, abs=1e-9)
+        assert_same_rollout(drake, fast, *random_case(rng))
 
 
 def test_fast_rollout_with_other_payloads(rng):
@@ -58,10 +63,7 @@ def test_mismatched_controller_model_fast_matches_drake_and_differs_from_nominal
     nominal = FastPredictor(plant=light, point_frames=FRAMES, kp=KP, kd=KD)
     for _ in range(3):
         q, v, q_v = random_case(rng)
-        a, b = drake.rollout(q, v, q_v, 0.002, 100), fast.rollout(q, v, q_v, 0.002, 100)
-        for name in ("q", "v", "tau", "points", "ee_speed", "energy"):
-            np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=0, atol=1e-9,
-                                       err_msg=name)
+        b = assert_same_rollout(drake, fast, q, v, q_v)
         # τ̂ carries the controller's (2.5 kg) gravity, not the plant's (0.7 kg).
         c = nominal.rollout(q, v, q_v, 0.002, 100)
         assert np.max(np.abs(b.tau[0] - c.tau[0])) > 1.0 and np.max(np.abs(b.q - c.q)) > 1e-3
