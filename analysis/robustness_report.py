@@ -6,7 +6,8 @@
 Runs the shipped sweep diagrams/sweeps/robustness.yaml (faults x DSM static margins δ or
 payload hypotheses x DSM limit tightening on N seeded random static-obstacle cases), the
 same fault and mitigation axes on exps. 1 and 3, and diagrams/sweeps/robustness_sensing.yaml
-(obstacle sensing faults with and without the data-age mitigation), through the sweep
+and robustness_sensing_braking.yaml (obstacle sensing faults with and without the data-age
+mitigation, on the ERG and on the braking QP), through the sweep
 runner (erg_drake.sweep; each folder under OUT resumes like `erg-drake sweep`), then
 writes a Markdown report: per fault, the runs violating a constraint the ERG enforces
 without mitigation and with each mitigation, the worst margins, and which mitigation
@@ -31,6 +32,7 @@ from erg_drake.sweep_report import GROUP_COLUMNS, summary_cells, group_summary
 
 SPEC = diagrams_dir() / "sweeps" / "robustness.yaml"
 SENSING_SPEC = diagrams_dir() / "sweeps" / "robustness_sensing.yaml"
+BRAKING_SPEC = diagrams_dir() / "sweeps" / "robustness_sensing_braking.yaml"
 # The sweeps of the report: folder under OUT -> (base scenario, random cases?).
 SETS = {"random": ("static_safety_base.yaml", True),
         "exp1": ("exp1_obstacle_free.yaml", False),
@@ -122,8 +124,37 @@ def sensing_section(rows: list[dict], spec: dict) -> list[str]:
     return out + [""]
 
 
+def braking_section(rows: list[dict], spec: dict) -> list[str]:
+    """Obstacle-sensing faults on the braking QP, with and without the data-age mitigation."""
+    def worst(members, key, pick):
+        values = [r[key] for r in members if r.get("status") == "ok"
+                  and isinstance(r.get(key), float) and math.isfinite(r[key])]
+        return f"{pick(values):.3f}" if values else "-"
+
+    out = ["## Obstacle sensing, braking QP", "",
+           f"`diagrams/sweeps/{BRAKING_SPEC.name}` on `diagrams/braking_human_walking.yaml` "
+           f"(seed 001's walking person, 10 s; {len(spec['grid']['faults.obstacle_seed'])} "
+           "sensing seeds). Seed 001's promise is ‖q̇‖ = 0 whenever the *true* separation d_s "
+           "is 0; the box excess is how far the measured joint speeds exceed the controller's "
+           "safe box (its lag), the sensed d_s what the controller saw.", "",
+           "| fault | aging | runs | failed | max ‖q̇‖ at true d_s = 0 [rad/s] | "
+           "max measured box excess [rad/s] | min true d_s [m] | min sensed d_s [m] |",
+           "|---|---|---|---|---|---|---|---|"]
+    for fault in spec["variants"]["sensing"]:
+        for aging in spec["variants"]["aging"]:
+            members = [r for r in rows if r.get("sensing") == fault and r.get("aging") == aging]
+            failed = sum(r.get("status") != "ok" for r in members)
+            out.append(f"| {fault} | {aging} | {len(members)} | {failed} | "
+                       f"{worst(members, 'braking_speed_at_contact', max)} | "
+                       f"{worst(members, 'braking_box_excess_measured', max)} | "
+                       f"{worst(members, 'braking_min_separation', min)} | "
+                       f"{worst(members, 'braking_min_sensed_separation', min)} |")
+    return out + [""]
+
+
 def report(rows: list[dict], spec: dict, counts: dict[str, int],
-           sensing: tuple[list[dict], dict] | None = None) -> str:
+           sensing: tuple[list[dict], dict] | None = None,
+           braking: tuple[list[dict], dict] | None = None) -> str:
     faults = spec["variants"]["fault"]
     margins = spec["variants"]["margins"]
     tightenings = [float(t) for t in spec["grid"][TIGHTENING]]
@@ -214,6 +245,8 @@ def report(rows: list[dict], spec: dict, counts: dict[str, int],
                 "(see the per-fault table for the faults it does restore)."]
     if sensing is not None:
         out += [""] + sensing_section(*sensing)
+    if braking is not None:
+        out += braking_section(*braking)
     out += ["", "## Every group", "",
             "| set | fault | margins | limits tightened | " + " | ".join(GROUP_COLUMNS) + " |",
             "|" + "---|" * (4 + len(GROUP_COLUMNS))]
@@ -247,7 +280,10 @@ def main(argv=None) -> int:
     print(f"sweep sensing: {SENSING_SPEC}", file=sys.stderr, flush=True)
     sensing = (run_sweep(SENSING_SPEC, out / "sensing", workers=args.workers,
                          progress=not args.no_progress), yaml.safe_load(SENSING_SPEC.read_text()))
-    text = report(rows, spec, {"random": cases}, sensing)
+    print(f"sweep sensing, braking QP: {BRAKING_SPEC}", file=sys.stderr, flush=True)
+    braking = (run_sweep(BRAKING_SPEC, out / "sensing_braking", workers=args.workers,
+                         progress=not args.no_progress), yaml.safe_load(BRAKING_SPEC.read_text()))
+    text = report(rows, spec, {"random": cases}, sensing, braking)
     Path(args.markdown).write_text(text)
     print(text)
     print(f"wrote {args.markdown}", file=sys.stderr)

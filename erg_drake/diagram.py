@@ -37,6 +37,8 @@ BRAKING = "braking_qp"
 LOG_BRAKING_COMMAND = "log_braking_command"
 LOG_BRAKING_DIAGNOSTICS = "log_braking_diagnostics"
 LOG_SEPARATION = "log_separation"
+TRUE_SEPARATION = "true_separation_sensor"
+LOG_TRUE_SEPARATION = "log_true_separation"
 LOG_EE_TARGET = "log_ee_target"
 LOG_IK_DIAGNOSTICS = "log_ik_diagnostics"
 LOG_OBSTACLE_AGE = "log_obstacle_age"
@@ -197,7 +199,8 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
             builder.ExportOutput(governor.GetOutputPort("diagnostics"), "erg_diagnostics")
         builder.Connect(q_applied, pd.get_q_applied_input_port())
     elif scenario.controller.type == "braking_qp":
-        actuation = _add_braking(builder, scenario, controller_plant, state, sensed)
+        actuation = _add_braking(builder, scenario, controller_plant, state, sensed,
+                                 obstacles.GetOutputPort("obstacles"))
     else:  # validated in scenario.validate
         raise NotImplementedError(scenario.controller.type)
     builder.Connect(_plant_actuation(builder, scenario, actuation, plant.get_state_output_port(arm)),
@@ -309,8 +312,12 @@ def _sensed_obstacles(builder, scenario, source):
     return aged.GetOutputPort("obstacles")
 
 
-def _add_braking(builder, scenario, controller_plant, state, obstacles_port):
-    """Separation sensor → braking QP (1 kHz) → joint-velocity interface; returns τ."""
+def _add_braking(builder, scenario, controller_plant, state, obstacles_port, true_obstacles_port):
+    """Separation sensor → braking QP (1 kHz) → joint-velocity interface; returns τ.
+
+    With obstacle-sensing faults the sensor sees the faulty stream; a second, logging-only
+    sensor on the true obstacles then records the true separation (LOG_TRUE_SEPARATION).
+    """
     from erg_drake.braking.controller import BrakingControllerParams
     from erg_drake.braking.systems import (
         BrakingVelocityController, JointVelocityInterface, SeparationDistanceSource)
@@ -320,13 +327,21 @@ def _add_braking(builder, scenario, controller_plant, state, obstacles_port):
         period=b.period, human_speed=b.human_speed, acquisition_time=b.acquisition_time,
         kp=tuple(b.kp), k_reg=b.k_reg, omega_reg=b.omega_reg, time_scaling=b.time_scaling,
         headroom=b.headroom, range_horizon=b.range_horizon)
-    sensor = builder.AddNamedSystem(SEPARATION, SeparationDistanceSource(
-        plant=controller_plant, mode=b.separation, period=b.sensor_period,
-        delay=b.acquisition_time if b.acquisition_time > 0 else b.sensor_period,
-        segments=segments_for(scenario), cloud_points=200))
-    builder.Connect(obstacles_port, sensor.GetInputPort("obstacles"))
-    if sensor.HasInputPort("state"):
-        builder.Connect(state, sensor.GetInputPort("state"))
+    def add_sensor(name, port):
+        sensor = builder.AddNamedSystem(name, SeparationDistanceSource(
+            plant=controller_plant, mode=b.separation, period=b.sensor_period,
+            delay=b.acquisition_time if b.acquisition_time > 0 else b.sensor_period,
+            segments=segments_for(scenario), cloud_points=200))
+        builder.Connect(port, sensor.GetInputPort("obstacles"))
+        if sensor.HasInputPort("state"):
+            builder.Connect(state, sensor.GetInputPort("state"))
+        return sensor
+
+    sensor = add_sensor(SEPARATION, obstacles_port)
+    if scenario.faults.obstacle_period > 0:
+        truth = add_sensor(TRUE_SEPARATION, true_obstacles_port)
+        LogVectorOutput(truth.GetOutputPort("measured_distance"), builder,
+                        publish_period=b.period).set_name(LOG_TRUE_SEPARATION)
     controller = builder.AddNamedSystem(BRAKING, BrakingVelocityController(
         controller_plant=controller_plant, trajectory=braking_trajectory(scenario, controller_plant),
         params=params))

@@ -122,7 +122,8 @@ def braking_metrics(log) -> dict[str, float]:
 
     box_excess_command: max over ticks of |q̇_cmd| − |q̇_brake| (<= 0: every command in the
     safe box of eq. 6); box_excess_measured: the same for the measured q̇ at the tick;
-    speed_at_contact: the largest ‖q̇‖ at any tick where the true separation is 0;
+    speed_at_contact: the largest ‖q̇‖ at any tick where the true separation is 0 (with
+    obstacle-sensing faults the controller's own d_s can be 0 while the human is far);
     final_tracking_error [m]: at the end of the run.
     """
     names = [str(n) for n in log["braking_diagnostic_names"]]
@@ -135,13 +136,16 @@ def braking_metrics(log) -> dict[str, float]:
     # The command logged at t_k was computed at t_k from the sensor state of t_k.
     command_excess = np.abs(log["qd_command"][ticks]) - brake[ticks]
     measured_excess = np.abs(v[ticks]) - brake[ticks]
-    at_contact = log["separation_now"] <= 0
+    true_separation = log["true_separation_now"] if "true_separation_now" in log \
+        else log["separation_now"]  # logs written before it existed: no sensing faults
+    at_contact = true_separation <= 0
     return {
         "box_excess_command": float(np.max(command_excess)),
         "box_excess_measured": float(np.max(measured_excess)),
         "speed_at_contact": float(np.max(np.linalg.norm(v[at_contact], axis=1), initial=0.0)),
         "contact_ticks": int(np.sum(at_contact)),
-        "min_separation": float(np.min(log["separation_now"])),
+        "min_separation": float(np.min(true_separation)),
+        "min_sensed_separation": float(np.min(log["separation_now"])),
         "final_tracking_error": float(diag[-1, column["tracking_error"]]),
         "fallbacks": float(diag[-1, column["fallback_count"]]),
     }

@@ -163,10 +163,14 @@ def _braking_log(sinks):
     _, diag = sinks[names.LOG_BRAKING_DIAGNOSTICS]
     _, measured = sinks[names.LOG_SEPARATION]
     column = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
+    # separation_now: the sensor's newest sample, before its delay: the d_s the controller
+    # will see. It is the true d_s unless obstacle sensing is faulty; then the true one is
+    # true_separation_now.
+    truth = sinks[names.LOG_TRUE_SEPARATION][1][:, 0] if names.LOG_TRUE_SEPARATION in sinks \
+        else measured[:, 0]
     return {
-        # separation_now: the sensor's newest sample (the true d_s, before its delay).
         "braking_t": braking_t, "qd_command": command, "braking_diagnostics": diag,
-        "separation_now": measured[:, 0],
+        "separation_now": measured[:, 0], "true_separation_now": truth,
         "braking_diagnostic_names": np.array(DIAGNOSTIC_NAMES),
         "braking_compute_s": diag[:, column["compute_s"]],
     }

@@ -624,6 +624,10 @@ def metrics_row(log: dict) -> dict:
         {k: v for k, v in row.items() if _constraint_of(k) in enforced})
     usage = [row[k] for k in row if k.endswith("_usage") and _constraint_of(k) in enforced]
     row["enforced_usage"] = max(usage) if usage else math.nan
+    if "braking_diagnostics" in log:  # seed 001's promises, as braking_* columns
+        from erg_drake.metrics import braking_metrics
+
+        row.update({f"braking_{k}": float(v) for k, v in braking_metrics(log).items()})
     compute = np.asarray(log.get("erg_compute_s", []), float)[1:]
     row["erg_compute_median_s"] = float(np.median(compute)) if compute.size else math.nan
     row["erg_compute_p99_s"] = float(np.percentile(compute, 99)) if compute.size else math.nan

@@ -6,7 +6,8 @@ tighter limits do not); a lighter one exceeds the EE angular speed limit (δ doe
 help, and on some cases not even 10 % tighter limits). Rolling out both payloads
 (erg.payload_hypotheses) removes both without tightening anything. And with old obstacle
 data (latency, a frozen stream) a robot reaching toward a moving arm touches it unless the
-data age inflates the obstacles and stops the governor (robustness_sensing.yaml).
+data age inflates the obstacles and stops the governor (robustness_sensing.yaml); the
+braking QP likewise moves while the true separation is 0 (robustness_sensing_braking.yaml).
 """
 
 import pytest
@@ -70,3 +71,21 @@ def test_old_obstacle_data_touch_the_arm_unless_aged(sensing, speed):
     naive, aged = row("none"), row("inflate_and_hold")
     assert "cylinder" in naive["enforced_violations"] and naive["max_kinetic_energy_in_contact"] > 0.1
     assert aged["enforced_violation_count"] == 0 and aged["cylinder_clearance"] > 0.1
+
+
+@pytest.mark.slow
+def test_braking_qp_moves_at_true_contact_with_a_frozen_stream_unless_aged():
+    sweep = Sweep("robustness_sensing_braking")
+
+    def row(aging):
+        case = sweep.case_for({"sensing": "frozen_after_2s", "aging": aging,
+                               "faults.obstacle_seed": 0})
+        result = run_case(case.text, case.run_id)
+        assert result["status"] == "ok", result["error"]
+        return result
+
+    naive, aged = row("none"), row("inflate_and_hold")
+    # Unaged, the QP saw the person stay 1.5 m away while they walked in.
+    assert naive["braking_speed_at_contact"] > 1.0 and naive["braking_min_sensed_separation"] > 1.0
+    assert naive["braking_min_separation"] == 0.0
+    assert aged["braking_speed_at_contact"] < 1e-2 and aged["braking_min_sensed_separation"] == 0.0
