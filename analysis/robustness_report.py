@@ -138,8 +138,9 @@ def braking_section(rows: list[dict], spec: dict) -> list[str]:
            "is 0; the box excess is how far the measured joint speeds exceed the controller's "
            "safe box (its lag), the sensed d_s what the controller saw.", "",
            "| fault | aging | runs | failed | max ‖q̇‖ at true d_s = 0 [rad/s] | "
-           "max measured box excess [rad/s] | min true d_s [m] | min sensed d_s [m] |",
-           "|---|---|---|---|---|---|---|---|"]
+           "max measured box excess [rad/s] | min true d_s [m] | min sensed d_s [m] | "
+           "max torque usage |",
+           "|---|---|---|---|---|---|---|---|---|"]
     for fault in spec["variants"]["sensing"]:
         for aging in spec["variants"]["aging"]:
             members = [r for r in rows if r.get("sensing") == fault and r.get("aging") == aging]
@@ -148,7 +149,8 @@ def braking_section(rows: list[dict], spec: dict) -> list[str]:
                        f"{worst(members, 'braking_speed_at_contact', max)} | "
                        f"{worst(members, 'braking_box_excess_measured', max)} | "
                        f"{worst(members, 'braking_min_separation', min)} | "
-                       f"{worst(members, 'braking_min_sensed_separation', min)} |")
+                       f"{worst(members, 'braking_min_sensed_separation', min)} | "
+                       f"{worst(members, 'torque_usage', max)} |")
     return out + [""]
 
 

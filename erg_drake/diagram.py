@@ -304,7 +304,8 @@ def _sensed_obstacles(builder, scenario, source):
         drop_rate=f.obstacle_drop_rate, freeze_after=f.obstacle_freeze_after, seed=f.obstacle_seed))
     builder.Connect(source.GetOutputPort("obstacles"), sensor.GetInputPort("obstacles"))
     aged = builder.AddNamedSystem("aged_obstacles", AgedObstacles(
-        speed=f.obstacle_speed_bound, max_age=f.obstacle_max_age))
+        speed=f.obstacle_speed_bound, max_age=f.obstacle_max_age,
+        hold_beyond_max_age=scenario.controller.type != "braking_qp"))
     builder.Connect(sensor.GetOutputPort("obstacles"), aged.GetInputPort("obstacles"))
     builder.Connect(sensor.GetOutputPort("obstacle_age"), aged.GetInputPort("obstacle_age"))
     LogVectorOutput(sensor.GetOutputPort("obstacle_age"), builder,

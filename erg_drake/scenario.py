@@ -306,7 +306,8 @@ class FaultsConfig:
     obstacle_drop_rate: float = 0.0     # probability that a capture is lost
     obstacle_freeze_after: typing.Optional[float] = None  # [s]: no capture afterwards
     obstacle_seed: int = 0
-    # Old data are inflated by this speed × age [m/s]; beyond max age the controllers stop.
+    # Old data are inflated by this speed × age [m/s]; beyond max age the ERG holds q_v and
+    # the braking QP's obstacles keep growing (it stops along its braking capability).
     obstacle_speed_bound: float = 2.0
     obstacle_max_age: float = 0.2       # [s]
 

@@ -122,8 +122,14 @@ class ObstacleSensor(LeafSystem):
 
 class AgedObstacles(LeafSystem):
     """Makes old obstacle data conservative: inflated by `speed` × age, and beyond
-    `max_age` [s] replaced by a non-finite set, which makes the ERG hold q_v (Δ = 0) and
-    the braking QP's separation sensor measure 0 (brake) until fresh data arrive.
+    `max_age` [s] (with `hold_beyond_max_age`) replaced by a non-finite set, which makes
+    the ERG hold q_v (Δ = 0) until fresh data arrive.
+
+    For the braking QP, `hold_beyond_max_age=False`: the obstacles keep growing at
+    `speed` instead, so the QP brakes along its braking capability as if the human came
+    at that speed, and is at rest when the grown obstacles reach the robot. A non-finite
+    set would measure d_s = 0 at once, an instant stop command that the velocity
+    interface turns into torques of about 3× the limit (robustness study).
 
     .. pydrake_system::
 
@@ -135,9 +141,10 @@ class AgedObstacles(LeafSystem):
         - obstacles
     """
 
-    def __init__(self, *, speed: float, max_age: float):
+    def __init__(self, *, speed: float, max_age: float, hold_beyond_max_age: bool = True):
         super().__init__()
         self._speed, self._max_age = float(speed), float(max_age)
+        self._hold = bool(hold_beyond_max_age)
         self._obstacles = self.DeclareAbstractInputPort(
             name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
         self._age = self.DeclareVectorInputPort(name="obstacle_age", size=1)
@@ -147,7 +154,7 @@ class AgedObstacles(LeafSystem):
     def _calc(self, context, output):
         obstacles = self._obstacles.Eval(context)
         age = float(self._age.Eval(context)[0])
-        if not age <= self._max_age:
+        if not np.isfinite(age) or (self._hold and not age <= self._max_age):
             stale = ObstacleSet(obstacles.walls, np.full((1, 4), np.nan), obstacles.cylinders)
             output.set_value(stale)
             return

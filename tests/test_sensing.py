@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from erg_drake.geometry import ObstacleSet
-from erg_drake.metrics import braking_metrics
+from erg_drake.metrics import braking_metrics, run_metrics
 from erg_drake.resources import diagrams_dir
 from erg_drake.runlog import run_scenario
 from erg_drake.scenario import load_scenario_text
@@ -64,6 +64,15 @@ def test_aged_obstacles_inflate_then_go_non_finite():
     system.GetInputPort("obstacles").FixValue(context, obstacles)
     system.GetInputPort("obstacle_age").FixValue(context, [0.3])
     assert not system.GetOutputPort("obstacles").Eval(context).is_finite()
+    # For the braking QP, old data keep growing instead (a braking-capability stop).
+    growing = AgedObstacles(speed=2.0, max_age=0.2, hold_beyond_max_age=False)
+    context = growing.CreateDefaultContext()
+    growing.GetInputPort("obstacles").FixValue(context, obstacles)
+    growing.GetInputPort("obstacle_age").FixValue(context, [0.3])
+    out = growing.GetOutputPort("obstacles").Eval(context)
+    assert out.is_finite() and out.spheres[0, 3] == pytest.approx(obstacles.spheres[0, 3] + 0.6)
+    growing.GetInputPort("obstacle_age").FixValue(context, [np.inf])
+    assert not growing.GetOutputPort("obstacles").Eval(context).is_finite()
 
 
 FREEZE = "faults: {obstacle_period: 0.01, obstacle_latency: 0.03, obstacle_freeze_after: 3.0, obstacle_max_age: 0.2}\n"
@@ -83,3 +92,5 @@ def test_frozen_stream_brakes_the_qp():
     after = log["t"] > 3.6
     assert np.max(np.linalg.norm(log["v"][after], axis=1)) < 1e-2
     assert braking_metrics(log)["box_excess_command"] <= 1e-12
+    # A braking-capability stop, not an instant one: the torques stay inside the limits.
+    assert run_metrics(log)["torque_usage"] <= 1.0
