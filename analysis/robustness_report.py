@@ -85,15 +85,17 @@ def _margins(summary) -> str:
             f"{cells['min clearance [m]']}")
 
 
+def _worst(members, key, pick) -> float:
+    """pick (min or max) of a column over the ok runs with a finite value; NaN if none."""
+    values = [v for r in members if r.get("status") == "ok"
+              for v in [r.get(key)] if isinstance(v, (int, float)) and math.isfinite(v)]
+    return pick(values) if values else math.nan
+
+
 def sensing_section(rows: list[dict], spec: dict) -> list[str]:
     """Obstacle-sensing faults with and without the data-age mitigation."""
     aging = list(spec["variants"]["aging"])
     groups = {(g["sensing"], g["aging"]): g for g in group_summary(rows, ["sensing", "aging"])}
-
-    def worst(members, key, pick):
-        values = [v for r in members if r.get("status") == "ok"
-                  for v in [r.get(key)] if isinstance(v, (int, float)) and math.isfinite(v)]
-        return pick(values) if values else math.nan
 
     grid = spec["grid"]
     out = ["## Obstacle sensing", "",
@@ -119,7 +121,7 @@ def sensing_section(rows: list[dict], spec: dict) -> list[str]:
                 continue
             members = [r for r in rows if r.get("sensing") == fault and r.get("aging") == a]
             cells += [_count(g), f"{g['min clearance [m]']:.3f}",
-                      f"{worst(members, 'max_kinetic_energy_in_contact', max):.3f}"]
+                      f"{_worst(members, 'max_kinetic_energy_in_contact', max):.3f}"]
         out.append("| " + " | ".join(cells) + " |")
     return out + [""]
 
@@ -127,9 +129,8 @@ def sensing_section(rows: list[dict], spec: dict) -> list[str]:
 def braking_section(rows: list[dict], spec: dict) -> list[str]:
     """Obstacle-sensing faults on the braking QP, with and without the data-age mitigation."""
     def worst(members, key, pick):
-        values = [r[key] for r in members if r.get("status") == "ok"
-                  and isinstance(r.get(key), float) and math.isfinite(r[key])]
-        return f"{pick(values):.3f}" if values else "-"
+        value = _worst(members, key, pick)
+        return "-" if math.isnan(value) else f"{value:.3f}"
 
     out = ["## Obstacle sensing, braking QP", "",
            f"`diagrams/sweeps/{BRAKING_SPEC.name}` on `diagrams/braking_human_walking.yaml` "
