@@ -165,12 +165,11 @@ def report(rows: list[dict], spec: dict, counts: dict[str, int],
     groups = {(g["fault"], g["margins"], float(g[TIGHTENING])): g
               for g in group_summary(rows, by)}
     combos = [(m, t) for m in margins for t in tightenings]
-    cell = {"none": "no mitigation"}
 
     def label(m, t):
         parts = [] if m == "none" else [f"δ {m.removeprefix('delta_')}" if m.startswith("delta_") else m]
         parts += [f"limits −{t:.0%}"] if t else []
-        return " + ".join(parts) or cell["none"]
+        return " + ".join(parts) or "no mitigation"
 
     totals = {}
     for combo in combos:

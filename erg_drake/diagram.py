@@ -120,15 +120,19 @@ def reference_trajectory(scenario: Scenario) -> PiecewisePolynomial:
     return PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(values))
 
 
+def controller_payload_for(scenario: Scenario) -> str:
+    """The payload of the controller's model: the simulated one unless the scenario says otherwise."""
+    r = scenario.robot
+    return r.payload if r.controller_payload is None else r.controller_payload
+
+
 def controller_plant_for(scenario: Scenario) -> MultibodyPlant:
     """The controller's own model: the simulated payload unless the scenario says otherwise."""
     r = scenario.robot
-    if r.controller_payload is None:
-        payload, payload_kg = r.payload, (r.controller_payload_kg
-                                          if r.controller_payload_kg is not None else r.payload_kg)
-    else:
-        payload, payload_kg = r.controller_payload, r.controller_payload_kg
-    return make_panda_plant(payload=payload, payload_kg=payload_kg)
+    payload_kg = r.controller_payload_kg
+    if payload_kg is None and r.controller_payload is None:  # the simulated payload's mass
+        payload_kg = r.payload_kg
+    return make_panda_plant(payload=controller_payload_for(scenario), payload_kg=payload_kg)
 
 
 def segments_for(scenario: Scenario):
@@ -139,11 +143,9 @@ def make_governor(scenario: Scenario, controller_plant: MultibodyPlant) -> ErgGo
     """The ERG of the scenario's `erg:` block on the controller's model."""
     segments = segments_for(scenario)
     params = governor_params(scenario.erg, panda_limits(controller_plant), segments.radii)
-    r = scenario.robot
-    model_payload = r.controller_payload if r.controller_payload is not None else r.payload
     hypotheses = [make_panda_plant(payload=name)
                   for name in dict.fromkeys(scenario.erg.payload_hypotheses)
-                  if name != model_payload]  # the model itself is always rolled out
+                  if name != controller_payload_for(scenario)]  # the model is always rolled out
     core = GovernorCore(plant=controller_plant, point_frames=segments.frames,
                         kp=scenario.controller.kp, kd=scenario.controller.kd, params=params,
                         predictor=scenario.erg.predictor, hypothesis_plants=hypotheses)

@@ -535,7 +535,7 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
     if f.obstacle_period > 0 and not f.obstacle_max_age > f.obstacle_latency:
         raise ScenarioError(source, "faults.obstacle_max_age",
                             f"must exceed obstacle_latency = {f.obstacle_latency!r}")
-    _validate_initial_clearance(s, source)
+    _validate_initial_clearance(s, source, limits)
     if c.type == "erg":
         _validate_erg(s.erg, source)
     if c.type == "braking_qp":
@@ -548,7 +548,7 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
         make_motion(human, source=source, field=f"humans[{i}]")  # reads and checks its file
 
 
-def _validate_initial_clearance(s: Scenario, source: str) -> None:
+def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:
     """Static obstacles must not already contain the initial configuration's links.
 
     With erg.dsm_static_margins the DSM enforces the constraints tightened by δ, so the
@@ -558,13 +558,12 @@ def _validate_initial_clearance(s: Scenario, source: str) -> None:
     from erg_drake.erg.predictor import ChainModel, point_jacobians
     from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
     from erg_drake.geometry import ObstacleSet, wall_clearance
-    from erg_drake.robot import default_segments, make_panda_plant, panda_limits
+    from erg_drake.robot import default_segments, make_panda_plant
 
     static = s.controller.type == "erg" and s.erg.dsm_static_margins
     margin = {kind: getattr(s.erg, f"delta_{kind[0]}") if static else 0.0
               for kind in ("walls", "spheres", "cylinders")}
     if static:
-        limits = panda_limits(make_panda_plant())
         q0 = np.asarray(s.robot.initial_q, float)
         room = np.minimum(q0 - limits.q_min, limits.q_max - q0)
         j = int(np.argmin(room))

@@ -463,7 +463,7 @@ class Sweep:
             except ValueError as e:
                 raise ScenarioError(self.source, f"grid.{path}", str(e)) from None
         # [(axis, [(variant name, {path: value})])]
-        self.variant_axes = [(axis, [(name, dict(changes or {})) for name, changes in named.items()])
+        self.variant_axes = [(axis, list(named.items()))
                              for axis, named in (self.spec.variants or {}).items()]
         for axis, named in self.variant_axes:
             for name, changes in named:
@@ -1014,10 +1014,11 @@ def run_sweep(spec_path, out_dir, *, workers: typing.Optional[int] = None,
     return rows
 
 
-def current_results(out_dir) -> list[dict]:
-    """read_results, without rows of cases that are not in the sweep's last finished
-    invocation (the journal keeps rows of cases a changed sweep file no longer has)."""
-    rows = read_results(out_dir)
+def current_results(out_dir, rows: typing.Optional[list[dict]] = None) -> list[dict]:
+    """read_results (or the given rows of it), without rows of cases that are not in the
+    sweep's last finished invocation (the journal keeps rows of cases a changed sweep file
+    no longer has)."""
+    rows = read_results(out_dir) if rows is None else rows
     try:
         ids = json.loads((Path(out_dir) / META).read_text()).get("ids")
     except (OSError, ValueError):

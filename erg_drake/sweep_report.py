@@ -89,8 +89,9 @@ def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool =
     out = Path(out_dir)
     if not (out / JOURNAL).exists():
         raise FileNotFoundError(f"{out}: no {JOURNAL} (not a sweep folder?)")
-    rows = current_results(out)
-    stale = len(read_results(out)) - len(rows)
+    journal = read_results(out)
+    rows = current_results(out, journal)
+    stale = len(journal) - len(rows)
     meta = _meta(out)
     parameters = meta.get("parameters", [])
     ok = [r for r in rows if r.get("status") == "ok"]
