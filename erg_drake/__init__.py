@@ -3,6 +3,12 @@
 Public systems and helpers; see the README for a hand-wired example.
 """
 
+from erg_drake._cache import configure_numba_cache
+
+# Before any module compiles a kernel: numba's cache goes to the user's cache folder, never
+# beside the installed code (a read-only or later-replaced install).
+configure_numba_cache()
+
 from erg_drake.braking.systems import (
     BrakingVelocityController, JointVelocityInterface, SeparationDistanceSource)
 from erg_drake.diagram import build_diagram, make_governor
