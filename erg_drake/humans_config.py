@@ -35,6 +35,11 @@ def make_motion(config: HumanConfig, *, source: str = "<scenario>", field: str =
         return _recorded(config, source, field)
     try:
         if config.keyframes:
+            for i in range(1, len(config.keyframes)):
+                t, before = config.keyframes[i].t, config.keyframes[i - 1].t
+                if not t > before:
+                    raise ScenarioError(source, f"{field}.keyframes[{i}].t",
+                                        f"times must increase: {t:g} s does not follow {before:g} s")
             frames = [Keyframe(k.t, {name: np.asarray(getattr(k, name), float)
                                      for name in ("head", "shoulder", "elbow", "wrist")})
                       for k in config.keyframes]
@@ -67,7 +72,7 @@ def _recorded(config: HumanConfig, source, field):
     mapping, prefix = MAPPINGS[config.mapping]
     path = Path(config.file)
     if not path.exists():
-        raise ScenarioError(str(path), "", "motion file not found")
+        raise ScenarioError(source, f"{field}.file", f"motion file not found: {config.file}")
     transform = CaptureTransform(rpy_deg=tuple(config.rpy_deg), xyz=tuple(config.xyz))
     try:
         return RecordedMotion.from_file(

@@ -7,6 +7,7 @@ Every error names the file, the field and the problem in one line, e.g.
 
 import dataclasses as dc
 import math
+import re
 import typing
 from pathlib import Path
 
@@ -14,6 +15,7 @@ import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
+from erg_drake.errors import InputError
 from erg_drake.robot import NUM_JOINTS, NO_PAYLOAD, payload_names
 
 # Seed 000 §V-C: the initial configuration of every experiment.
@@ -21,12 +23,8 @@ PAPER_Q0 = [0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi 
 CONTROLLER_TYPES = ("pd", "erg", "braking_qp")
 
 
-class ScenarioError(ValueError):
-    """A bad scenario: `str()` is the one-line "file: field: problem" message."""
-
-    def __init__(self, source: str, field: str, problem: str):
-        self.source, self.field, self.problem = source, field, problem
-        super().__init__(f"{source}: {field}: {problem}" if field else f"{source}: {problem}")
+class ScenarioError(InputError):
+    """A bad scenario or sweep file: `str()` is the one-line "file: field: problem" message."""
 
 
 @dc.dataclass
@@ -49,7 +47,6 @@ class ControllerConfig:
     # PD+g gains of seed 000 §V-B (eq. 9) [N·m/rad], [N·m·s/rad].
     kp: list[float] = dc.field(default_factory=lambda: [120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])
     kd: list[float] = dc.field(default_factory=lambda: [8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0])
-    period: float = 0.001
 
 
 @dc.dataclass
@@ -156,6 +153,9 @@ class BrakingConfig:
     period: float = 0.001            # Δt [s]
     human_speed: float = 1.6         # v_h [m/s] (ISO 13855)
     acquisition_time: float = 0.03   # t_acq [s]; also the sensor's delay
+    # t_resp [s]: one more delay in eq. (4), for the lag of the joint-velocity interface
+    # behind a decelerating command (0: eq. 4 as printed; erg_drake.braking.capability).
+    response_time: float = 0.0
     sensor_period: float = 0.01      # [s] (100 Hz, a motion-capture rate; a depth camera: 0.03)
     kp: list[float] = dc.field(default_factory=lambda: [20.0, 20.0, 20.0, 40.0, 40.0, 40.0])
     k_reg: float = 5.0
@@ -357,51 +357,68 @@ def _type_name(tp) -> str:
     return getattr(tp, "__name__", str(tp))
 
 
-def _check_node(node, schema, field: str, source: str) -> None:
+# YAML 1.1 (PyYAML) reads an exponent without a dot, such as 1e9, as a string; YAML 1.2
+# and every user read it as a number.
+_DECIMAL = re.compile(r"[-+]?(\.[0-9]+|[0-9][0-9_]*(\.[0-9_]*)?)([eE][-+]?[0-9]+)?")
+
+
+def _number(node):
+    """A YAML number in any spelling as int or float; None if `node` is not one."""
+    if isinstance(node, bool):
+        return None
+    if isinstance(node, (int, float)):
+        return node
+    if isinstance(node, str) and _DECIMAL.fullmatch(node.strip()):
+        return float(node.strip().replace("_", ""))
+    return None
+
+
+def _check_node(node, schema, field: str, source: str):
+    """`node` checked against `schema`, with numbers normalized; raises ScenarioError."""
     origin = typing.get_origin(schema)
     if origin is typing.Union:
         options = [a for a in typing.get_args(schema) if a is not type(None)]
         if node is None:
-            return
-        _check_node(node, options[0], field, source)
-        return
+            return None
+        return _check_node(node, options[0], field, source)
     if dc.is_dataclass(schema):
         if not isinstance(node, dict):
             raise ScenarioError(source, field or "(top level)",
                                 f"expected a mapping, got {type(node).__name__}")
         hints = typing.get_type_hints(schema)
+        out = {}
         for key, value in node.items():
             sub = f"{field}.{key}" if field else str(key)
             if key not in hints:
                 known = ", ".join(hints)
                 raise ScenarioError(source, sub, f"unknown key (known: {known})")
-            _check_node(value, hints[key], sub, source)
-        return
+            out[key] = _check_node(value, hints[key], sub, source)
+        return out
     if origin is list:
         if not isinstance(node, list):
             raise ScenarioError(source, field, f"expected a list, got {node!r}")
         (item,) = typing.get_args(schema)
-        for i, value in enumerate(node):
-            _check_node(value, item, f"{field}[{i}]", source)
-        return
+        return [_check_node(value, item, f"{field}[{i}]", source) for i, value in enumerate(node)]
     if schema is float:
-        if isinstance(node, bool) or not isinstance(node, (int, float)):
+        number = _number(node)
+        if number is None:
             raise ScenarioError(source, field, f"expected a number, got {node!r}")
-        if not math.isfinite(node):
+        if not math.isfinite(number):
             raise ScenarioError(source, field, f"must be finite, got {node!r}")
-        return
+        return float(number)
     if schema is int:
-        if isinstance(node, bool) or not isinstance(node, int):
+        number = _number(node)
+        if number is None or not math.isfinite(number) or number != int(number):
             raise ScenarioError(source, field, f"expected an integer, got {node!r}")
-        return
+        return int(number)
     if schema is bool:
         if not isinstance(node, bool):
             raise ScenarioError(source, field, f"expected true or false, got {node!r}")
-        return
+        return node
     if schema is str:
         if not isinstance(node, str):
             raise ScenarioError(source, field, f"expected a string, got {node!r}")
-        return
+        return node
     raise TypeError(f"unsupported schema type {_type_name(schema)} at {field}")
 
 
@@ -458,7 +475,6 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
                             f"unknown type {c.type!r} (known: {', '.join(CONTROLLER_TYPES)})")
     _vector(source, "controller.kp", c.kp, NUM_JOINTS, positive=True)
     _vector(source, "controller.kd", c.kd, NUM_JOINTS, positive=True)
-    _positive(source, "controller.period", c.period)
     _positive(source, "plant.time_step", s.plant.time_step)
     _positive(source, "visualization.publish_period", s.visualization.publish_period)
 
@@ -601,8 +617,9 @@ def _validate_braking(b: BrakingConfig, source: str) -> None:
     for name in ("period", "human_speed", "sensor_period", "k_reg", "omega_reg", "headroom",
                  "range_horizon", "interface_bandwidth"):
         _positive(source, f"braking.{name}", getattr(b, name))
-    if b.acquisition_time < 0:
-        raise ScenarioError(source, "braking.acquisition_time", "must be >= 0")
+    for name in ("acquisition_time", "response_time"):
+        if getattr(b, name) < 0:
+            raise ScenarioError(source, f"braking.{name}", f"must be >= 0, got {getattr(b, name)!r}")
     samples = b.acquisition_time / b.sensor_period
     if b.acquisition_time > 0 and abs(samples - round(samples)) > 1e-9:
         raise ScenarioError(source, "braking.acquisition_time",
@@ -664,7 +681,7 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
 
 
 def parse_yaml(text: str, source: str):
-    """The raw YAML tree ({} when empty); a syntax error names its line and column."""
+    """The raw YAML tree of a non-empty document; a syntax error names its line and column."""
     try:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as e:
@@ -672,7 +689,9 @@ def parse_yaml(text: str, source: str):
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         problem = getattr(e, "problem", None) or str(e).splitlines()[0]
         raise ScenarioError(source, "", f"YAML syntax error: {where}{problem}") from None
-    return {} if raw is None else raw
+    if raw is None:
+        raise ScenarioError(source, "", "the file is empty (no YAML mapping in it)")
+    return raw
 
 
 def load_scenario_text(text: str, source: str = "<string>", base_dir=None) -> Scenario:
@@ -681,9 +700,9 @@ def load_scenario_text(text: str, source: str = "<string>", base_dir=None) -> Sc
     Relative human motion files are resolved against `base_dir` (the scenario file's
     folder), else the working directory, else diagrams/.
     """
-    _check_node(parse_yaml(text, source), Scenario, "", source)
+    tree = _check_node(parse_yaml(text, source), Scenario, "", source)
     try:
-        scenario = yaml_load_typed(schema=Scenario, data=text)
+        scenario = yaml_load_typed(schema=Scenario, data=yaml.safe_dump(tree))
     except Exception as e:  # structural errors are caught above; keep any other one short
         raise ScenarioError(source, "", str(e).splitlines()[0]) from None
     _resolve_files(scenario, base_dir)
@@ -705,13 +724,23 @@ def _resolve_files(scenario: Scenario, base_dir) -> None:
 
 
 def read_source(path) -> str:
-    """A scenario or sweep file's text; ScenarioError("file not found" ...) otherwise."""
+    """A scenario or sweep file's text; ScenarioError (not found, unreadable, not text)."""
     try:
-        return Path(path).read_text()
+        data = Path(path).read_bytes()
     except FileNotFoundError:
         raise ScenarioError(str(path), "", "file not found") from None
+    except IsADirectoryError:
+        raise ScenarioError(str(path), "", "is a folder, not a YAML file") from None
     except OSError as e:
         raise ScenarioError(str(path), "", f"cannot read: {e.strerror}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(str(path), "", f"not a UTF-8 text file (byte 0x{data[e.start]:02x} "
+                                           f"at offset {e.start}); expected scenario YAML") from None
+    if "\x00" in text:
+        raise ScenarioError(str(path), "", "a binary file (it holds NUL bytes); expected scenario YAML")
+    return text
 
 
 def load_scenario(path) -> Scenario:

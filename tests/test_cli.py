@@ -42,51 +42,7 @@ def test_console_script_runs(tmp_path):
     assert done.stdout == ""
 
 
-BASE = (PD_SCENARIO.read_text())
-
-BAD_INPUTS = {
-    "yaml_syntax": ("name: [unclosed\n", "YAML syntax error: line"),
-    "unknown_key": (BASE + "colour: red\n", "colour: unknown key"),
-    "unknown_nested_key": (BASE.replace("payload: flange", "paylod: flange"),
-                           "robot.paylod: unknown key"),
-    "wrong_type": (BASE.replace("duration: 4.0", "duration: soon"),
-                   "duration: expected a number, got 'soon'"),
-    "wrong_length": (BASE.replace("[0.2, -0.6, 0.1, -2.2, 0.1, 1.7, 0.9]", "[0.2, -0.6]"),
-                     "references[0].q: expected 7 values, got 2"),
-    "nan": (BASE.replace("[0.2, -0.6, 0.1,", "[.nan, -0.6, 0.1,"),
-            "references[0].q[0]: must be finite"),
-    "inf": (BASE.replace("duration: 4.0", "duration: .inf"), "duration: must be finite"),
-    "outside_limits_for_pd": (BASE.replace("[0.2, -0.6, 0.1, -2.2", "[0.2, -0.6, 0.1, 0.5"),
-                              "references[0].q: joint 4 = 0.5 rad is outside the joint range"),
-    "unknown_controller": (BASE.replace("type: pd", "type: lqr"),
-                           "controller.type: unknown type 'lqr'"),
-    "negative_gain": (BASE.replace("type: pd", "type: pd\n  kp: [120, 120, 120, 100, 50, 45, -1]"),
-                      "controller.kp: values must be > 0"),
-}
-
-
-ERG = (diagrams_dir() / "exp3_wall_with_dsm.yaml").read_text()
-BAD_INPUTS.update({
-    "erg_kappa_not_positive": (ERG.replace("kappa_w: 100.0", "kappa_w: 0.0"), "erg.kappa_w: must be > 0"),
-    "erg_zeta_not_above_delta": (ERG.replace("zeta_w: 0.25", "zeta_w: 0.005"),
-                                 "erg.zeta_w: the influence margin must exceed delta_w"),
-    "erg_e_term_not_positive": (ERG.replace("e_term: 12.0", "e_term: -1.0"), "erg.e_term: must be > 0"),
-    "erg_zero_steps": (ERG.replace("prediction_steps: 100", "prediction_steps: 0"),
-                       "erg.prediction_steps: must be >= 1"),
-    "erg_horizon_shorter_than_period": (ERG.replace("prediction_steps: 100", "prediction_steps: 2"),
-                                        "erg.period: the prediction horizon"),
-    "wall_zero_normal": (ERG.replace("[0.6427876096865393, -0.7660444431189781, 0.0]", "[0, 0, 0]"),
-                         "obstacles.walls[0].normal: must not be zero"),
-    "wall_contains_robot": (ERG.replace("offset: 0.55}", "offset: 0.05}"),
-                            "obstacles.walls[0]: already intersects the robot at robot.initial_q"),
-    "negative_radius": (ERG.replace("segment_radii: [0, 0, 0, 0, 0, 0, 0]", "segment_radii: [0, 0, -0.1, 0, 0, 0, 0]"),
-                        "robot.segment_radii: values must be >= 0"),
-    "sphere_contains_robot": (ERG.replace("  walls:\n", "  spheres: [{center: [0.3, 0.0, 0.6], radius: 0.1}]\n  walls:\n"),
-                              "obstacles.spheres[0]: already intersects the robot"),
-    "unknown_payload": (ERG.replace("payload: flange_mass_2p5kg", "payload: anvil"),
-                        "robot.payload: unknown payload 'anvil'"),
-    "missing_motion_file": (ERG + "humans: [{file: nowhere.c3d}]\n", "nowhere.c3d: motion file not found"),
-})
+from bad_inputs import BAD_INPUTS  # noqa: E402  (tests/bad_inputs.py, shared with test_scenario.py)
 
 
 @pytest.mark.parametrize("case", sorted(BAD_INPUTS))
@@ -118,3 +74,63 @@ def test_bad_duration_flag(tmp_path, capsys):
 @pytest.mark.parametrize("path", sorted(diagrams_dir().glob("*.yaml")), ids=lambda p: p.stem)
 def test_every_shipped_scenario_is_valid(path):
     assert load_scenario(path).duration > 0  # parsed and validated (a bad file raises)
+
+
+@pytest.mark.parametrize("data, expected", [
+    (b"name: caf\xe9\n", "not a UTF-8 text file"),
+    (b"", "the file is empty"),
+    (b"\x89PNG\r\n\x1a\n" + bytes(32), "not a UTF-8 text file"),
+], ids=["latin1", "empty", "binary"])
+def test_run_on_a_file_that_is_not_a_scenario(data, expected, tmp_path, capsys):
+    scenario = tmp_path / "bad.yaml"
+    scenario.write_bytes(data)
+    assert main(["run", str(scenario), "--log", str(tmp_path / "x.npz")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"error: {scenario}: {err.split(': ', 2)[2]}" and expected in err, err
+    assert list(tmp_path.iterdir()) == [scenario]
+
+
+def _not_run_logs(folder: Path) -> dict[str, tuple[Path, str]]:
+    text = folder / "notes.npz"
+    text.write_text("just some text\n")
+    single = folder / "array.npy"
+    np.save(single, np.zeros(3))
+    other = folder / "other.npz"
+    np.savez(other, x=np.zeros(3))
+    real = folder / "real.npz"
+    assert main(["run", str(PD_SCENARIO), "--duration", "0.05", "--log", str(real), "--quiet"]) == 0
+    truncated = folder / "truncated.npz"
+    truncated.write_bytes(real.read_bytes()[: real.stat().st_size // 2])
+    real.unlink()
+    return {"text": (text, "not a run log (not an .npz archive of arrays)"),
+            "npy": (single, "not a run log (a single .npy array"),
+            "other_npz": (other, "not a run log (no field t, q, v, tau"),
+            "truncated": (truncated, "not a run log (a damaged or truncated .npz archive"),
+            "folder": (folder / "sub", "is a folder, not a run log"),
+            "missing": (folder / "nowhere.npz", "no run log and no partial log")}
+
+
+@pytest.mark.parametrize("command", ["check", "plot"])
+def test_check_and_plot_on_files_that_are_not_run_logs(command, tmp_path, capsys):
+    (tmp_path / "sub").mkdir()
+    cases = _not_run_logs(tmp_path)
+    capsys.readouterr()
+    out = tmp_path / "figures"
+    for name, (path, expected) in cases.items():
+        argv = [command, str(path)] + (["--out", str(out)] if command == "plot" else [])
+        assert main(argv) == 2, name
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"error: {path}: ") and expected in err, (name, err)
+        assert len(err.splitlines()) == 1, err
+    assert not out.exists()  # nothing half-written
+
+
+def test_unreachable_pose_reference_is_reported_on_stderr_and_in_the_log(tmp_path, capsys):
+    scenario = tmp_path / "far.yaml"
+    scenario.write_text("name: far\nduration: 0.3\ncontroller: {type: erg}\nreferences:\n"
+                        "  - {t: 0.1, pose: {xyz: [5, 0, 0], rpy_deg: [180, 0, 0]}}\n")
+    log = tmp_path / "far.npz"
+    assert main(["run", str(scenario), "--log", str(log), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: far: references[0].pose: out of reach from t = 0.10 s" in err, err
+    assert "out of reach" in str(np.load(log)["warnings"][0])

@@ -72,7 +72,7 @@ class ScriptedMotion:
             raise ValueError(f"keyframe times must be finite, got {times.tolist()!r}")
         if np.any(np.diff(times) <= 0):
             i = int(np.argmax(np.diff(times) <= 0)) + 1
-            raise ValueError(f"keyframe {i}: time {times[i]!r} does not follow {times[i - 1]!r}")
+            raise ValueError(f"keyframe {i}: time {times[i]:g} s does not follow {times[i - 1]:g} s")
         positions = {}
         for name in names:
             rows = []
