@@ -123,10 +123,6 @@ def format_table(checks: list[Check]) -> str:
 def main(path) -> int:
     from erg_drake.runlog import load_log
 
-    try:
-        log = load_log(path)
-    except (OSError, ValueError) as e:
-        raise SystemExit(f"error: {path}: cannot read run log: {e}")
-    checks = check_log(log)
+    checks = check_log(load_log(path))  # InputError: the CLI's one-line error
     print(format_table(checks))
     return 0 if all(c.passed is not False for c in checks) else 1

@@ -7,7 +7,7 @@
   erg-drake sweep-report DIR
   erg-drake bench erg | braking
 
-SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_hold).
+SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_steps).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from erg_drake.errors import InputError
 from erg_drake.resources import resolve_scenario_path
 
 
@@ -117,7 +118,11 @@ def make_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = make_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except InputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

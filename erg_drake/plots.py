@@ -169,13 +169,10 @@ def plot_timing(logs: dict[str, dict], out) -> Path:
     return _save(fig, Path(out), "timing")
 
 
-def _load(path):
-    with np.load(path) as data:
-        return {k: data[k] for k in data.files}
-
-
 def main(logs, out, timing=False) -> int:
-    loaded = {Path(p).stem: _load(p) for p in logs}
+    from erg_drake.runlog import load_log
+
+    loaded = {Path(p).stem: load_log(p) for p in logs}  # every file read before any is drawn
     if timing:
         print(plot_timing(loaded, out))
         return 0

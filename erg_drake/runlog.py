@@ -13,6 +13,8 @@ import shutil
 import sys
 import tempfile
 import time
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
@@ -23,6 +25,7 @@ from pydrake.systems.analysis import Simulator
 
 from erg_drake import diagram as names
 from erg_drake.diagram import build_diagram
+from erg_drake.errors import InputError
 from erg_drake.robot import NUM_JOINTS, default_segments
 from erg_drake.scenario import Scenario, dump_scenario
 
@@ -206,6 +209,34 @@ def _obstacle_log(diagram, sinks):
     return {"obstacle_t": obstacle_t, "walls": walls[0], "spheres": spheres, "cylinders": cylinders}
 
 
+def reference_warnings(scenario: Scenario, log) -> list[str]:
+    """Pose references the IK could not attain (out of reach), one line each:
+    "scenario: field: out of reach from t0 to t1 s (closest x m, y rad away) ..."."""
+    if "ik_diagnostics" not in log:
+        return []
+    names = [str(n) for n in log["ik_diagnostic_names"]]
+    diag, t = log["ik_diagnostics"], log["ik_t"]
+    unreachable = diag[:, names.index("reachable")] < 0.5
+    if scenario.plate is not None:
+        fields = [("plate", 0.0, np.inf)]
+    else:
+        starts = [ref.t for ref in scenario.references]
+        fields = [(f"references[{i}].pose", start, starts[i + 1] if i + 1 < len(starts) else np.inf)
+                  for i, start in enumerate(starts)]
+    out = []
+    for field, start, end in fields:
+        # IK ticks that solved this reference (a tick at t solves the pose in force at t).
+        ticks = unreachable & (t >= start - 1e-9) & (t < end - 1e-9)
+        if not np.any(ticks):
+            continue
+        position = diag[ticks, names.index("position_error")]
+        angle = diag[ticks, names.index("orientation_error")]
+        out.append(f"{scenario.name}: {field}: out of reach from t = {t[ticks][0]:.2f} s to "
+                   f"{t[ticks][-1]:.2f} s (the nearest reachable pose is up to {position.max():.3f} m "
+                   f"and {angle.max():.3f} rad away); the robot follows that pose")
+    return out
+
+
 def _atomic_write(path: Path, write) -> int:
     """Writes through a temporary file in the same folder, so no partial file is left."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -242,19 +273,56 @@ def _read_parts(parts: Path) -> list:
     return chunks
 
 
-def load_log(path) -> dict[str, np.ndarray]:
-    """A run log; if the run was killed before it finished, rebuilt from LOG.parts/."""
-    path = Path(path)
-    if path.exists():
-        with np.load(path) as data:
+# Fields every run log has (DESIGN.md's run-log contract); a file without them is not one.
+REQUIRED_FIELDS = ("t", "q", "v", "tau", "segment_frames", "segment_radii", "scenario_yaml")
+
+
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of an .npz file; InputError if it is not one (or is damaged)."""
+    try:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise InputError(path, "", "not a run log (a single .npy array, not an .npz archive)")
+        with data:
             return {k: data[k] for k in data.files}
+    except InputError:
+        raise
+    except (zipfile.BadZipFile, zlib.error, EOFError) as e:
+        raise InputError(path, "", f"not a run log (a damaged or truncated .npz archive: {e})") from None
+    except ValueError:  # numpy's "pickled data" message: the file is not an array file at all
+        raise InputError(path, "", "not a run log (not an .npz archive of arrays)") from None
+    except OSError as e:
+        raise InputError(path, "", f"cannot read: {e.strerror or e}") from None
+
+
+def _check_fields(path, log: dict) -> dict:
+    missing = [name for name in REQUIRED_FIELDS if name not in log]
+    if missing:
+        raise InputError(path, "", f"not a run log (no field {', '.join(missing)}; "
+                                   "write one with erg-drake run --log)")
+    n = len(log["t"])
+    if n == 0 or log["q"].shape[0] != n or log["v"].shape[0] != n or log["tau"].shape[0] != n:
+        raise InputError(path, "q", "not a run log (t, q, v, tau differ in length or are empty)")
+    return log
+
+
+def load_log(path) -> dict[str, np.ndarray]:
+    """A run log; if the run was killed before it finished, rebuilt from LOG.parts/.
+    Raises InputError naming the file when it is missing or not a run log."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(path, "", "is a folder, not a run log")
+    if path.exists():
+        return _check_fields(path, _read_npz(path))
     parts = Path(f"{path}.parts")
     if not parts.is_dir() or not list(parts.glob("chunk_*.npz")):
-        raise FileNotFoundError(f"{path}: no run log and no partial log ({parts.name}/)")
+        raise InputError(path, "", f"no run log and no partial log ({parts.name}/)")
     from erg_drake.scenario import load_scenario_text
 
-    with np.load(sorted(parts.glob("chunk_*.npz"))[0]) as data:
-        scenario = load_scenario_text(str(data["scenario_yaml"]), source=str(parts))
+    first = _read_npz(sorted(parts.glob("chunk_*.npz"))[0])
+    if "scenario_yaml" not in first:
+        raise InputError(parts, "", "not a partial run log (no scenario_yaml)")
+    scenario = load_scenario_text(str(first["scenario_yaml"]), source=str(parts))
     log = collect_log(build_diagram(scenario), None, scenario, sinks=merge_chunks(_read_parts(parts)))
     log["partial"] = np.array(True)
     return log
@@ -271,7 +339,7 @@ def run_scenario(
     html: str | Path | None = None,
     log: str | Path | None = None,
     quiet: bool = False,
-    stream: TextIO = sys.stderr,
+    stream: TextIO | None = None,
     wall_timeout: float | None = None,
 ) -> RunResult:
     """Simulates the scenario; writes the log and the HTML recording only on success.
@@ -280,6 +348,7 @@ def run_scenario(
     is checked after each chunk of at most 5 simulated seconds; nothing is written).
     """
     duration = scenario.duration if duration is None else duration
+    stream = sys.stderr if stream is None else stream
     meshcat = Meshcat() if html is not None else None
     diagram = build_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(diagram)
@@ -326,6 +395,11 @@ def run_scenario(
     sinks = merge_chunks(_read_parts(parts) + chunks if parts is not None else chunks)
     result = RunResult(log=collect_log(diagram, context, scenario, sinks=sinks), wall_time_s=wall,
                        sim_time_s=context.get_time())
+    warnings = reference_warnings(scenario, result.log)
+    if warnings:
+        result.log["warnings"] = np.array(warnings)
+        for line in warnings:
+            print(f"warning: {line}", file=stream)
     if log is not None:
         result.log_path = Path(log)
         save_log(result.log_path, result.log)

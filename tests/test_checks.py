@@ -41,8 +41,8 @@ def test_check_fails_on_a_broken_log(exp3_log, tamper, expected):
     assert any(expected in p for p in failed), failed
 
 
-def test_unreadable_log(tmp_path):
+def test_unreadable_log(tmp_path, capsys):
     bad = tmp_path / "bad.npz"
     bad.write_text("not a log")
-    with pytest.raises(SystemExit, match="cannot read run log"):
-        main(["check", str(bad)])
+    assert main(["check", str(bad)]) == 2
+    assert capsys.readouterr().err.strip() == f"error: {bad}: not a run log (not an .npz archive of arrays)"
