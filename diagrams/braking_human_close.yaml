@@ -1,21 +1,23 @@
-# Seed 001 §IV, second experiment (Fig. 6): a human works close to the robot. Phase 1:
-# within 0.4 m of the workspace the task needs less than the safe velocities and runs
-# normally; phase 2: closer than 0.2 m, the velocity constraints bind and the robot slows
-# (tracking error grows); phase 3: the human moves away and the task resumes.
+# Seed 001 §IV, second experiment (Fig. 6): a human works close to the robot.
+#   ① t ≈ 1-6 s: the human is within 0.4 m of the workspace, but the task needs less than
+#     the safe joint velocities: it runs normally (tracking error ≈ 0.2 mm).
+#   ② t ≈ 7-12 s: closer than 0.2 m, the safe-velocity box of eq. (6) binds (joints 1
+#     and 3) and the QP gives up tracking for it: the tracking error grows to ≈ 9 cm.
+#     The trajectory is not time-scaled (time_scaling: none), as in the figure; with the
+#     default time scaling the task slows first and the box never binds
+#     (braking_human_close_time_scaled).
+#   then t ≈ 14.5-17 s: the human comes even closer, to the workspace (d_s = 0): the box
+#     closes and the robot is at rest until the human leaves;
+#   ③ the human moves away, the box opens and the task resumes.
 name: braking_human_close
-description: Seed 001 Fig. 6 - a human working close by (phases 1-3)
-duration: 15.0
+description: Seed 001 Fig. 6 - a human working close by (phases 1-3), the box binds
+duration: 20.0
 robot:
   payload: flange_mass_2p5kg
 controller:
   type: braking_qp
 braking:
-  period: 0.001
-  human_speed: 1.6
-  acquisition_time: 0.03
-  kp: [20, 20, 20, 40, 40, 40]
-  k_reg: 5.0
-  omega_reg: 1.0e-7
+  time_scaling: none
   separation: workspace
   trajectory: {length: 0.5, acceleration: 0.8, speed: 0.6, cyclic: true}
 humans:
@@ -24,5 +26,6 @@ humans:
       facing: [-1.0, 0.0, 0.0]
       arm_direction: [0.0, 0.0, -1.0]
     approaches:
-      - {t_start: 1.0, direction: [-1.0, 0.0, 0.0], distance: 0.25, speed: 0.3, hold: 3.0}
-      - {t_start: 7.5, direction: [-1.0, 0.0, 0.0], distance: 0.45, speed: 0.3, hold: 2.0}
+      - {t_start: 1.0, direction: [-1.0, 0.0, 0.0], distance: 0.25, speed: 0.3, hold: 2.0}
+      - {t_start: 6.5, direction: [-1.0, 0.0, 0.0], distance: 0.45, speed: 0.4, hold: 2.0}
+      - {t_start: 13.0, direction: [-1.0, 0.0, 0.0], distance: 0.65, speed: 0.5, hold: 1.0}

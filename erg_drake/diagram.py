@@ -328,6 +328,7 @@ def _add_braking(builder, scenario, controller_plant, state, obstacles_port, tru
     b = scenario.braking
     params = BrakingControllerParams(
         period=b.period, human_speed=b.human_speed, acquisition_time=b.acquisition_time,
+        response_time=b.response_time,
         kp=tuple(b.kp), k_reg=b.k_reg, omega_reg=b.omega_reg, time_scaling=b.time_scaling,
         headroom=b.headroom, range_horizon=b.range_horizon)
     def add_sensor(name, port):

@@ -117,6 +117,22 @@ def enforced_violations(violations, scenario: dict) -> list[str]:
     return [v for v in violations if v in enforced]
 
 
+def _braking_columns(log):
+    names = [str(n) for n in log["braking_diagnostic_names"]]
+    return {n: i for i, n in enumerate(names)}
+
+
+def box_active(log) -> np.ndarray:
+    """Per braking tick: some joint's command sits on a bound of the safe box that is open
+    and tighter than the hardware limit (0 < |q̇_brake,i| < q̇_max,i)."""
+    column = _braking_columns(log)
+    brake = log["braking_diagnostics"][:, [column[f"qd_brake_{j + 1}"]
+                                           for j in range(log["q"].shape[1])]]
+    on_bound = ((np.abs(log["qd_command"]) >= brake - 1e-9) & (brake > 1e-9)
+                & (brake < _limits().qd_max - 1e-9))
+    return np.any(on_bound, axis=1)
+
+
 def braking_metrics(log) -> dict[str, float]:
     """Seed 001's promises on a braking-QP run (braking ticks, 1 kHz).
 
@@ -124,11 +140,12 @@ def braking_metrics(log) -> dict[str, float]:
     safe box of eq. 6); box_excess_measured: the same for the measured q̇ at the tick;
     speed_at_contact: the largest ‖q̇‖ at any tick where the true separation is 0 (with
     obstacle-sensing faults the controller's own d_s can be 0 while the human is far);
-    final_tracking_error [m]: at the end of the run.
+    box_active_ticks: ticks where a joint's command sits on a bound of the box that is
+    tighter than the hardware limit and open (0 < |q̇_brake,i| < q̇_max,i): the box, not the
+    task, decides that joint's speed (seed 001 Fig. 6 ②); max/final_tracking_error [m].
     """
-    names = [str(n) for n in log["braking_diagnostic_names"]]
     diag = log["braking_diagnostics"]
-    column = {n: i for i, n in enumerate(names)}
+    column = _braking_columns(log)
     brake = diag[:, [column[f"qd_brake_{j + 1}"] for j in range(log["q"].shape[1])]]
     ticks = slice(1, None)  # the first sample precedes any update
     index = np.clip(np.searchsorted(log["t"], log["braking_t"] - 1e-9), 0, len(log["t"]) - 1)
@@ -146,6 +163,8 @@ def braking_metrics(log) -> dict[str, float]:
         "contact_ticks": int(np.sum(at_contact)),
         "min_separation": float(np.min(true_separation)),
         "min_sensed_separation": float(np.min(log["separation_now"])),
+        "box_active_ticks": int(np.sum(box_active(log)[ticks])),
+        "max_tracking_error": float(np.max(diag[ticks, column["tracking_error"]])),
         "final_tracking_error": float(diag[-1, column["tracking_error"]]),
         "fallbacks": float(diag[-1, column["fallback_count"]]),
     }

@@ -35,8 +35,9 @@ class PdGravityController(LeafSystem):
         - actuation
 
     `state` is [q; q̇] (2n), `q_applied` the reference q_v (n), `actuation` τ (n). The output
-    is computed from the sampled inputs whenever the plant asks; driving a discrete plant of
-    period `period`, τ is therefore held for one period (zero-order hold) without delay.
+    is computed from the inputs whenever the plant asks, so the control period is the
+    discrete plant's time step (`plant.time_step`, 1 ms): τ is computed from the state at
+    t_k and held until t_k+1 (zero-order hold) without a delay.
     Gravity comes from `controller_plant`, which may carry a different payload than the
     simulated plant. Non-finite inputs never reach the actuators: a non-finite `q_applied`
     is replaced by q (a damped hold, τ = −K_D q̇ + g(q)); a non-finite state gives τ = 0.
