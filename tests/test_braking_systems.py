@@ -154,15 +154,61 @@ def test_velocity_interface_torque_by_hand(controller_plant, rng):
         JointVelocityInterface(controller_plant=controller_plant, bandwidth=1.0, kv=np.ones(7))
 
 
-def test_velocity_interface_discrete_loop_gain(controller_plant):
-    # K_v Δt M⁻¹ = λΔt = 0.25 in every configuration (stable below 2, monotone below 1). A
-    # diagonal gain sized on M_ii would not be: joints 1 and 3 are strongly coupled at q0.
+def velocity_error_ratios(controller_plant, q0, **interface_gains):
+    """Per-step ratios ‖q̇_cmd − q̇‖ₖ₊₁ / ‖q̇_cmd − q̇‖ₖ over 10 steps of a 1 kHz discrete plant
+    driven by JointVelocityInterface toward a constant command, from rest at q0, and the
+    commanded max |τ|/τ_max of each step."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    arm = add_panda(plant, payload="flange_mass_2p5kg", position_limits=False)
+    plant.Finalize()
+    plant.SetDefaultPositions(arm, q0)
+    # Small enough that τ stays inside the effort limits (the plant would clamp it silently).
+    command = 0.02 * np.array([1.0, -0.5, 0.75, 0.5, -1.0, 0.5, 1.0])
+    source = builder.AddSystem(ConstantVectorSource(command))
+    interface = builder.AddSystem(JointVelocityInterface(controller_plant=controller_plant,
+                                                         **interface_gains))
+    builder.Connect(plant.get_state_output_port(arm), interface.GetInputPort("state"))
+    builder.Connect(source.get_output_port(), interface.GetInputPort("velocity_command"))
+    builder.Connect(interface.GetOutputPort("actuation"), plant.get_actuation_input_port(arm))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = plant.GetMyContextFromRoot(simulator.get_mutable_context())
+    interface_context = interface.GetMyContextFromRoot(simulator.get_mutable_context())
+    errors = [np.linalg.norm(command)]  # from rest
+    usage = []
+    for k in range(10):
+        tau = interface.GetOutputPort("actuation").Eval(interface_context)
+        usage.append(np.max(np.abs(tau) / plant.GetEffortUpperLimits()))
+        simulator.AdvanceTo((k + 0.5) * 1e-3)  # just after the update at t = k ms
+        errors.append(np.linalg.norm(command - plant.GetVelocities(context)))
+    return np.array(errors[1:]) / np.array(errors[:-1]), np.array(usage)
+
+
+Q_ALIGNED = np.array([0.0, 0.05, 0.0, -1.5, 0.0, 1.6, 0.8])  # axes 1 and 3 almost aligned
+
+
+@pytest.mark.parametrize("q0", [Q0, Q_ALIGNED], ids=["q0", "axes_1_3_aligned"])
+def test_velocity_interface_error_decays_by_one_minus_lambda_dt_every_step(controller_plant, q0):
+    """K_v = M(q) λ on a 1 ms plant: the velocity error shrinks by 1 − λΔt = 0.75 per step in
+    any configuration (the loop runs; the ratio is measured on the simulated plant)."""
+    ratios, usage = velocity_error_ratios(controller_plant, q0, bandwidth=BANDWIDTH)
+    assert np.all(usage <= 1)  # the plant applies τ as commanded (no silent clamping)
+    np.testing.assert_allclose(ratios, 1 - BANDWIDTH * 1e-3, atol=5e-3)
+
+
+def test_diagonal_gains_sized_on_the_mass_diagonal_are_not_configuration_proof(controller_plant):
+    """The textbook counterpart: K_v = λ diag(M(q0)) gives the same 0.75 per joint only if the
+    joints were uncoupled; near aligned axes 1 and 3 the same sizing diverges."""
     context = controller_plant.CreateDefaultContext()
-    controller_plant.SetPositions(context, Q0)
-    M = controller_plant.CalcMassMatrix(context)
-    assert BANDWIDTH * 1e-3 < 1.0
-    coupling = np.max(np.abs(np.linalg.eigvals(np.linalg.solve(M, np.diag(np.diag(M))))))
-    assert coupling > 4.0
+    controller_plant.SetPositions(context, Q_ALIGNED)
+    kv = BANDWIDTH * np.diag(controller_plant.CalcMassMatrix(context))
+    ratios, usage = velocity_error_ratios(controller_plant, Q_ALIGNED, kv=kv,
+                                          coriolis_feedforward=True)
+    first = int(np.argmax(ratios > 1.0))
+    assert ratios[first] > 1.0 and np.all(usage[: first + 1] <= 1)  # grows, torques unclamped
 
 
 def test_velocity_interface_never_passes_non_finite_values(controller_plant):

@@ -4,13 +4,14 @@ import dataclasses
 
 import numpy as np
 import pytest
+import yaml
 
-from erg_drake.metrics import run_metrics
+from erg_drake.erg.predictor import trajectory_points
+from erg_drake.geometry import wall_clearance
+from erg_drake.metrics import _kinematic_model, enforced_violations, run_metrics
 from erg_drake.resources import diagrams_dir
 from erg_drake.runlog import run_scenario
 from erg_drake.scenario import load_scenario
-
-HARD_LIMITS = ("torque", "joint_speed", "joint_range")
 
 
 def run(name, duration=None):
@@ -50,12 +51,32 @@ def wall_runs():
     return {name: run(name, duration=12.0) for name in ("exp2_wall_without_dsm", "exp3_wall_with_dsm")}
 
 
+def promised_violations(log):
+    """Violated constraints whose DSM term the run's ERG has on (what it promises)."""
+    return enforced_violations(run_metrics(log)["violations"],
+                               yaml.safe_load(str(log["scenario_yaml"])))
+
+
+def q_v_wall_clearance(log):
+    """The wall clearance of the applied references' own configurations (statically)."""
+    frames = tuple(str(f) for f in log["segment_frames"])
+    points, _ = trajectory_points(_kinematic_model(frames), log["q_v"], np.zeros_like(log["q_v"]))
+    return float(np.min(wall_clearance(points, log["walls"])))
+
+
 def test_exp3_wall_dsm_keeps_every_segment_in_front_of_the_wall(wall_runs):
+    """Exp. 3 promises every constraint whose DSM term is on: torque, joint range and speed,
+    and the wall. It does not promise the EE speed: the paper leaves that term out "since it
+    ... will not be violated"; here it is (100 % linear, 122 % angular), which
+    analysis/reproduction.md reports beside the paper's claim."""
     scenario, log = wall_runs["exp3_wall_with_dsm"]
     m = run_metrics(log)
-    print(f"exp3 minimum wall clearance {m['wall_clearance'] * 100:.2f} cm")
+    print(f"exp3 minimum wall clearance {m['wall_clearance'] * 100:.2f} cm, EE speed "
+          f"{m['ee_linear_speed_usage']:.3f} / {m['ee_angular_speed_usage']:.3f} of the limits")
+    assert not scenario.erg.terms.ee_speed
+    assert promised_violations(log) == [], m
     assert m["wall_clearance"] >= 0
-    assert not set(HARD_LIMITS) & set(m["violations"])
+    assert m["ee_angular_speed_usage"] > 1.0  # the paper's claim about the term does not hold
     # The second reference is behind the wall: q_v settles at an admissible approximation.
     final_error = np.max(np.abs(log["q_r"][-1] - log["q_v"][-1]))
     assert final_error > 0.1
@@ -63,9 +84,16 @@ def test_exp3_wall_dsm_keeps_every_segment_in_front_of_the_wall(wall_runs):
     assert np.max(np.abs(log["q_v"][-1] - log["q_v"][-50])) < 1e-3
 
 
-def test_exp2_reports_its_clearance(wall_runs):
+def test_exp2_navigation_field_keeps_q_v_but_not_the_robot_off_the_wall(wall_runs):
+    """Exp. 2 leaves the wall out of the DSM: the NF keeps the applied reference q_v in front
+    of the wall, but nothing bounds the transient between q_v and the robot, which cuts into
+    the wall's influence region (on hardware the paper saw ~2 cm of penetration; this
+    simulated plant keeps 5.6 cm). The constraints it does enforce hold."""
     _, log = wall_runs["exp2_wall_without_dsm"]
     m = run_metrics(log)
-    # Recorded in the closing note; the paper measured ~2 cm of penetration on hardware.
-    print(f"exp2 minimum wall clearance {m['wall_clearance'] * 100:.2f} cm")
-    assert np.isfinite(m["wall_clearance"])
+    reference = q_v_wall_clearance(log)
+    print(f"exp2 minimum wall clearance: robot {m['wall_clearance'] * 100:.2f} cm, q_v "
+          f"{reference * 100:.2f} cm")
+    assert promised_violations(log) == [], m
+    assert reference > 0.05
+    assert m["wall_clearance"] < reference - 0.03  # the robot is well ahead of its reference

@@ -4,12 +4,18 @@ import dataclasses
 
 import numpy as np
 import pytest
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from erg_drake.diagram import controller_plant_for, make_governor
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.governor import DIAGNOSTIC_NAMES
 from erg_drake.geometry import ObstacleSet
+from erg_drake.pd_gravity import PdGravityController
 from erg_drake.resources import diagrams_dir
+from erg_drake.robot import add_panda, default_segments
 from erg_drake.scenario import load_scenario
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
@@ -59,18 +65,30 @@ def test_at_rest_on_target_nothing_moves(exp1):
     assert diagnostics[COLUMN["dsm"]] > 0
 
 
-def test_update_is_period_times_dsm_times_field(exp1):
-    """q_v+ = q_v + T_s Δ ρ (eq. 12): from rest at Q0 toward Q1, ρ = ρ_att (no repulsion)."""
+def test_update_is_period_times_dsm_times_field(exp1, limits):
+    """q_v+ = q_v + T_s Δ ρ (eq. 12): from rest at Q0 toward Q1, ρ = ρ_att (no repulsion).
+
+    Δ is computed here, not read back: at rest with q_v = q the PD+g loop holds still, so
+    every predicted sample is (Q0, 0) and Δ = min over eqs. 34-37, 41 of κ · margin with
+    τ = g(Q0) (pydrake's gravity on the payload plant), V = 0."""
+    from pydrake.multibody.plant import MultibodyPlant
+
     governor = governor_for(exp1, step_guard=False)
     context = fixed_context(governor, Q0, np.zeros(7), Q1)
-    q_v, diagnostics = tick(governor, context)
-    delta = diagnostics[COLUMN["dsm"]]
+    q_v, _ = tick(governor, context)
+    plant = controller_plant_for(exp1)
+    plant_context = plant.CreateDefaultContext()
+    plant.SetPositions(plant_context, Q0)
+    gravity = -plant.CalcGravityGeneralizedForces(plant_context)
+    e = exp1.erg
+    delta = e.kappa_scale * min(
+        e.kappa_tau * np.min(limits.tau_max - np.abs(gravity)),
+        e.kappa_q * np.min(np.minimum(Q0 - limits.q_min, limits.q_max - Q0)),
+        e.kappa_qd * np.min(limits.qd_max),
+        e.kappa_ee * min(limits.ee_linear_speed, limits.ee_angular_speed),
+        e.kappa_e * e.e_term)
     rho = (Q1 - Q0) / np.linalg.norm(Q1 - Q0)
-    np.testing.assert_allclose(q_v, Q0 + exp1.erg.period * delta * rho, atol=1e-12)
-    # At rest the binding term is κ_E E_term (V = 0 along the prediction).
-    terms = diagnostics[COLUMN["dsm_torque"]: COLUMN["dsm_terminal_energy"] + 1]
-    assert delta == pytest.approx(np.min(terms))
-    assert delta <= 0.1 * 7.5 * 12.0 + 1e-9
+    np.testing.assert_allclose(q_v, Q0 + e.period * delta * rho, atol=1e-12)
 
 
 def test_dsm_zero_when_a_predicted_margin_is_negative_and_q_v_holds(exp1):
@@ -132,32 +150,105 @@ def guard_cases(governor, rng, count):
         yield q, v, q_r, random_obstacles(rng, governor, q)
 
 
-def crossings(governor, cases):
-    """Steps whose new q_v has a negative predicted margin although the old one had none."""
-    core = governor.core
-    bad = 0
-    total = 0
+def simulate_hold(scenario, q, v, q_v, duration):
+    """A Drake simulation of the plant (1 ms, no position limits) under PD+g holding q_v from
+    (q, q̇): the samples (q, q̇, commanded τ) every millisecond."""
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    arm = add_panda(plant, payload=scenario.robot.payload, position_limits=False)
+    plant.Finalize()
+    pd = builder.AddSystem(PdGravityController(controller_plant=controller_plant_for(scenario),
+                                               kp=scenario.controller.kp, kd=scenario.controller.kd))
+    reference = builder.AddSystem(ConstantVectorSource(q_v))
+    builder.Connect(plant.get_state_output_port(arm), pd.get_state_input_port())
+    builder.Connect(reference.get_output_port(), pd.get_q_applied_input_port())
+    builder.Connect(pd.GetOutputPort("actuation"), plant.get_actuation_input_port(arm))
+    state_log = LogVectorOutput(plant.get_state_output_port(arm), builder, 1e-3)
+    torque_log = LogVectorOutput(pd.GetOutputPort("actuation"), builder, 1e-3)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    plant.SetPositionsAndVelocities(plant.GetMyContextFromRoot(context), np.concatenate([q, v]))
+    simulator.AdvanceTo(duration)
+    x = state_log.FindLog(context).data().T
+    return x[:, :7], x[:, 7:], torque_log.FindLog(context).data().T
+
+
+def _point_segment_distance(points, a, b):
+    """Distance of points (..., 3) to the segment [a, b] by projection."""
+    ab = b - a
+    lam = np.clip(np.einsum("...i,i", points - a, ab) / max(ab @ ab, 1e-18), 0.0, 1.0)
+    return np.linalg.norm(points - (a + lam[..., None] * ab), axis=-1)
+
+
+def realised_violations(scenario, q, v, q_v, obstacles, limits, duration=0.6):
+    """What holding q_v does to the simulated plant over the guard's 0.6 s, judged with
+    pydrake's kinematics and densely sampled link segments (not the governor's kernels):
+    the names of the violated constraints."""
+    Q, V, tau = simulate_hold(scenario, q, v, q_v, duration)
+    plant = controller_plant_for(scenario)
+    context = plant.CreateDefaultContext()
+    frames = [plant.GetFrameByName(f) for f in default_segments().frames]
+    flange = plant.GetFrameByName("panda_link8")
+    s = np.linspace(0.0, 1.0, 101)[:, None]
+    bad = set()
+    if np.any(np.abs(tau) > limits.tau_max):
+        bad.add("torque")
+    if np.any(Q < limits.q_min) or np.any(Q > limits.q_max):
+        bad.add("joint_range")
+    if np.any(np.abs(V) > limits.qd_max):
+        bad.add("joint_speed")
+    for q_k, v_k in zip(Q, V):
+        plant.SetPositionsAndVelocities(context, np.concatenate([q_k, v_k]))
+        twist = flange.CalcSpatialVelocityInWorld(context)
+        if (np.linalg.norm(twist.translational()) > limits.ee_linear_speed
+                or np.linalg.norm(twist.rotational()) > limits.ee_angular_speed):
+            bad.add("ee_speed")
+        P = np.array([f.CalcPoseInWorld(context).translation() for f in frames])
+        samples = (P[:-1, None] + s * (P[1:, None] - P[:-1, None])).reshape(-1, 3)
+        if np.any(samples @ obstacles.walls[:, :3].T > obstacles.walls[:, 3]):
+            bad.add("wall")
+        for row in obstacles.spheres:
+            if np.min(np.linalg.norm(samples - row[:3], axis=1)) < row[3]:
+                bad.add("sphere")
+        for row in obstacles.cylinders:
+            if np.min(_point_segment_distance(samples, row[:3], row[3:6])) < row[6]:
+                bad.add("cylinder")
+    return bad
+
+
+def crossings(governor, scenario, cases, limits):
+    """Steps after which holding the new q_v violates a constraint on the simulated plant
+    although holding the old one (the measured q) did not."""
+    bad = total = 0
     for q, v, q_r, obstacles in cases:
-        _, _, raw_before = core.margins(q, v, q, obstacles)
-        if not sm.all_enabled_margins_nonnegative(raw_before, core.params.margins):
+        if realised_violations(scenario, q, v, q, obstacles, limits):
             continue
         total += 1
-        step = core.update(q, v, q, q_r, obstacles)
-        bad += not core.is_safe_to_hold(q, v, step.q_v, obstacles)
+        step = governor.core.update(q, v, q, q_r, obstacles)
+        bad += bool(realised_violations(scenario, q, v, step.q_v, obstacles, limits))
     return bad, total
 
 
-def test_one_guarded_step_never_crosses_a_margin(exp1, rng):
+def long_steps(scenario):
     # The printed κ with a true 10 ms step (kappa_scale 1) makes the steps 10× longer.
-    governor = governor_for(exp1, kappa_scale=1.0, step_guard=True)
-    bad, total = crossings(governor, guard_cases(governor, rng, 40))
-    assert total >= 20 and bad == 0
+    return dataclasses.replace(scenario, erg=dataclasses.replace(scenario.erg, kappa_scale=1.0))
 
 
-def test_without_the_guard_long_steps_do_cross_margins(exp1, rng):
-    """The counterpart of the guard test: it would fail without the guard."""
-    governor = governor_for(exp1, kappa_scale=1.0, step_guard=False)
-    bad, total = crossings(governor, guard_cases(governor, rng, 40))
+@pytest.mark.slow
+def test_one_guarded_step_never_crosses_a_margin(exp1, rng, limits):
+    scenario = long_steps(exp1)
+    governor = governor_for(scenario, step_guard=True)
+    bad, total = crossings(governor, scenario, guard_cases(governor, rng, 30), limits)
+    assert total >= 15 and bad == 0, (bad, total)
+
+
+@pytest.mark.slow
+def test_without_the_guard_long_steps_do_cross_margins(exp1, rng, limits):
+    """The counterpart of the guard test, with the same judge: it fails without the guard."""
+    scenario = long_steps(exp1)
+    governor = governor_for(scenario, step_guard=False)
+    bad, total = crossings(governor, scenario, guard_cases(governor, rng, 30), limits)
     assert bad > 0, f"no unguarded crossing in {total} cases"
 
 

@@ -92,12 +92,69 @@ def test_obstacle_repulsion_increases_clearance(chain, kind):
     assert np.min(distances(P2, rows, radii)) > before
 
 
-def test_navigation_field_sums_its_parts(chain):
-    P, J = point_jacobians(chain, Q0)
-    params = nf.NavigationFieldParams(eta=0.05, delta_q=0.1, zeta_q=0.15,
-                                      q_min=np.full(7, -2.9), q_max=np.full(7, 2.9))
-    obstacles = ObstacleSet(walls=[[1, 0, 0, 0.6]], spheres=[[0.5, 0.2, 0.5, 0.1]],
-                            cylinders=[[0.4, -0.3, 0.2, 0.4, -0.3, 0.8, 0.05]])
-    rho, parts = nf.navigation_field(Q0, Q0 + 0.3, P, J, np.zeros(7), obstacles, params)
-    np.testing.assert_allclose(rho, sum(parts.values()))
-    assert set(parts) == {"attraction", "joint_range", "wall", "sphere", "cylinder"}
+# A one-link chain for hand computations: the base point P0 does not move (J0 = 0) and the
+# tip P1 = (1, 0, 0) moves with the first three joints (J1 = I), so along the link the
+# interpolated J† of footnotes 2-3 is λ·I.
+LINK_P = np.array([[0.0, 0, 0], [1.0, 0, 0]])
+LINK_J = np.stack([np.zeros((3, 3)), np.eye(3)])
+LINK_J_PINV = np.linalg.pinv(LINK_J)
+
+
+def test_sphere_repulsion_by_hand():
+    # Centre beside the middle of the link: λ = 0.5, p = (0.5, 0, 0), p − c = (0, −0.3, 0),
+    # distance 0.3 − 0.1 = 0.2, amplitude (0.4 − 0.2) / (0.4 − 0.01), direction
+    # J† (p − c) = 0.5 (0, −0.3, 0), normalised (its norm 0.15 > η).
+    rho = nf.sphere_repulsion(LINK_P, LINK_J_PINV, np.zeros(1), np.array([[0.5, 0.3, 0, 0.1]]),
+                              1e-3, 0.01, 0.4)
+    np.testing.assert_allclose(rho, [0, -0.2 / 0.39, 0], atol=1e-15)
+    # Beyond the tip: λ clamps to 1, p − c = (−0.2, −0.1, 0); a 2 cm link radius counts.
+    rho = nf.sphere_repulsion(LINK_P, LINK_J_PINV, np.array([0.02]),
+                              np.array([[1.2, 0.1, 0, 0.1]]), 1e-3, 0.01, 0.4)
+    v = np.array([-0.2, -0.1, 0])
+    distance = np.linalg.norm(v) - 0.1 - 0.02
+    np.testing.assert_allclose(rho, (0.4 - distance) / 0.39 * v / np.linalg.norm(v), atol=1e-15)
+    # A large η (1) leaves J† v unnormalised: 0.5 · (0, −0.3, 0) times the amplitude.
+    rho = nf.sphere_repulsion(LINK_P, LINK_J_PINV, np.zeros(1), np.array([[0.5, 0.3, 0, 0.1]]),
+                              1.0, 0.01, 0.4)
+    np.testing.assert_allclose(rho, [0, -0.15 * 0.2 / 0.39, 0], atol=1e-15)
+
+
+def test_cylinder_repulsion_by_hand():
+    # Axis vertical through (0.3, 0.3): λ = 0.3, p = (0.3, 0, 0), t = (0.3, 0.3, 0),
+    # distance 0.3 − 0.05 − 0.02 (link radius), J† (p − t) = 0.3 (0, −0.3, 0) normalised.
+    rows = np.array([[0.3, 0.3, -1.0, 0.3, 0.3, 1.0, 0.05]])
+    rho = nf.cylinder_repulsion(LINK_P, LINK_J_PINV, np.array([0.02]), rows, 1e-3, 0.01, 0.4)
+    np.testing.assert_allclose(rho, [0, -(0.4 - 0.23) / 0.39, 0], atol=1e-15)
+    # An axis crossing the link's line beyond its tip (closest points: the tip and (1.5, 0, 0.2)):
+    # λ = 1, p − t = (−0.5, 0, −0.2).
+    rows = np.array([[1.5, -1.0, 0.2, 1.5, 1.0, 0.2, 0.05]])
+    rho = nf.cylinder_repulsion(LINK_P, LINK_J_PINV, np.zeros(1), rows, 1e-3, 0.01, 0.6)
+    v = np.array([-0.5, 0, -0.2])
+    distance = np.linalg.norm(v) - 0.05
+    np.testing.assert_allclose(rho, (0.6 - distance) / 0.59 * v / np.linalg.norm(v), atol=1e-15)
+    # Out of the influence region ζ: nothing.
+    far = np.array([[0.3, 2.0, -1.0, 0.3, 2.0, 1.0, 0.05]])
+    assert np.all(nf.cylinder_repulsion(LINK_P, LINK_J_PINV, np.zeros(1), far, 1e-3, 0.01, 0.4) == 0)
+
+
+def test_navigation_field_by_hand():
+    """ρ of eq. (13) on the one-link chain, every term computed by hand, each with its own
+    (η, δ, ζ): a term with another term's parameters would change the sum."""
+    params = nf.NavigationFieldParams(
+        eta=0.05, delta_q=0.1, zeta_q=0.15, q_min=np.array([-0.12, -3, -3]),
+        q_max=np.full(3, 3.0), eta_w=1e-3, delta_w=0.01, zeta_w=0.25, eta_s=1e-3, delta_s=0.02,
+        zeta_s=0.5, eta_c=1e-3, delta_c=0.03, zeta_c=0.6)
+    obstacles = ObstacleSet(walls=[[1, 0, 0, 1.1]], spheres=[[0.5, 0.3, 0, 0.1]],
+                            cylinders=[[0.3, -0.3, -1, 0.3, -0.3, 1, 0.05]])
+    q_v, q_r = np.zeros(3), np.array([0.3, 0, 0])
+    rho, parts = nf.navigation_field(q_v, q_r, LINK_P, LINK_J, np.zeros(1), obstacles, params)
+    expected = {
+        "attraction": [1.0, 0, 0],                          # (q_r − q_v) / ‖·‖, ‖·‖ = 0.3 > η
+        "joint_range": [(0.15 - 0.12) / 0.05, 0, 0],        # joint 1 is 0.12 rad above q_min
+        "wall": [-(0.25 - 0.1) / 0.24, 0, 0],               # the tip is 0.1 m from the wall
+        "sphere": [0, -(0.5 - 0.2) / 0.48, 0],
+        "cylinder": [0, (0.6 - 0.25) / 0.57, 0],
+    }
+    for name, value in expected.items():
+        np.testing.assert_allclose(parts[name], value, atol=1e-15, err_msg=name)
+    np.testing.assert_allclose(rho, np.sum(list(expected.values()), axis=0), atol=1e-15)
