@@ -9,6 +9,7 @@ Writes OUT/report.md, OUT/<scenario>/*.png, OUT/<scenario>.npz and OUT/timing.pn
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +30,8 @@ EXPERIMENTS = [
     ("exp6_plate_and_human", "Exp. 6: follows the plate while avoiding arm and head; ERG 1.07 ms mean (C++)"),
     ("box_lift_erg_hold", "(ours) real recorded arm, robot holding q0"),
     ("braking_human_walking", "Seed 001 Fig. 5: safe band shrinks as t_col falls; robot stopped before the human arrives"),
-    ("braking_human_close", "Seed 001 Fig. 6: ① normal within 0.4 m, ② slower within 0.2 m, ③ resumes"),
+    ("braking_human_close", "Seed 001 Fig. 6: ① normal within 0.4 m, ② box binds within 0.2 m, tracking error grows; stops if closer; ③ resumes"),
+    ("braking_human_close_time_scaled", "(ours) Fig. 6 with online time scaling: the task slows first"),
     ("box_lift_braking", "(ours) real recorded arm beside the braking QP, capsule separation"),
 ]
 
@@ -52,8 +54,10 @@ def measured_braking(scenario, log) -> str:
     return (f"checks {'all pass' if not failed else 'FAIL: ' + '; '.join(failed)}; command inside the "
             f"safe box (max excess {b['box_excess_command']:.2g} rad/s), measured ≤ "
             f"{max(b['box_excess_measured'], 0):.3f} rad/s beyond; ‖q̇‖ at d_s = 0: "
-            f"{b['speed_at_contact']:.2g} rad/s; min d_s {b['min_separation']:.3f} m; final tracking "
-            f"error {b['final_tracking_error'] * 1e3:.2f} mm; controller update "
+            f"{b['speed_at_contact']:.2g} rad/s over {b['contact_ticks']} ticks; min d_s "
+            f"{b['min_separation']:.3f} m; box binds on {b['box_active_ticks']} ticks; tracking error "
+            f"max {b['max_tracking_error'] * 1e3:.1f} mm, final {b['final_tracking_error'] * 1e3:.2f} mm; "
+            "controller update "
             f"{np.median(compute):.0f} µs median (in-loop, LeafSystem)")
 
 
@@ -73,6 +77,12 @@ def measured(name, scenario, log) -> str:
                      f"{m['max_kinetic_energy_in_contact']:.2f} J")
     parts.append(f"usage τ {m['torque_usage']:.2f}, q̇ {m['joint_speed_usage']:.2f}, EE "
                  f"{m['ee_linear_speed_usage']:.2f}/{m['ee_angular_speed_usage']:.2f}")
+    if not scenario.erg.terms.ee_speed:
+        parts.append(
+            f"EE-speed term off as in the paper, which says it \"will not be violated\": measured "
+            f"{m['ee_linear_speed_usage']:.1%} linear / {m['ee_angular_speed_usage']:.1%} angular "
+            "of Franka's 1.7 m/s / 2.5 rad/s (without the term nothing bounds the Cartesian speed, "
+            "and the joint steps reach 90 % of q̇_max with the arm stretched)")
     compute = log["erg_compute_s"][2:] * 1e3  # the first update loads the compiled code
     parts.append(f"ERG update median {np.median(compute):.2f} ms, mean {np.mean(compute):.2f} "
                  f"± {np.std(compute):.2f} ms (in-loop)")
@@ -82,10 +92,13 @@ def measured(name, scenario, log) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", default="out/reproduction")
+    parser.add_argument("--markdown", help="also write the table here (analysis/reproduction.md)")
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rows = ["| experiment | paper | measured here |", "|---|---|---|"]
+    rows = [f"Produced by `python analysis/reproduce_paper.py` on a {os.cpu_count()}-core machine "
+            f"(figures in {out}/).", "",
+            "| experiment | paper | measured here |", "|---|---|---|"]
     logs = {}
     for name, paper in EXPERIMENTS:
         scenario = load_scenario(diagrams_dir() / f"{name}.yaml")
@@ -99,6 +112,8 @@ def main(argv=None) -> int:
     rows.append("")
     rows.append("Paper timing: ERG 1.07 ms mean per update for exp. 6 (C++, Ryzen 9 3900X).")
     (out / "report.md").write_text("\n".join(rows) + "\n")
+    if args.markdown:
+        Path(args.markdown).write_text("\n".join(rows) + "\n")
     print(f"wrote {out / 'report.md'}")
     return 0
 
