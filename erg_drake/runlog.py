@@ -216,7 +216,8 @@ def reference_warnings(scenario: Scenario, log) -> list[str]:
         return []
     names = [str(n) for n in log["ik_diagnostic_names"]]
     diag, t = log["ik_diagnostics"], log["ik_t"]
-    unreachable = diag[:, names.index("reachable")] < 0.5
+    # The sample at t = 0 is the IK's initial state, logged before its first solve.
+    unreachable = (diag[:, names.index("reachable")] < 0.5) & (t > 0)
     if scenario.plate is not None:
         fields = [("plate", 0.0, np.inf)]
     else:
