@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import copy
 
-from erg_drake.metrics import run_metrics
+from erg_drake.judge.metrics import run_metrics
 from erg_drake.resources import diagrams_dir
-from erg_drake.runlog import run_scenario
-from erg_drake.scenario import load_scenario
-from erg_drake.sweep import set_field
+from erg_drake.sim.runlog import run_scenario
+from erg_drake.scenario.load import load_scenario
+from erg_drake.sweep.runner import set_field
 
 
 def variant(name, base, **changes):

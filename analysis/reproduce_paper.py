@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from erg_drake import plots
-from erg_drake.checks import check_log
-from erg_drake.metrics import run_metrics
+from erg_drake.judge import plots
+from erg_drake.judge.checks import check_log
+from erg_drake.judge.metrics import run_metrics
 from erg_drake.resources import diagrams_dir
-from erg_drake.runlog import run_scenario, save_log
-from erg_drake.scenario import load_scenario
+from erg_drake.sim.runlog import run_scenario, save_log
+from erg_drake.scenario.load import load_scenario
 
 EXPERIMENTS = [
     ("exp1_obstacle_free", "Exp. 1: references reached in a stable, safe way (Δ >= 0)"),
@@ -46,7 +46,7 @@ def _reach_times(scenario, log):
 
 
 def measured_braking(scenario, log) -> str:
-    from erg_drake.metrics import braking_metrics
+    from erg_drake.judge.metrics import braking_metrics
 
     b = braking_metrics(log)
     failed = [c.promise for c in check_log(log) if c.passed is False]

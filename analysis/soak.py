@@ -16,10 +16,12 @@ import time
 
 import numpy as np
 
-from erg_drake.metrics import run_metrics
+from erg_drake.judge.metrics import run_metrics
 from erg_drake.resources import diagrams_dir
-from erg_drake.runlog import run_scenario
-from erg_drake.scenario import HumanApproach, load_scenario, validate
+from erg_drake.sim.runlog import run_scenario
+from erg_drake.scenario.schema import HumanApproach
+from erg_drake.scenario.load import load_scenario
+from erg_drake.scenario.validate import validate
 
 
 def soak_scenario(minutes: float, seed: int = 0):

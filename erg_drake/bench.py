@@ -12,11 +12,11 @@ import time
 
 import numpy as np
 
-from erg_drake.diagram import controller_plant_for, make_governor
-from erg_drake.geometry import ObstacleSet
+from erg_drake.sim.diagram import controller_plant_for, make_governor
+from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.resources import diagrams_dir
-from erg_drake.runlog import run_scenario
-from erg_drake.scenario import load_scenario
+from erg_drake.sim.runlog import run_scenario
+from erg_drake.scenario.load import load_scenario
 
 CASES = {"exp1": "exp1_obstacle_free.yaml", "exp3": "exp3_wall_with_dsm.yaml"}
 

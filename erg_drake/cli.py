@@ -24,15 +24,16 @@ def _run(args) -> int:
 
     if args.quiet:
         logging.getLogger("drake").setLevel(logging.WARNING)
-    from erg_drake.runlog import ReflexError, run_scenario
-    from erg_drake.scenario import ScenarioError, load_scenario
+    from erg_drake.sim.runlog import ReflexError, run_scenario
+    from erg_drake.errors import InputError
+    from erg_drake.scenario.load import load_scenario
 
     path = resolve_scenario_path(args.scenario)
     try:
         scenario = load_scenario(path)
         if args.duration is not None and not args.duration > 0:
-            raise ScenarioError(str(path), "--duration", f"must be > 0, got {args.duration}")
-    except ScenarioError as e:
+            raise InputError(str(path), "--duration", f"must be > 0, got {args.duration}")
+    except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     try:
@@ -59,31 +60,31 @@ def _bench(args) -> int:
 
 
 def _check(args) -> int:
-    from erg_drake import checks
+    from erg_drake.judge import checks
 
     return checks.main(args.log)
 
 
 def _plot(args) -> int:
-    from erg_drake import plots
+    from erg_drake.judge import plots
 
     return plots.main(args.logs, args.out, timing=args.timing)
 
 
 def _sweep(args) -> int:
-    from erg_drake import sweep
+    from erg_drake.sweep import runner as sweep
 
     return sweep.run_from_args(args)
 
 
 def _sweep_report(args) -> int:
-    from erg_drake import sweep_report
+    from erg_drake.sweep import report as sweep_report
 
     return sweep_report.run_from_args(args)
 
 
 def make_parser() -> argparse.ArgumentParser:
-    from erg_drake import sweep as sweep_cli, sweep_report as report_cli
+    from erg_drake.sweep import runner as sweep_cli, report as report_cli
 
     parser = argparse.ArgumentParser(prog="erg-drake", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)

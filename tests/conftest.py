@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from erg_drake.robot import make_panda_plant, panda_limits
+from erg_drake.model.robot import make_panda_plant, panda_limits
 
 
 @pytest.fixture(scope="session")

@@ -6,7 +6,7 @@ import pytest
 from erg_drake.braking.controller import BrakingControllerCore, BrakingControllerParams
 from erg_drake.braking.systems import FlangeKinematics
 from erg_drake.braking.trajectory import y_out_and_back
-from erg_drake.robot import make_panda_plant
+from erg_drake.model.robot import make_panda_plant
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from erg_drake.braking import separation as sep
-from erg_drake.robot import default_segments, make_panda_plant
+from erg_drake.model.robot import default_segments, make_panda_plant
 
 
 def ellipse_boundary(ellipse, count=200000):

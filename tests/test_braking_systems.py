@@ -16,18 +16,18 @@ from erg_drake.braking import capability as cap
 from erg_drake.braking import separation as sep
 from erg_drake.braking.controller import BrakingControllerParams
 from erg_drake.braking.systems import (
-    DIAGNOSTIC_NAMES,
+    BRAKING_DIAGNOSTICS,
     BrakingVelocityController,
     FlangeKinematics,
     JointVelocityInterface,
     SeparationDistanceSource,
 )
 from erg_drake.braking.trajectory import y_out_and_back
-from erg_drake.geometry import ObstacleSet
-from erg_drake.robot import add_panda, default_segments, make_panda_plant
+from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.model.robot import add_panda, default_segments, make_panda_plant
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
-D = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
+D = {name: i for i, name in enumerate(BRAKING_DIAGNOSTICS)}
 BRAKE = slice(D["qd_brake_1"], D["qd_brake_1"] + 7)
 BANDWIDTH = 250.0
 
@@ -61,8 +61,8 @@ def test_ports_and_diagnostics(controller_plant, task):
         "velocity_command", "diagnostics"]
     assert controller.GetInputPort("state").size() == 14
     assert controller.GetOutputPort("velocity_command").size() == 7
-    assert controller.GetOutputPort("diagnostics").size() == len(DIAGNOSTIC_NAMES)
-    assert len(set(DIAGNOSTIC_NAMES)) == len(DIAGNOSTIC_NAMES)
+    assert controller.GetOutputPort("diagnostics").size() == len(BRAKING_DIAGNOSTICS)
+    assert len(set(BRAKING_DIAGNOSTICS)) == len(BRAKING_DIAGNOSTICS)
     interface = JointVelocityInterface(controller_plant=controller_plant)
     assert interface.GetInputPort("velocity_command").size() == 7
     assert interface.GetOutputPort("actuation").size() == 7

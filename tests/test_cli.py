@@ -1,6 +1,5 @@
 """erg-drake run: the run log contract, the HTML recording, and bad input."""
 
-import math
 import shutil
 import subprocess
 import sys
@@ -11,7 +10,7 @@ import pytest
 
 from erg_drake.cli import main
 from erg_drake.resources import diagrams_dir
-from erg_drake.scenario import load_scenario
+from erg_drake.scenario.load import load_scenario
 
 PD_SCENARIO = diagrams_dir() / "pd_steps.yaml"
 CONTRACT_FIELDS = {"t", "q", "v", "tau", "walls", "spheres", "cylinders", "obstacle_t",

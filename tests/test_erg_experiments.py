@@ -1,17 +1,16 @@
 """Seed 000 experiments 1–3 as shipped: convergence and constraint satisfaction."""
 
-import dataclasses
 
 import numpy as np
 import pytest
 import yaml
 
-from erg_drake.erg.predictor import trajectory_points
-from erg_drake.geometry import wall_clearance
-from erg_drake.metrics import _kinematic_model, enforced_violations, run_metrics
+from erg_drake.model.chain import trajectory_points
+from erg_drake.obstacles.geometry import wall_clearance
+from erg_drake.judge.metrics import _kinematic_model, enforced_violations, run_metrics
 from erg_drake.resources import diagrams_dir
-from erg_drake.runlog import run_scenario
-from erg_drake.scenario import load_scenario
+from erg_drake.sim.runlog import run_scenario
+from erg_drake.scenario.load import load_scenario
 
 
 def run(name, duration=None):

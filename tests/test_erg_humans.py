@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from erg_drake.erg.predictor import trajectory_points
+from erg_drake.model.chain import trajectory_points
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
-from erg_drake.metrics import _kinematic_model, run_metrics
-from erg_drake.random_cases import random_human_approach_case
+from erg_drake.judge.metrics import _kinematic_model, run_metrics
+from erg_drake.sweep.random_cases import random_human_approach_case
 from erg_drake.resources import diagrams_dir
-from erg_drake.runlog import run_scenario
-from erg_drake.scenario import load_scenario
+from erg_drake.sim.runlog import run_scenario
+from erg_drake.scenario.load import load_scenario
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from erg_drake.diagram import build_diagram
-from erg_drake.faults import JointFriction, MeasurementNoise, gaz_friction
-from erg_drake.metrics import run_metrics
+from erg_drake.sim.diagram import build_diagram
+from erg_drake.sim.faults import JointFriction, MeasurementNoise, gaz_friction
+from erg_drake.judge.metrics import run_metrics
 from erg_drake.resources import diagrams_dir
-from erg_drake.runlog import run_scenario
-from erg_drake.scenario import load_scenario, load_scenario_text
+from erg_drake.sim.runlog import run_scenario
+from erg_drake.scenario.load import load_scenario, load_scenario_text
 
 
 def test_gaz_friction_by_hand():
@@ -65,8 +65,8 @@ def test_bad_fault_values():
 
 
 def test_static_margins_and_limit_tightening_are_separate_options():
-    from erg_drake.erg.governor import governor_params
-    from erg_drake.robot import default_segments, make_panda_plant, panda_limits
+    from erg_drake.erg.core import governor_params
+    from erg_drake.model.robot import default_segments, make_panda_plant, panda_limits
 
     limits, radii = panda_limits(make_panda_plant()), default_segments().radii
     erg = load_scenario(diagrams_dir() / "static_safety_base.yaml").erg
@@ -117,7 +117,7 @@ def test_static_margins_need_the_initial_configuration_outside_delta():
 
 
 def test_enforced_constraints_follow_the_dsm_terms():
-    from erg_drake.metrics import CONSTRAINTS, enforced_constraints, enforced_violations
+    from erg_drake.judge.metrics import CONSTRAINTS, enforced_constraints, enforced_violations
 
     exp3 = {"controller": {"type": "erg"}, "erg": {"terms": {"ee_speed": False}}}
     assert "ee_linear_speed" not in enforced_constraints(exp3)

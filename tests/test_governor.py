@@ -9,18 +9,18 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from erg_drake.diagram import controller_plant_for, make_governor
+from erg_drake.sim.diagram import controller_plant_for, make_governor
 from erg_drake.erg import safety_margin as sm
-from erg_drake.erg.governor import DIAGNOSTIC_NAMES
-from erg_drake.geometry import ObstacleSet
-from erg_drake.pd_gravity import PdGravityController
+from erg_drake.erg.core import GOVERNOR_DIAGNOSTICS
+from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.control.pd_gravity import PdGravityController
 from erg_drake.resources import diagrams_dir
-from erg_drake.robot import add_panda, default_segments
-from erg_drake.scenario import load_scenario
+from erg_drake.model.robot import add_panda, default_segments
+from erg_drake.scenario.load import load_scenario
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 Q1 = np.array([0.72, 0.21, 0.05, -2.47, -0.07, 2.69, 0.75])
-COLUMN = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
+COLUMN = {name: i for i, name in enumerate(GOVERNOR_DIAGNOSTICS)}
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +71,6 @@ def test_update_is_period_times_dsm_times_field(exp1, limits):
     Δ is computed here, not read back: at rest with q_v = q the PD+g loop holds still, so
     every predicted sample is (Q0, 0) and Δ = min over eqs. 34-37, 41 of κ · margin with
     τ = g(Q0) (pydrake's gravity on the payload plant), V = 0."""
-    from pydrake.multibody.plant import MultibodyPlant
 
     governor = governor_for(exp1, step_guard=False)
     context = fixed_context(governor, Q0, np.zeros(7), Q1)
@@ -123,7 +122,7 @@ def test_non_finite_inputs_hold_q_v_and_are_counted(exp1, port):
 
 def random_obstacles(rng, governor, q):
     """A wall, a sphere and a cylinder placed 5–30 cm from the robot at configuration q."""
-    from erg_drake.erg.predictor import point_jacobians
+    from erg_drake.model.chain import point_jacobians
 
     P, _ = point_jacobians(governor.core._chain, q)
     reach = P[-1]

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from erg_drake.geometry import ObstacleSet
+from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.humans import (
     TRACKING_HELD, TRACKING_LOST, TRACKING_OK, HumanModel, KeyPointSample, human_layout,
     human_obstacles, human_primitives, inflate, inflate_rows, tracked_primitives)
@@ -103,7 +103,7 @@ def test_lost_primitive_radius_is_capped():
 
 def test_conservative_obstacle_covers_any_motion_within_the_speed_bound(rng):
     """A limb whose end points moved at most v_max·age stays inside the grown cylinder."""
-    from erg_drake.geometry import closest_point_on_segment
+    from erg_drake.obstacles.geometry import closest_point_on_segment
 
     model = HumanModel()
     age = 0.2

@@ -11,7 +11,7 @@ from erg_drake.humans import (
     MarkerData, RecordedMotion, box_lift_motion, read_c3d, read_marker_csv, tracked_primitives,
     write_c3d, write_marker_csv)
 from erg_drake.humans.recorded import marker_validity
-from erg_drake.scenario import ScenarioError
+from erg_drake.errors import InputError
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data" / "humans"
@@ -183,18 +183,18 @@ def message(path, field, problem):
 ])
 def test_bad_csv_gives_one_line_naming_file_line_and_problem(name, field, problem):
     path = DATA / name
-    with pytest.raises(ScenarioError) as error:
+    with pytest.raises(InputError) as error:
         RecordedMotion.from_file(path, IDENTITY)
     assert str(error.value) == message(path, field, problem)
     assert "\n" not in str(error.value)
 
 
 def test_header_only_and_missing_file(tmp_path):
-    with pytest.raises(ScenarioError, match="header_only.csv: no data rows$"):
+    with pytest.raises(InputError, match="header_only.csv: no data rows$"):
         read_marker_csv(DATA / "header_only.csv")
     for suffix in ("csv", "c3d"):
         missing = tmp_path / f"nothing.{suffix}"
-        with pytest.raises(ScenarioError) as error:
+        with pytest.raises(InputError) as error:
             RecordedMotion.from_file(missing, IDENTITY)
         assert str(error.value) == f"{missing}: file not found"
 
@@ -213,7 +213,7 @@ def test_header_only_and_missing_file(tmp_path):
 ])
 def test_bad_mapping_names_the_file_and_field(mapping, field, problem):
     path = DATA / "good.csv"
-    with pytest.raises(ScenarioError) as error:
+    with pytest.raises(InputError) as error:
         RecordedMotion.from_file(path, mapping)
     assert str(error.value) == message(path, field, problem)
 

@@ -9,7 +9,7 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer, SceneGraph
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from erg_drake.geometry import ObstacleSet
+from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.humans import (
     TRACKING_LOST, HumanModel, HumanObstacleSource, HumanVisualizer, MarkerData, RecordedMotion,
     approach_retreat, human_primitives, standing_human, tracked_primitives)

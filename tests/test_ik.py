@@ -11,11 +11,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from erg_drake.ik import (
-    DIAGNOSTIC_NAMES, FlangeKinematics, InverseKinematicsSystem, diagnostics_dict,
-    drake_flange_pose_jacobian, flange_pose_jacobian, rotation_error, solve_ik, solve_ik_drake)
-from erg_drake.pose_reference import PoseReferenceSource, pose_vector
-from erg_drake.robot import FLANGE_FRAME, make_panda_plant
+from erg_drake.references.ik import (
+    IK_DIAGNOSTICS, FlangeKinematics, InverseKinematicsSystem, diagnostics_dict,
+    drake_flange_pose_jacobian, flange_pose_jacobian, rotation_error, solve_ik, solve_ik_drake,
+)
+from erg_drake.references.pose import PoseReferenceSource, pose_vector
+from erg_drake.model.robot import FLANGE_FRAME, make_panda_plant
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 # Elbow straight against joint 4's upper limit: from here q0's flange pose is a local
@@ -279,8 +280,8 @@ def test_system_ports_and_initial_state(plant):
     assert [system.get_output_port(i).get_name() for i in range(system.num_output_ports())] == [
         "q_reference", "diagnostics"]
     assert system.GetOutputPort("q_reference").size() == 7
-    assert system.GetOutputPort("diagnostics").size() == len(DIAGNOSTIC_NAMES) == 7
-    assert DIAGNOSTIC_NAMES == (
+    assert system.GetOutputPort("diagnostics").size() == len(IK_DIAGNOSTICS) == 7
+    assert IK_DIAGNOSTICS == (
         "position_error", "orientation_error", "converged", "iterations", "reachable",
         "seed_index", "nonfinite_inputs")
     context = system.CreateDefaultContext()
@@ -380,7 +381,7 @@ def test_system_tracks_the_plate_reference_in_a_simulation(plant, model, limits)
     context = simulator.get_context()
     Q = q_log.FindLog(context).data().T
     D = d_log.FindLog(context).data().T
-    assert np.all(D[1:, DIAGNOSTIC_NAMES.index("converged")] == 1)
+    assert np.all(D[1:, IK_DIAGNOSTICS.index("converged")] == 1)
     assert np.max(np.abs(np.diff(Q, axis=0))) < 0.05
     assert all(within_box(q, limits) for q in Q)
     # The final q_reference puts the flange on the last reference.

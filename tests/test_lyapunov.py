@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from pydrake.multibody.plant import MultibodyPlant
 
-from erg_drake import lyapunov as ly
-from erg_drake.robot import add_panda, make_panda_plant
+from erg_drake.judge import lyapunov as ly
+from erg_drake.model.robot import add_panda, make_panda_plant
 
 KP = np.array([120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])
 KD = np.array([8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0])

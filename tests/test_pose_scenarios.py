@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from erg_drake.erg.predictor import trajectory_points
-from erg_drake.metrics import _kinematic_model, run_metrics
+from erg_drake.model.chain import trajectory_points
+from erg_drake.judge.metrics import _kinematic_model, run_metrics
 from erg_drake.resources import diagrams_dir
-from erg_drake.runlog import run_scenario
-from erg_drake.scenario import load_scenario, load_scenario_text
+from erg_drake.sim.runlog import run_scenario
+from erg_drake.scenario.load import load_scenario, load_scenario_text
 
 
 def ee_error(log):

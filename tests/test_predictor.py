@@ -7,11 +7,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from erg_drake.erg.predictor import (
-    ChainModel, DrakePredictor, FastPredictor, drake_point_jacobians, point_jacobians,
-    trajectory_points)
-from erg_drake.pd_gravity import PdGravityController
-from erg_drake.robot import add_panda, default_segments, make_panda_plant
+from erg_drake.model.chain import (
+    ChainModel, drake_point_jacobians, point_jacobians, trajectory_points,
+)
+from erg_drake.erg.predictor import DrakePredictor, FastPredictor
+from erg_drake.control.pd_gravity import PdGravityController
+from erg_drake.model.robot import add_panda, default_segments, make_panda_plant
 
 KP = np.array([120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])
 KD = np.array([8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0])
@@ -77,7 +78,7 @@ def _shifted_base_plant():
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import MultibodyPlant
 
-    from erg_drake.robot import BASE_FRAME, models_dir, urdf_path
+    from erg_drake.model.robot import BASE_FRAME, models_dir, urdf_path
 
     shifted = MultibodyPlant(0.0)
     parser = Parser(shifted)

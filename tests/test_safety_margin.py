@@ -5,7 +5,7 @@ import pytest
 
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.predictor import Prediction
-from erg_drake.geometry import ObstacleSet
+from erg_drake.obstacles.geometry import ObstacleSet
 
 
 def params(**overrides):
@@ -81,7 +81,7 @@ def test_terminal_energy_term_is_kappa_times_gap():
 
 
 def test_compiled_capsule_distances_equal_the_vectorised_ones(rng):
-    from erg_drake.geometry import min_capsule_distances
+    from erg_drake.obstacles.geometry import min_capsule_distances
 
     for _ in range(20):
         points = rng.normal(size=(5, 8, 3))

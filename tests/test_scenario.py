@@ -3,13 +3,14 @@
 import pytest
 
 from bad_inputs import BAD_INPUTS, BASE, GOOD_NUMBERS
-from erg_drake.scenario import ScenarioError, load_scenario, load_scenario_text
+from erg_drake.errors import InputError
+from erg_drake.scenario.load import load_scenario, load_scenario_text
 
 
 @pytest.mark.parametrize("case", sorted(BAD_INPUTS))
 def test_bad_text_raises_one_line_naming_file_field_and_problem(case):
     text, expected = BAD_INPUTS[case]
-    with pytest.raises(ScenarioError) as raised:
+    with pytest.raises(InputError) as raised:
         load_scenario_text(text, source="bad.yaml")
     message = str(raised.value)
     assert message.startswith("bad.yaml: "), message
@@ -31,13 +32,13 @@ def test_bad_files_raise_one_line_errors(case, tmp_path):
     data, expected = BAD_FILES[case]
     path = tmp_path / "bad.yaml"
     path.write_bytes(data)
-    with pytest.raises(ScenarioError) as raised:
+    with pytest.raises(InputError) as raised:
         load_scenario(path)
     assert str(raised.value).startswith(f"{path}: ") and expected in str(raised.value), raised.value
 
 
 def test_a_folder_is_not_a_scenario(tmp_path):
-    with pytest.raises(ScenarioError, match="is a folder"):
+    with pytest.raises(InputError, match="is a folder"):
         load_scenario(tmp_path)
 
 

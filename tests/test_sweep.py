@@ -7,10 +7,13 @@ from pathlib import Path
 import pytest
 
 from erg_drake.resources import diagrams_dir
-from erg_drake.scenario import ScenarioError, dump_scenario, load_scenario, load_scenario_text
-from erg_drake.sweep import (Journal, Sweep, field_schema, load_sweep_spec_text, main, run_case,
-                             run_id_of, set_field, violation_depth, worst_first)
-from erg_drake.sweep_report import group_markdown, group_summary, sweep_report
+from erg_drake.errors import InputError
+from erg_drake.scenario.load import dump_scenario, load_scenario, load_scenario_text
+from erg_drake.sweep.runner import (
+    Journal, Sweep, field_schema, load_sweep_spec_text, main, run_case, run_id_of, set_field,
+    violation_depth, worst_first,
+)
+from erg_drake.sweep.report import group_markdown, group_summary, sweep_report
 
 SWEEPS = diagrams_dir() / "sweeps"
 GRID = """\
@@ -135,7 +138,7 @@ BAD_SPECS = {
 def test_bad_sweep_file_is_one_line_error_naming_file_and_field(tmp_path, name):
     text, expected = BAD_SPECS[name]
     path = write(tmp_path, text)
-    with pytest.raises(ScenarioError) as error:
+    with pytest.raises(InputError) as error:
         Sweep(path)
     message = str(error.value)
     assert message.startswith(f"{path}: ") and "\n" not in message
@@ -144,10 +147,10 @@ def test_bad_sweep_file_is_one_line_error_naming_file_and_field(tmp_path, name):
 
 def test_errors_that_need_the_base_scenario(tmp_path):
     missing = write(tmp_path, "base: nowhere.yaml\ngrid: {erg.kappa_w: [1]}\n")
-    with pytest.raises(ScenarioError, match=r"spec.yaml: base: scenario file 'nowhere.yaml' not found"):
+    with pytest.raises(InputError, match=r"spec.yaml: base: scenario file 'nowhere.yaml' not found"):
         Sweep(missing)
     index = write(tmp_path, "base: exp3_wall_with_dsm.yaml\ngrid:\n  obstacles.walls[1].offset: [1.0]\n")
-    with pytest.raises(ScenarioError, match=r"grid.obstacles.walls\[1\].offset: index 1 is out of range"):
+    with pytest.raises(InputError, match=r"grid.obstacles.walls\[1\].offset: index 1 is out of range"):
         Sweep(index)
 
 
@@ -194,7 +197,7 @@ def test_journal_drops_a_torn_last_line_and_keeps_one_row_per_id(tmp_path):
     journal.append({"id": "b", "status": "failed", "error": "Y"})  # and is not undone
     assert [(r["id"], r["status"]) for r in journal.read()] == [("a", "ok"), ("b", "ok"), ("c", "ok")]
     journal.path.write_text('{"id": "a"}\n{garbage\n{"id": "b"}\n')
-    with pytest.raises(ScenarioError, match="line 2: not a JSON row"):
+    with pytest.raises(InputError, match="line 2: not a JSON row"):
         journal.read()
 
 
@@ -222,8 +225,8 @@ def test_run_case_returns_a_flat_row_and_failures_as_rows():
     json.dumps(row)
     bad = run_case(text.replace("kappa_w: 100.0", "kappa_w: -1.0"), "x")
     assert bad["status"] == "failed"
-    assert bad["error"].startswith("ScenarioError: x: erg.kappa_w: must be > 0")
-    assert "(at scenario.py:" in bad["error"] and "\n" not in bad["error"]
+    assert bad["error"].startswith("InputError: x: erg.kappa_w: must be > 0")
+    assert "(at validate.py:" in bad["error"] and "\n" not in bad["error"]
 
 
 def test_cli_bad_sweep_file_exits_2_and_writes_nothing(tmp_path, capsys):
@@ -403,7 +406,7 @@ def test_every_shipped_sweep_resolves_its_first_cases(name):
 
 
 def test_current_results_leave_out_rows_of_cases_the_sweep_no_longer_has(tmp_path):
-    from erg_drake.sweep import current_results
+    from erg_drake.sweep.runner import current_results
 
     journal = Journal(tmp_path / "results.jsonl")
     for row in _rows():

@@ -15,8 +15,8 @@ import numpy as np
 import psutil
 import pytest
 
-from erg_drake.scenario import load_scenario
-from erg_drake.sweep import JOURNAL, TIMING_COLUMNS, Journal, Sweep, read_results, run_sweep
+from erg_drake.scenario.load import load_scenario
+from erg_drake.sweep.runner import JOURNAL, TIMING_COLUMNS, Journal, Sweep, read_results, run_sweep
 
 DATA = Path(__file__).parent / "data" / "sweep"
 GRID = DATA / "exp3_grid_short.yaml"        # 4 runs of 1 s

@@ -34,7 +34,7 @@ from erg_drake.braking.separation import (
     workspace_separation,
 )
 from erg_drake.braking.systems import (
-    DIAGNOSTIC_NAMES,
+    BRAKING_DIAGNOSTICS,
     BrakingVelocityController,
     FlangeKinematics,
     JointVelocityInterface,
@@ -69,7 +69,7 @@ from erg_drake.braking.velocity_qp import (
 __all__ = [
     "ActiveSetSolver", "BoxQp", "BrakingControllerCore", "BrakingControllerParams",
     "BrakingLimits", "BrakingParams", "BrakingVelocityController", "CartesianTrajectory",
-    "ControllerStep", "DIAGNOSTIC_NAMES", "Ellipse", "FlangeKinematics",
+    "ControllerStep", "BRAKING_DIAGNOSTICS", "Ellipse", "FlangeKinematics",
     "JointVelocityInterface", "MathematicalProgramSolver", "QpSolution",
     "SeparationDistanceSource", "TickResult", "TrapezoidalProfile", "advance_phase",
     "available_stopping_time", "box_fallback", "braking_velocities", "braking_velocity_limits",

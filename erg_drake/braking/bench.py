@@ -26,7 +26,7 @@ from erg_drake.braking.velocity_qp import (
     MathematicalProgramSolver,
     solve_box_qp_compiled,
 )
-from erg_drake.robot import make_panda_plant, panda_limits
+from erg_drake.model.robot import make_panda_plant, panda_limits
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 

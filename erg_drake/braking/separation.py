@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
-from erg_drake.robot import BASE_FRAME
+from erg_drake.model.robot import BASE_FRAME
 
 from numba import njit
 

@@ -23,15 +23,15 @@ from erg_drake.braking import separation
 from erg_drake.braking.controller import BrakingControllerCore, BrakingControllerParams
 from erg_drake.braking.task import twist_rows_from_drake
 from erg_drake.braking.trajectory import CartesianTrajectory
-from erg_drake.geometry import ObstacleSet
-from erg_drake.robot import FLANGE_FRAME, NUM_JOINTS, default_segments, panda_limits
+from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.model.robot import FLANGE_FRAME, NUM_JOINTS, default_segments, panda_limits
 
 
 def _joint_names(prefix: str) -> tuple[str, ...]:
     return tuple(f"{prefix}_{i + 1}" for i in range(NUM_JOINTS))
 
 
-DIAGNOSTIC_NAMES = (
+BRAKING_DIAGNOSTICS = (
     ("separation", "t_col", "t_stop_available")
     + _joint_names("qd_brake")
     + ("time_scale", "phase", "tracking_error", "orientation_error",
@@ -46,7 +46,7 @@ fallback_count (cumulative ticks whose command is the QP fallback), nonfinite_co
 (cumulative ticks with a non-finite state or a NaN separation), core_s (the core: eqs.
 4–10 and the QP) and compute_s (the whole update, kinematics included) wall time [s]."""
 
-_D = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
+_D = {name: i for i, name in enumerate(BRAKING_DIAGNOSTICS)}
 _BRAKE = slice(_D["qd_brake_1"], _D["qd_brake_1"] + NUM_JOINTS)
 
 
@@ -94,7 +94,7 @@ class BrakingVelocityController(LeafSystem):
     `BrakingControllerCore.tick`: braking capability (eqs. 4–6), trajectory time scaling,
     task (eq. 7), regularization (eq. 9), QP (eq. 10). Discrete state: the trajectory phase
     s (from `initial_phase`) and rate ṡ (from 1), the command q̇_cmd (n, from 0) and the
-    diagnostics (DIAGNOSTIC_NAMES); the outputs are that state, so the command computed at
+    diagnostics (BRAKING_DIAGNOSTICS); the outputs are that state, so the command computed at
     t_k is held until t_k+1 (zero-order hold; a discrete plant at the same period applies
     it from t_k+1). Non-finite state: the command is 0, the phase holds and its rate
     restarts from 0; a NaN separation counts as d_s = 0 (stop), +inf as nobody around. The
@@ -113,7 +113,7 @@ class BrakingVelocityController(LeafSystem):
         self._n = n
         self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
         self._separation_port = self.DeclareVectorInputPort(name="separation_distance", size=1)
-        initial = np.zeros(2 + n + len(DIAGNOSTIC_NAMES))
+        initial = np.zeros(2 + n + len(BRAKING_DIAGNOSTICS))
         initial[0], initial[1] = initial_phase, 1.0
         self._state_index = self.DeclareDiscreteState(initial)
         self.DeclarePeriodicDiscreteUpdateEvent(
@@ -122,7 +122,7 @@ class BrakingVelocityController(LeafSystem):
         self._command_port = self.DeclareVectorOutputPort(
             name="velocity_command", size=n, calc=self._calc_command, prerequisites_of_calc=ticket)
         self._diagnostics_port = self.DeclareVectorOutputPort(
-            name="diagnostics", size=len(DIAGNOSTIC_NAMES), calc=self._calc_diagnostics,
+            name="diagnostics", size=len(BRAKING_DIAGNOSTICS), calc=self._calc_diagnostics,
             prerequisites_of_calc=ticket)
 
     @property

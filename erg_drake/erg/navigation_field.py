@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from erg_drake.geometry import closest_point_on_segment, closest_points_segments
+from erg_drake.obstacles.geometry import closest_point_on_segment, closest_points_segments
 
 # Singular values below this (relative) are treated as zero in J†: the joint-1 and
 # joint-2 origins of the Panda lie on the joint-1 axis, so their Jacobians are exactly 0.

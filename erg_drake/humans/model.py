@@ -43,7 +43,7 @@ from typing import Mapping
 
 import numpy as np
 
-from erg_drake.geometry import ObstacleSet
+from erg_drake.obstacles.geometry import ObstacleSet
 
 TRACKING_OK, TRACKING_HELD, TRACKING_LOST = 0, 1, 2
 TRACKING_STATUS_NAMES = ("ok", "held", "lost")

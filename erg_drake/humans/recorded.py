@@ -47,7 +47,7 @@ or outside the recording).
 Otherwise it is held at its last valid value (status TRACKING_HELD while that value is at
 most `hold_time` old, TRACKING_LOST after; a gap at the start uses the first valid value,
 aged by the time until it), and `erg_drake.humans.model.tracked_primitives` turns a lost
-key point into the conservative obstacle. Bad input raises `ScenarioError` naming the file,
+key point into the conservative obstacle. Bad input raises `InputError` naming the file,
 the line or field, and the problem, before any simulation.
 """
 
@@ -63,7 +63,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 
 from erg_drake.humans.model import (
     KeyPointSample, TRACKING_HELD, TRACKING_LOST, TRACKING_OK, human_layout)
-from erg_drake.scenario import ScenarioError
+from erg_drake.errors import InputError
 
 CSV_COLUMNS = ("time", "marker", "x", "y", "z")
 C3D_UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
@@ -94,23 +94,23 @@ class MarkerData:
         valid &= np.all(np.isfinite(positions), axis=2)
         positions[~valid] = np.nan
         if len(times) == 0:
-            raise ScenarioError(self.source, "", "no frames")
+            raise InputError(self.source, "", "no frames")
         if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
-            raise ScenarioError(self.source, "time", "frame times must be finite and strictly increasing")
+            raise InputError(self.source, "time", "frame times must be finite and strictly increasing")
         for name, value in (("times", times), ("positions", positions), ("valid", valid)):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
         object.__setattr__(self, "names", tuple(str(n) for n in self.names))
 
     def index(self, name: str, field: str = "mapping") -> int:
-        """The column of marker `name`; ScenarioError if it is unknown or ambiguous."""
+        """The column of marker `name`; InputError if it is unknown or ambiguous."""
         hits = [i for i, n in enumerate(self.names) if n == name]
         if len(hits) == 1:
             return hits[0]
         if hits:
-            raise ScenarioError(self.source, field, f"marker {name!r} appears {len(hits)} times")
+            raise InputError(self.source, field, f"marker {name!r} appears {len(hits)} times")
         shown = ", ".join(self.names[:12]) + (", ..." if len(self.names) > 12 else "")
-        raise ScenarioError(self.source, field,
+        raise InputError(self.source, field,
                             f"unknown marker {name!r} (the file has {len(self.names)}: {shown})")
 
 
@@ -121,9 +121,9 @@ class MarkerData:
 def _check_file(path) -> Path:
     path = Path(path)
     if not path.exists():
-        raise ScenarioError(str(path), "", "file not found")
+        raise InputError(str(path), "", "file not found")
     if not path.is_file():
-        raise ScenarioError(str(path), "", "not a file")
+        raise InputError(str(path), "", "not a file")
     return path
 
 
@@ -149,7 +149,7 @@ def read_c3d(path, *, zeros_are_gaps: bool = True) -> MarkerData:
         c3d = ezc3d.c3d(str(path))
     except Exception as e:  # ezc3d raises plain RuntimeError/ValueError on a bad file
         reason = str(e).splitlines()[0] if str(e) else type(e).__name__
-        raise ScenarioError(source, "", f"cannot read C3D: {reason}") from None
+        raise InputError(source, "", f"cannot read C3D: {reason}") from None
     point = c3d["parameters"]["POINT"]
     count = int(np.asarray(point["USED"]["value"]).reshape(-1)[0])
     labels = []
@@ -159,14 +159,14 @@ def read_c3d(path, *, zeros_are_gaps: bool = True) -> MarkerData:
         labels += [str(s).strip() for s in point[key]["value"]]
     labels = labels[:count]
     if len(labels) != count:
-        raise ScenarioError(source, "POINT:LABELS", f"{len(labels)} labels for {count} markers")
+        raise InputError(source, "POINT:LABELS", f"{len(labels)} labels for {count} markers")
     units = [str(u).strip() for u in point["UNITS"]["value"]] if "UNITS" in point else []
     unit = units[0] if units else "mm"
     if unit not in C3D_UNITS:
-        raise ScenarioError(source, "POINT:UNITS", f"unknown unit {unit!r} (known: {', '.join(C3D_UNITS)})")
+        raise InputError(source, "POINT:UNITS", f"unknown unit {unit!r} (known: {', '.join(C3D_UNITS)})")
     rate = float(np.asarray(point["RATE"]["value"]).reshape(-1)[0])
     if not (math.isfinite(rate) and rate > 0):
-        raise ScenarioError(source, "POINT:RATE", f"must be > 0, got {rate!r}")
+        raise InputError(source, "POINT:RATE", f"must be > 0, got {rate!r}")
     data = c3d["data"]["points"]  # (4, M, N)
     points = np.moveaxis(np.asarray(data[:3], float), (0, 1, 2), (2, 1, 0))  # (N, M, 3)
     residuals = None
@@ -207,9 +207,9 @@ def _parse_number(text: str, source: str, line: int, column: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise ScenarioError(source, f"line {line}", f"{column}: not a number {text.strip()!r}") from None
+        raise InputError(source, f"line {line}", f"{column}: not a number {text.strip()!r}") from None
     if not math.isfinite(value):
-        raise ScenarioError(source, f"line {line}",
+        raise InputError(source, f"line {line}",
                             f"{column} is {text.strip()} (a gap is a missing row, not a NaN)")
     return value
 
@@ -221,7 +221,7 @@ def read_marker_csv(path) -> MarkerData:
     try:
         lines = path.read_text().splitlines()
     except (OSError, UnicodeDecodeError) as e:
-        raise ScenarioError(source, "", f"cannot read: {e}") from None
+        raise InputError(source, "", f"cannot read: {e}") from None
     header, columns = None, None
     rows: dict[str, list[tuple[float, np.ndarray]]] = {}
     last: dict[str, tuple[float, int]] = {}
@@ -234,38 +234,38 @@ def read_marker_csv(path) -> MarkerData:
             header = number
             missing = [c for c in CSV_COLUMNS if c not in fields]
             if missing:
-                raise ScenarioError(source, f"line {number}",
+                raise InputError(source, f"line {number}",
                                     f"missing column {', '.join(map(repr, missing))} "
                                     f"(expected the header {','.join(CSV_COLUMNS)})")
             extra = [c for c in fields if c not in CSV_COLUMNS]
             if extra or len(fields) != len(CSV_COLUMNS):
                 what = f"unknown column {extra[0]!r}" if extra else "a repeated column"
-                raise ScenarioError(source, f"line {number}",
+                raise InputError(source, f"line {number}",
                                     f"{what} (expected the header {','.join(CSV_COLUMNS)})")
             columns = {c: fields.index(c) for c in CSV_COLUMNS}
             continue
         if len(fields) != len(CSV_COLUMNS):
-            raise ScenarioError(source, f"line {number}",
+            raise InputError(source, f"line {number}",
                                 f"expected {len(CSV_COLUMNS)} fields, got {len(fields)}")
         marker = fields[columns["marker"]]
         if not marker:
-            raise ScenarioError(source, f"line {number}", "empty marker name")
+            raise InputError(source, f"line {number}", "empty marker name")
         t = _parse_number(fields[columns["time"]], source, number, "time")
         xyz = np.array([_parse_number(fields[columns[c]], source, number, c) for c in "xyz"])
         if marker in last:
             previous, previous_line = last[marker]
             if t < previous:
-                raise ScenarioError(source, f"line {number}",
+                raise InputError(source, f"line {number}",
                                     f"time goes backwards ({t!r} after {previous!r}) for marker {marker}")
             if t == previous:
-                raise ScenarioError(source, f"line {number}",
+                raise InputError(source, f"line {number}",
                                     f"time {t!r} repeats line {previous_line} for marker {marker}")
         last[marker] = (t, number)
         rows.setdefault(marker, []).append((t, xyz))
     if header is None:
-        raise ScenarioError(source, "", f"no header (expected {','.join(CSV_COLUMNS)})")
+        raise InputError(source, "", f"no header (expected {','.join(CSV_COLUMNS)})")
     if not rows:
-        raise ScenarioError(source, "", "no data rows")
+        raise InputError(source, "", "no data rows")
     times = np.unique(np.array([t for r in rows.values() for t, _ in r]))
     names = tuple(rows)
     positions = np.full((len(times), len(names), 3), np.nan)
@@ -299,7 +299,7 @@ def read_markers(path, **kwargs) -> MarkerData:
     if suffix == ".csv":
         return read_marker_csv(path)
     _check_file(path)
-    raise ScenarioError(str(path), "", f"unknown marker file type {suffix!r} (expected .c3d or .csv)")
+    raise InputError(str(path), "", f"unknown marker file type {suffix!r} (expected .c3d or .csv)")
 
 
 # ---------------------------------------------------------------------------------------
@@ -339,7 +339,7 @@ class CaptureTransform:
 def _marker_list(spec, data: MarkerData, prefix: str, field: str) -> list[int]:
     names = [spec] if isinstance(spec, str) else spec
     if not isinstance(names, (list, tuple)) or not names or not all(isinstance(n, str) for n in names):
-        raise ScenarioError(data.source, field,
+        raise InputError(data.source, field,
                             f"expected a marker name or a non-empty list of names, got {spec!r}")
     return [data.index(prefix + n, field) for n in names]
 
@@ -355,21 +355,21 @@ def _evaluate_spec(spec, data: MarkerData, prefix: str, field: str):
         keys = {"from", "offset_along", "distance"}
         unknown = sorted(set(spec) - keys)
         if unknown:
-            raise ScenarioError(data.source, f"{field}.{unknown[0]}",
+            raise InputError(data.source, f"{field}.{unknown[0]}",
                                 f"unknown key (known: {', '.join(sorted(keys))})")
         missing = sorted(keys - set(spec))
         if missing:
-            raise ScenarioError(data.source, field, f"missing key {missing[0]!r}")
+            raise InputError(data.source, field, f"missing key {missing[0]!r}")
         base, ok = _mean_of(_marker_list(spec["from"], data, prefix, f"{field}.from"), data)
         along = spec["offset_along"]
         if not isinstance(along, (list, tuple)) or len(along) != 2:
-            raise ScenarioError(data.source, f"{field}.offset_along",
+            raise InputError(data.source, f"{field}.offset_along",
                                 f"expected [from, to] (two markers or lists), got {along!r}")
         a, ok_a = _mean_of(_marker_list(along[0], data, prefix, f"{field}.offset_along"), data)
         b, ok_b = _mean_of(_marker_list(along[1], data, prefix, f"{field}.offset_along"), data)
         distance = spec["distance"]
         if isinstance(distance, bool) or not isinstance(distance, (int, float)) or not math.isfinite(distance):
-            raise ScenarioError(data.source, f"{field}.distance", f"expected a number [m], got {distance!r}")
+            raise InputError(data.source, f"{field}.distance", f"expected a number [m], got {distance!r}")
         d = b - a
         n = np.linalg.norm(d, axis=1)
         ok = ok & ok_a & ok_b & (n > 1e-9)
@@ -408,17 +408,17 @@ class RecordedMotion:
     ):
         source = markers.source
         if not isinstance(mapping, Mapping) or not mapping:
-            raise ScenarioError(source, "mapping", f"expected a non-empty mapping, got {mapping!r}")
+            raise InputError(source, "mapping", f"expected a non-empty mapping, got {mapping!r}")
         try:
             human_layout(mapping)
         except ValueError as e:
-            raise ScenarioError(source, "mapping", str(e)) from None
+            raise InputError(source, "mapping", str(e)) from None
         for name, value in (("hold_time", hold_time), ("wrist_offset", wrist_offset),
                             ("time_offset", time_offset)):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ScenarioError(source, name, f"expected a finite number, got {value!r}")
+                raise InputError(source, name, f"expected a finite number, got {value!r}")
         if hold_time < 0:
-            raise ScenarioError(source, "hold_time", f"must be >= 0, got {hold_time!r}")
+            raise InputError(source, "hold_time", f"must be >= 0, got {hold_time!r}")
         points, valid = {}, {}
         for key, spec in mapping.items():
             points[key], valid[key] = _evaluate_spec(spec, markers, marker_prefix, f"mapping.{key}")
@@ -429,7 +429,7 @@ class RecordedMotion:
         frames = np.arange(len(markers.times))
         for key in mapping:
             if not np.any(valid[key]):
-                raise ScenarioError(source, f"mapping.{key}",
+                raise InputError(source, f"mapping.{key}",
                                     "no frame has all the markers of this key point")
             points[key] = np.where(valid[key][:, None], transform.apply(points[key]), np.nan)
             points[key].setflags(write=False)

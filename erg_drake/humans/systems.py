@@ -8,7 +8,7 @@ from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from erg_drake.geometry import ObstacleSet
+from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.humans.model import HumanModel, human_layout, tracked_primitives
 
 HUMAN_RGBA = Rgba(0.2, 0.45, 0.9, 0.6)

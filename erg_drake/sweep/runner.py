@@ -89,8 +89,11 @@ from pathlib import Path
 from pydrake.common.yaml import yaml_load_typed
 
 from erg_drake.resources import diagrams_dir
-from erg_drake.scenario import (
-    Scenario, ScenarioError, dump_scenario, load_scenario, parse_yaml, read_source, validate)
+from erg_drake.scenario.schema import Scenario
+from erg_drake.errors import InputError
+from erg_drake.scenario.load import dump_scenario, load_scenario
+from erg_drake.scenario.typed_yaml import parse_yaml, read_source
+from erg_drake.scenario.validate import validate
 
 JOURNAL = "results.jsonl"
 TABLE = "results.csv"
@@ -130,7 +133,7 @@ class SweepSpec:
 
 
 def _random_kinds():
-    from erg_drake import random_cases
+    from erg_drake.sweep import random_cases
 
     return {"static_obstacles": random_cases.random_static_case,
             "human_approach": random_cases.random_human_approach_case}
@@ -278,59 +281,59 @@ def resolve_sweep_path(name) -> Path:
 def _check_raw(raw, source: str) -> None:
     """Structure and value types of the raw YAML, with errors that name the field."""
     if not isinstance(raw, dict):
-        raise ScenarioError(source, "(top level)", f"expected a mapping, got {type(raw).__name__}")
+        raise InputError(source, "(top level)", f"expected a mapping, got {type(raw).__name__}")
     for key in raw:
         if key not in SPEC_KEYS:
-            raise ScenarioError(source, str(key), f"unknown key (known: {', '.join(SPEC_KEYS)})")
+            raise InputError(source, str(key), f"unknown key (known: {', '.join(SPEC_KEYS)})")
     if not isinstance(raw.get("base"), str) or not raw["base"]:
-        raise ScenarioError(source, "base", "required: the base scenario file")
+        raise InputError(source, "base", "required: the base scenario file")
     if not isinstance(raw.get("description", ""), str):
-        raise ScenarioError(source, "description", "expected a string")
+        raise InputError(source, "description", "expected a string")
     duration = raw.get("duration")
     if duration is not None:
         if isinstance(duration, bool) or not isinstance(duration, (int, float)):
-            raise ScenarioError(source, "duration", f"expected a number, got {duration!r}")
+            raise InputError(source, "duration", f"expected a number, got {duration!r}")
         if not (math.isfinite(duration) and duration > 0):
-            raise ScenarioError(source, "duration", f"must be > 0 and finite, got {duration!r}")
+            raise InputError(source, "duration", f"must be > 0 and finite, got {duration!r}")
     grid, random, variants = raw.get("grid"), raw.get("random"), raw.get("variants")
     if grid is None and random is None and variants is None:
-        raise ScenarioError(source, "", "give a grid, variants, random cases, or a mix")
+        raise InputError(source, "", "give a grid, variants, random cases, or a mix")
     if grid is not None:
         if not isinstance(grid, dict) or not grid:
-            raise ScenarioError(source, "grid", "expected a mapping from field paths to value lists")
+            raise InputError(source, "grid", "expected a mapping from field paths to value lists")
         for path, values in grid.items():
             field = f"grid.{path}"
             try:
                 schema = field_schema(str(path))
             except ValueError as e:
-                raise ScenarioError(source, field, str(e)) from None
+                raise InputError(source, field, str(e)) from None
             if not isinstance(values, list) or not values:
-                raise ScenarioError(source, field, f"expected a non-empty list of values, got {values!r}")
+                raise InputError(source, field, f"expected a non-empty list of values, got {values!r}")
             for i, value in enumerate(values):
                 problem = _value_problem(value, schema)
                 if problem:
-                    raise ScenarioError(source, f"{field}[{i}]", problem)
+                    raise InputError(source, f"{field}[{i}]", problem)
                 if value in values[:i]:
-                    raise ScenarioError(source, f"{field}[{i}]", f"duplicate value {value!r}")
+                    raise InputError(source, f"{field}[{i}]", f"duplicate value {value!r}")
     if variants is not None:
         _check_variants(variants, grid or {}, source)
     if random is not None:
         if not isinstance(random, dict):
-            raise ScenarioError(source, "random", f"expected a mapping, got {random!r}")
+            raise InputError(source, "random", f"expected a mapping, got {random!r}")
         for key, value in random.items():
             if key not in RANDOM_KEYS:
-                raise ScenarioError(source, f"random.{key}",
+                raise InputError(source, f"random.{key}",
                                     f"unknown key (known: {', '.join(RANDOM_KEYS)})")
         kind = random.get("kind", RandomCases.kind)
         if kind not in RANDOM_KIND_NAMES:
-            raise ScenarioError(source, "random.kind",
+            raise InputError(source, "random.kind",
                                 f"unknown kind {kind!r} (known: {', '.join(RANDOM_KIND_NAMES)})")
         for key, minimum in (("count", 1), ("seed", 0)):
             value = random.get(key, getattr(RandomCases, key))
             if isinstance(value, bool) or not isinstance(value, int):
-                raise ScenarioError(source, f"random.{key}", f"expected an integer, got {value!r}")
+                raise InputError(source, f"random.{key}", f"expected an integer, got {value!r}")
             if value < minimum:
-                raise ScenarioError(source, f"random.{key}", f"must be >= {minimum}, got {value}")
+                raise InputError(source, f"random.{key}", f"must be >= {minimum}, got {value}")
 
 
 _AXIS_NAME = re.compile(r"^[A-Za-z_]\w*$")
@@ -338,48 +341,48 @@ _AXIS_NAME = re.compile(r"^[A-Za-z_]\w*$")
 
 def _check_variants(variants, grid, source: str) -> None:
     if not isinstance(variants, dict) or not variants:
-        raise ScenarioError(source, "variants",
+        raise InputError(source, "variants",
                             "expected a mapping from axis names to named variants")
     for axis, named in variants.items():
         field = f"variants.{axis}"
         if not isinstance(axis, str) or not _AXIS_NAME.match(axis):
-            raise ScenarioError(source, field, "an axis name is a plain identifier (it becomes "
+            raise InputError(source, field, "an axis name is a plain identifier (it becomes "
                                 "a row column), e.g. fault")
         if axis in grid or axis in ("random.seed",) + _ROW_KEYS:
-            raise ScenarioError(source, field, f"the axis name {axis!r} is already a row column")
+            raise InputError(source, field, f"the axis name {axis!r} is already a row column")
         if not isinstance(named, dict) or not named:
-            raise ScenarioError(source, field, "expected a mapping from variant names to "
+            raise InputError(source, field, "expected a mapping from variant names to "
                                 "{field path: value} mappings")
         for name, changes in named.items():
             where = f"{field}.{name}"
             if not isinstance(name, str) or not name:
-                raise ScenarioError(source, where, "a variant name is a non-empty string")
+                raise InputError(source, where, "a variant name is a non-empty string")
             if changes is None:
                 changes = {}
             if not isinstance(changes, dict):
-                raise ScenarioError(source, where, f"expected a mapping of field values, got {changes!r}")
+                raise InputError(source, where, f"expected a mapping of field values, got {changes!r}")
             for path, value in changes.items():
                 try:
                     schema = field_schema(str(path), lists=True)
                 except ValueError as e:
-                    raise ScenarioError(source, f"{where}.{path}", str(e)) from None
+                    raise InputError(source, f"{where}.{path}", str(e)) from None
                 if path in grid:
-                    raise ScenarioError(source, f"{where}.{path}", "is also a grid axis")
+                    raise InputError(source, f"{where}.{path}", "is also a grid axis")
                 problem = _value_problem(value, schema)
                 if problem:
-                    raise ScenarioError(source, f"{where}.{path}", problem)
+                    raise InputError(source, f"{where}.{path}", problem)
     paths = {}
     for axis, named in variants.items():
         for changes in named.values():
             for path in changes or {}:
                 other = paths.setdefault(path, axis)
                 if other != axis:
-                    raise ScenarioError(source, f"variants.{axis}", f"sets {path}, which axis "
+                    raise InputError(source, f"variants.{axis}", f"sets {path}, which axis "
                                         f"{other!r} sets too (a case would depend on their order)")
 
 
 def load_sweep_spec_text(text: str, source: str = "<sweep>") -> SweepSpec:
-    """Parses and checks sweep YAML text; raises ScenarioError("file: field: problem")."""
+    """Parses and checks sweep YAML text; raises InputError("file: field: problem")."""
     raw = parse_yaml(text, source)
     _check_raw(raw, source)
     variants = raw.pop("variants", None)
@@ -388,7 +391,7 @@ def load_sweep_spec_text(text: str, source: str = "<sweep>") -> SweepSpec:
         spec = yaml_load_typed(schema=SweepSpec, data=text) if variants is None else \
             yaml_load_typed(schema=SweepSpec, data=json.dumps(raw))
     except Exception as e:  # structural errors are caught above; keep any other one short
-        raise ScenarioError(source, "", str(e).splitlines()[0]) from None
+        raise InputError(source, "", str(e).splitlines()[0]) from None
     if variants is not None:
         spec.variants = {axis: {name: dict(changes or {}) for name, changes in named.items()}
                          for axis, named in variants.items()}
@@ -449,7 +452,7 @@ class Sweep:
                                                         diagrams_dir() / base]
         found = next((c for c in candidates if c.exists()), None)
         if found is None:
-            raise ScenarioError(self.source, "base",
+            raise InputError(self.source, "base",
                                 f"scenario file {self.spec.base!r} not found (looked in "
                                 f"{', '.join(str(c.parent) for c in candidates)})")
         self.base_path = found
@@ -461,7 +464,7 @@ class Sweep:
             try:
                 set_field(copy.deepcopy(self.base), path, values[0])
             except ValueError as e:
-                raise ScenarioError(self.source, f"grid.{path}", str(e)) from None
+                raise InputError(self.source, f"grid.{path}", str(e)) from None
         # [(axis, [(variant name, {path: value})])]
         self.variant_axes = [(axis, list(named.items()))
                              for axis, named in (self.spec.variants or {}).items()]
@@ -471,7 +474,7 @@ class Sweep:
                     try:
                         set_field(copy.deepcopy(self.base), path, value)
                     except ValueError as e:
-                        raise ScenarioError(self.source, f"variants.{axis}.{name}.{path}",
+                        raise InputError(self.source, f"variants.{axis}.{name}.{path}",
                                             str(e)) from None
 
     @property
@@ -608,7 +611,7 @@ def metrics_row(log: dict) -> dict:
     import numpy as np
     import yaml
 
-    from erg_drake.metrics import enforced_constraints, run_metrics
+    from erg_drake.judge.metrics import enforced_constraints, run_metrics
 
     metrics = run_metrics(log)
     violations = metrics.pop("violations")
@@ -625,7 +628,7 @@ def metrics_row(log: dict) -> dict:
     usage = [row[k] for k in row if k.endswith("_usage") and _constraint_of(k) in enforced]
     row["enforced_usage"] = max(usage) if usage else math.nan
     if "braking_diagnostics" in log:  # seed 001's promises, as braking_* columns
-        from erg_drake.metrics import braking_metrics
+        from erg_drake.judge.metrics import braking_metrics
 
         row.update({f"braking_{k}": float(v) for k, v in braking_metrics(log).items()})
     compute = np.asarray(log.get("erg_compute_s", []), float)[1:]
@@ -646,8 +649,8 @@ def _worker_name() -> str:
 def run_case(text: str, run_id: str, timeout: typing.Optional[float] = None) -> dict:
     """Builds and runs one resolved scenario; never raises: failures (a wall-clock
     `timeout` [s] too) become a row."""
-    from erg_drake.runlog import run_scenario
-    from erg_drake.scenario import load_scenario_text
+    from erg_drake.sim.runlog import run_scenario
+    from erg_drake.scenario.load import load_scenario_text
 
     logging.getLogger("drake").setLevel(logging.WARNING)
     warm = _RUNS_IN_PROCESS[0] > 0
@@ -667,8 +670,8 @@ def run_case(text: str, run_id: str, timeout: typing.Optional[float] = None) -> 
 
 def rerun_case(text: str, run_id: str, html: bool = True) -> dict:
     """Runs a case again with logging on: its log, metrics and HTML recording (bytes)."""
-    from erg_drake.runlog import run_scenario
-    from erg_drake.scenario import load_scenario_text
+    from erg_drake.sim.runlog import run_scenario
+    from erg_drake.scenario.load import load_scenario_text
 
     logging.getLogger("drake").setLevel(logging.WARNING)
     scenario = load_scenario_text(text, source=run_id)
@@ -718,7 +721,7 @@ class Journal:
             except ValueError:
                 row = None
                 if complete and end < len(data):
-                    raise ScenarioError(str(self.path), f"line {number}",
+                    raise InputError(str(self.path), f"line {number}",
                                         "not a JSON row (the journal is damaged)") from None
             if row is not None and complete:
                 position = seen.get(row.get("id"))
@@ -922,7 +925,7 @@ def run_sweep(spec_path, out_dir, *, workers: typing.Optional[int] = None,
 
     `save_logs_for`: N or (N, metric): re-run the N worst runs of this invocation (see
     worst_first) and save DIR/runs/<id>.npz (+ .html when `html`, + .yaml).
-    Raises ScenarioError on a bad sweep file.
+    Raises InputError on a bad sweep file.
 
     A task that kills its worker is retried by Dask on another worker and recorded as
     failed after the scheduler's allowed failures. A local cluster starts worker processes
@@ -1052,7 +1055,7 @@ def _write_meta(out: Path, sweep: Sweep, limit, ids=None, warn: bool = True) -> 
 def save_worst(client, out: Path, rows: list[dict], texts: dict[str, str], *,
                html: bool = True) -> list[Path]:
     """Re-runs these rows' cases with logging on; writes DIR/runs/<id>.npz/.html/.yaml."""
-    from erg_drake.runlog import save_log
+    from erg_drake.sim.runlog import save_log
 
     runs = out / RUNS
     todo = [r for r in rows if not (runs / f"{r['id']}.npz").exists()
@@ -1127,7 +1130,7 @@ def run_from_args(args) -> int:
                          limit=args.limit, save_logs_for=(args.save_worst, args.by),
                          html=not args.no_html, progress=not args.no_progress,
                          timeout=args.timeout, retry_failed=args.retry_failed)
-    except ScenarioError as e:
+    except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     failed = sum(r.get("status") != "ok" for r in rows)
@@ -1146,6 +1149,6 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     # Through the imported module, so tasks refer to erg_drake.sweep and not to __main__.
-    from erg_drake.sweep import main as _main
+    from erg_drake.sweep.runner import main as _main
 
     sys.exit(_main())

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
-from erg_drake.metrics import run_metrics
+from erg_drake.judge.metrics import run_metrics
 
 TOLERANCE = 1e-9
 
@@ -83,7 +83,7 @@ def erg_checks(log) -> list[Check]:
 
 def braking_checks(log) -> list[Check]:
     """Seed 001's promises: every command in the safe box (eq. 6); at rest at contact."""
-    from erg_drake.metrics import braking_metrics
+    from erg_drake.judge.metrics import braking_metrics
 
     b = braking_metrics(log)
     m = run_metrics(log)
@@ -121,7 +121,7 @@ def format_table(checks: list[Check]) -> str:
 
 
 def main(path) -> int:
-    from erg_drake.runlog import load_log
+    from erg_drake.sim.runlog import load_log
 
     checks = check_log(load_log(path))  # InputError: the CLI's one-line error
     print(format_table(checks))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from erg_drake.robot import model_parameters
+from erg_drake.model.robot import model_parameters
 
 
 def gaz_friction(v, phi1, phi2, phi3):

@@ -23,27 +23,23 @@ guard checks them all. Vertices of a payload set, not a proof for the set betwee
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
-
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
-
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.navigation_field import NavigationFieldParams, navigation_field
-from erg_drake.erg.predictor import ChainModel, Prediction, make_predictor, point_jacobians
-from erg_drake.geometry import ObstacleSet
+from erg_drake.model.chain import ChainModel, point_jacobians
+from erg_drake.erg.predictor import Prediction, make_predictor
+from erg_drake.obstacles.geometry import ObstacleSet
+
 
 NF_TERMS = ("attraction", "joint_range", "wall", "sphere", "cylinder")
-DIAGNOSTIC_NAMES = (
+
+GOVERNOR_DIAGNOSTICS = (
     ("dsm",)
     + tuple(f"dsm_{t}" for t in sm.TERMS)
     + tuple(f"nf_{t}" for t in NF_TERMS)
     + ("predicted_terminal_energy", "step_norm", "guard_halvings", "nonfinite_inputs", "compute_s")
 )
-_DSM_SLICE = slice(1, 1 + len(sm.TERMS))
-
 
 @dataclass(frozen=True)
 class GovernorParams:
@@ -57,12 +53,10 @@ class GovernorParams:
     navigation: NavigationFieldParams
     margins: sm.SafetyMarginParams
 
-
 @dataclass
 class GovernorStep:
     q_v: np.ndarray
     diagnostics: np.ndarray
-
 
 class GovernorCore:
     """The governor's update on numpy arrays: rollout, DSM, NF, guarded step."""
@@ -139,7 +133,6 @@ class GovernorCore:
              np.linalg.norm(step), halvings, 0.0, 0.0]])
         return GovernorStep(q_v=q_v + step, diagnostics=diagnostics)
 
-
 def governor_params(erg_config, limits, radii) -> GovernorParams:
     """GovernorParams from a scenario's `erg:` block (erg_drake.scenario.ErgConfig)."""
     e = erg_config
@@ -174,91 +167,3 @@ def governor_params(erg_config, limits, radii) -> GovernorParams:
             radii=np.asarray(radii, float),
             obstacle_margins=(e.delta_w, e.delta_s, e.delta_c) if static else (0.0, 0.0, 0.0)),
     )
-
-
-class ErgGovernor(LeafSystem):
-    """Trajectory-based ERG: filters q_target into an applied reference q_applied = q_v.
-
-    .. pydrake_system::
-
-        name: ErgGovernor
-        input_ports:
-        - state
-        - q_target
-        - obstacles
-        output_ports:
-        - q_applied
-        - diagnostics
-
-    `state` is the measured [q; q̇]; `q_target` the desired q_r; `obstacles` an abstract
-    ObstacleSet, held constant over one prediction. q_v and the diagnostics (named by
-    DIAGNOSTIC_NAMES: Δ, each κΔ term, the NF term norms, the predicted V(T) [J], the
-    step, guard halvings, count of non-finite inputs, compute time [s]) are discrete state, updated every period and
-    initialised to the measured q at initialization. Non-finite inputs hold q_v.
-    """
-
-    def __init__(self, *, core: GovernorCore):
-        super().__init__()
-        self._core = core
-        n = core.params.navigation.q_min.size
-        self._n = n
-        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
-        self._target_port = self.DeclareVectorInputPort(name="q_target", size=n)
-        self._obstacles_port = self.DeclareAbstractInputPort(
-            name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
-        size = n + len(DIAGNOSTIC_NAMES)
-        self._state_index = self.DeclareDiscreteState(size)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=core.params.period, offset_sec=0.0, update=self._update)
-        self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
-        self.DeclareVectorOutputPort(
-            name="q_applied", size=n, calc=self._calc_q_applied,
-            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
-        self.DeclareVectorOutputPort(
-            name="diagnostics", size=len(DIAGNOSTIC_NAMES), calc=self._calc_diagnostics,
-            prerequisites_of_calc={self.discrete_state_ticket(self._state_index)})
-
-    @property
-    def core(self) -> GovernorCore:
-        return self._core
-
-    def get_state_input_port(self):
-        return self._state_port
-
-    def get_q_target_input_port(self):
-        return self._target_port
-
-    def get_obstacles_input_port(self):
-        return self._obstacles_port
-
-    def _initialize(self, context, discrete_state):
-        x = self._state_port.Eval(context)
-        values = np.zeros(self._n + len(DIAGNOSTIC_NAMES))
-        values[: self._n] = x[: self._n]
-        discrete_state.set_value(self._state_index, values)
-
-    def _update(self, context, discrete_state):
-        start = time.perf_counter()
-        n = self._n
-        held = context.get_discrete_state(self._state_index).get_value()
-        q_v = held[:n].copy()
-        count = held[n + DIAGNOSTIC_NAMES.index("nonfinite_inputs")]
-        x = self._state_port.Eval(context)
-        q_r = self._target_port.Eval(context)
-        obstacles = self._obstacles_port.Eval(context)
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(q_r)) and obstacles.is_finite()):
-            diagnostics = np.zeros(len(DIAGNOSTIC_NAMES))
-            diagnostics[DIAGNOSTIC_NAMES.index("nonfinite_inputs")] = count + 1
-            result = np.concatenate([q_v, diagnostics])
-        else:
-            step = self._core.update(x[:n], x[n:], q_v, q_r, obstacles)
-            step.diagnostics[DIAGNOSTIC_NAMES.index("nonfinite_inputs")] = count
-            result = np.concatenate([step.q_v, step.diagnostics])
-        result[-1] = time.perf_counter() - start
-        discrete_state.set_value(self._state_index, result)
-
-    def _calc_q_applied(self, context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._state_index).get_value()[: self._n])
-
-    def _calc_diagnostics(self, context, output: BasicVector):
-        output.SetFromVector(context.get_discrete_state(self._state_index).get_value()[self._n:])

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from erg_drake.geometry import ObstacleSet
+from erg_drake.obstacles.geometry import ObstacleSet
 
 
 class StaticObstacleSource(LeafSystem):

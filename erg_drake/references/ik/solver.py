@@ -34,24 +34,13 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-
 import numpy as np
+from numba import njit
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import LeafSystem
-
-from erg_drake.erg.predictor import ChainModel, _cross, _kinematics, _solve_spd, njit
-from erg_drake.pose_reference import POSE_VECTOR_SIZE, is_valid_pose_vector, pose_from_vector
-from erg_drake.robot import FLANGE_FRAME
-
-DIAGNOSTIC_NAMES = (
-    "position_error", "orientation_error", "converged", "iterations", "reachable",
-    "seed_index", "nonfinite_inputs")
-
-
-# ---------------------------------------------------------------------------------------
-# Kinematic model of the flange.
+from erg_drake.model.chain import ChainModel, chain_kinematics, cross3, solve_spd
+from erg_drake.model.robot import FLANGE_FRAME
 
 
 @dataclass(frozen=True)
@@ -99,7 +88,6 @@ class FlangeKinematics:
             q_min=plant.GetPositionLowerLimits().copy(),
             q_max=plant.GetPositionUpperLimits().copy(), frame_name=frame)
 
-
 @njit(cache=True)
 def _flange_kinematics(R_pf, p_pf, body, R_bf, p_bf, q, R, o, Rf, pf, J):
     """Frame pose (Rf, pf) in the world and its Jacobian J (6, n) = [J_ω; J_v] at q.
@@ -107,7 +95,7 @@ def _flange_kinematics(R_pf, p_pf, body, R_bf, p_bf, q, R, o, Rf, pf, J):
     Joint j rotates about z_j (the z axis of joint body j) through o_j: its column is
     [z_j; z_j × (p_f − o_j)] for j <= body and zero beyond. R, o are workspaces.
     """
-    _kinematics(R_pf, p_pf, q, R, o)
+    chain_kinematics(R_pf, p_pf, q, R, o)
     for i in range(3):
         r0, r1, r2 = R[body, i, 0], R[body, i, 1], R[body, i, 2]
         pf[i] = o[body, i] + r0 * p_bf[0] + r1 * p_bf[1] + r2 * p_bf[2]
@@ -120,9 +108,8 @@ def _flange_kinematics(R_pf, p_pf, body, R_bf, p_bf, q, R, o, Rf, pf, J):
             continue
         z0, z1, z2 = R[j, 0, 2], R[j, 1, 2], R[j, 2, 2]
         J[0, j], J[1, j], J[2, j] = z0, z1, z2
-        J[3, j], J[4, j], J[5, j] = _cross(
+        J[3, j], J[4, j], J[5, j] = cross3(
             z0, z1, z2, pf[0] - o[j, 0], pf[1] - o[j, 1], pf[2] - o[j, 2])
-
 
 @njit(cache=True)
 def _rotation_vector_of_product(A, B, out):
@@ -162,7 +149,6 @@ def _rotation_vector_of_product(A, B, out):
         k = 2.0 * np.arctan2(sin_half, w) / sin_half
     out[0], out[1], out[2] = k * x, k * y, k * z
 
-
 @njit(cache=True)
 def _determinant(A, W):
     """det(A) of a square A by Gaussian elimination with partial pivoting; W is a workspace."""
@@ -189,7 +175,6 @@ def _determinant(A, W):
                 W[i, j] -= f * W[k, j]
     return det
 
-
 @njit(cache=True)
 def _null_vector(J, S, W, nv):
     """nv = the generalized cross product of the rows of J (r × (r+1)): J nv = 0.
@@ -206,7 +191,6 @@ def _null_vector(J, S, W, nv):
                     jj += 1
         d = _determinant(S, W)
         nv[skip] = -d if skip % 2 else d
-
 
 @njit(cache=True)
 def _dls_step(Jw, e, bias, free, damping2, null_gain, Jm, A, L, y, r, S, W, nv, dq):
@@ -256,13 +240,12 @@ def _dls_step(Jw, e, bias, free, damping2, null_gain, Jm, A, L, y, r, S, W, nv, 
             A[i, k] = acc
             A[k, i] = acc
         A[i, i] += damping2
-    _solve_spd(A, r, L, y)
+    solve_spd(A, r, L, y)
     for j in range(n):
         acc = 0.0
         for i in range(6):
             acc += Jm[i, j] * y[i]
         dq[j] += acc
-
 
 @njit(cache=True)
 def _solve_ik(R_pf, p_pf, body, R_bf, p_bf, R_t, p_t, q_seed, q_rest, q_lo, q_hi, max_iterations,
@@ -352,11 +335,9 @@ def _solve_ik(R_pf, p_pf, body, R_bf, p_bf, R_t, p_t, q_seed, q_rest, q_lo, q_hi
     errors[2] = steps
     return converged
 
-
 def _array(x) -> np.ndarray:
     """A writable C-contiguous float copy: one compiled signature for every caller."""
     return np.array(x, dtype=float, order="C")
-
 
 def flange_pose_jacobian(model: FlangeKinematics, q):
     """World pose (R (3, 3), p (3,)) of the model's frame and its Jacobian (6, n) at q.
@@ -372,7 +353,6 @@ def flange_pose_jacobian(model: FlangeKinematics, q):
                        _array(q), R, o, Rf, pf, J)
     return Rf, pf, J
 
-
 def drake_flange_pose_jacobian(plant: MultibodyPlant, context, q, frame: str = FLANGE_FRAME):
     """The same as flange_pose_jacobian through pydrake (reference)."""
     plant.SetPositions(context, q)
@@ -383,17 +363,11 @@ def drake_flange_pose_jacobian(plant: MultibodyPlant, context, q, frame: str = F
         context, JacobianWrtVariable.kV, F, np.zeros(3), world, world)
     return X.rotation().matrix(), X.translation(), J
 
-
 def rotation_error(R_target, R) -> np.ndarray:
     """log(R_target Rᵀ): the world-frame rotation vector taking R to R_target [rad]."""
     out = np.empty(3)
     _rotation_vector_of_product(_array(R_target), _array(R), out)
     return out
-
-
-# ---------------------------------------------------------------------------------------
-# The solver.
-
 
 @dataclass(frozen=True)
 class IkResult:
@@ -418,7 +392,6 @@ class IkResult:
     reachable: bool
     seed_index: int = 0
 
-
 def _as_rotation_translation(target_pose):
     if isinstance(target_pose, RigidTransform):
         return target_pose.rotation().matrix(), target_pose.translation()
@@ -432,7 +405,6 @@ def _as_rotation_translation(target_pose):
         raise ValueError(
             f"target_pose must be a RigidTransform, (R, p) or a 4x4 matrix, got shape {X.shape}")
     return X[:3, :3], X[:3, 3]
-
 
 def solve_ik(
     model: FlangeKinematics | MultibodyPlant,
@@ -516,7 +488,6 @@ def solve_ik(
                             iterations=0, reachable=reachable, seed_index=index)
     return dataclasses.replace(best, iterations=iterations)
 
-
 def solve_ik_drake(
     plant: MultibodyPlant,
     target_pose,
@@ -556,94 +527,3 @@ def solve_ik_drake(
     return IkResult(q=q, position_error=position_error, orientation_error=orientation_error,
                     converged=result.is_success(), iterations=-1,
                     reachable=result.is_success())
-
-
-# ---------------------------------------------------------------------------------------
-# The system.
-
-
-class InverseKinematicsSystem(LeafSystem):
-    """Periodic IK: the flange pose reference x_e,r → the joint reference q_r (seed 000 Fig. 2).
-
-    .. pydrake_system::
-
-        name: InverseKinematicsSystem
-        input_ports:
-        - pose
-        output_ports:
-        - q_reference
-        - diagnostics
-
-    `pose` is the flange reference in the world frame as a 7-vector [x, y, z, qw, qx, qy,
-    qz] ([m], unit quaternion; it is normalized). `q_reference` (n) is discrete state,
-    initialized to q_initial and updated every `period` [s] by `solve_ik` warm-started
-    from its own previous value, so successive solutions stay continuous; the null-space
-    bias pulls toward the posture q_rest (default q_initial), so that a closed pose path
-    gives back the same joint path, without drift along the self-motion. When the warm
-    start does not reach the pose, q_rest is tried as a fallback seed (`fallback_seeds`,
-    which the solver options may replace; () disables it): a pose that has come back
-    within reach after the arm was stretched against a limit is found again, at the price
-    of a jump in q_reference that the governor downstream filters. When the pose is out of
-    reach q_reference is the best feasible approximation, continuous with the previous.
-
-    `diagnostics` (named by DIAGNOSTIC_NAMES) holds the last solve's position_error [m],
-    orientation_error [rad], converged (0/1), iterations, reachable (0/1), seed_index (0:
-    warm start, 1: q_rest), and the count nonfinite_inputs of non-finite (or
-    zero-quaternion) poses received; such a pose holds q_reference and the last solve's
-    diagnostics. `plant` must hold only the arm
-    (e.g. `make_panda_plant()`), with its joint position limits; the solver keyword
-    arguments are passed to `solve_ik`.
-    """
-
-    def __init__(self, *, plant: MultibodyPlant, q_initial, period: float = 0.01,
-                 q_rest=None, frame: str = FLANGE_FRAME, **solver_options):
-        super().__init__()
-        self._model = FlangeKinematics.from_plant(plant, frame)
-        n = self._model.num_joints
-        q_initial = np.asarray(q_initial, float)
-        if q_initial.shape != (n,) or not np.all(np.isfinite(q_initial)):
-            raise ValueError(f"q_initial needs {n} finite values, got {q_initial!r}")
-        if not period > 0:
-            raise ValueError(f"period must be positive, got {period!r}")
-        q_rest = q_initial if q_rest is None else np.asarray(q_rest, float)
-        self._solver_options = dict(q_rest=q_rest, fallback_seeds=(q_rest,))
-        self._solver_options.update(solver_options)
-        # Fail at construction, not at the first update, on bad options or limits.
-        solve_ik(self._model, flange_pose_jacobian(self._model, q_initial)[:2], q_initial,
-                 **self._solver_options)
-        self._n = n
-        self._pose_port = self.DeclareVectorInputPort(name="pose", size=POSE_VECTOR_SIZE)
-        self._q_index = self.DeclareDiscreteState(q_initial)
-        self._diagnostics_index = self.DeclareDiscreteState(len(DIAGNOSTIC_NAMES))
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=period, offset_sec=0.0, update=self._update)
-        self.DeclareStateOutputPort("q_reference", self._q_index)
-        self.DeclareStateOutputPort("diagnostics", self._diagnostics_index)
-
-    @property
-    def model(self) -> FlangeKinematics:
-        return self._model
-
-    def get_pose_input_port(self):
-        return self._pose_port
-
-    def _update(self, context, discrete_state):
-        q_previous = context.get_discrete_state(self._q_index).get_value()
-        diagnostics = context.get_discrete_state(self._diagnostics_index).get_value().copy()
-        pose = self._pose_port.Eval(context)
-        if not is_valid_pose_vector(pose):
-            diagnostics[DIAGNOSTIC_NAMES.index("nonfinite_inputs")] += 1
-            discrete_state.set_value(self._diagnostics_index, diagnostics)
-            discrete_state.set_value(self._q_index, q_previous)
-            return
-        result = solve_ik(self._model, pose_from_vector(pose), q_previous, **self._solver_options)
-        diagnostics[:6] = (result.position_error, result.orientation_error,
-                           float(result.converged), float(result.iterations),
-                           float(result.reachable), float(result.seed_index))
-        discrete_state.set_value(self._q_index, result.q)
-        discrete_state.set_value(self._diagnostics_index, diagnostics)
-
-
-def diagnostics_dict(values) -> dict[str, float]:
-    """The diagnostics vector of InverseKinematicsSystem by name."""
-    return dict(zip(DIAGNOSTIC_NAMES, np.asarray(values, float).tolist()))

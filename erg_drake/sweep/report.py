@@ -23,7 +23,7 @@ import math
 import sys
 from pathlib import Path
 
-from erg_drake.sweep import JOURNAL, META, current_results, read_results, worst_first
+from erg_drake.sweep.runner import JOURNAL, META, current_results, read_results, worst_first
 
 REPORT = "report"
 MAIN_METRICS = ("violation_depth", "torque_usage", "joint_speed_usage", "ee_linear_speed_usage",
@@ -160,7 +160,7 @@ def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool =
         lines += ["", f"by {', '.join(group_by)} (violations of enforced constraints):",
                   _table(columns, body)]
         if markdown is not None:
-            from erg_drake.sweep import _atomic_text
+            from erg_drake.sweep.runner import _atomic_text
 
             _atomic_text(Path(markdown), lambda f: f.write(group_markdown(rows, group_by)))
             lines += [f"table: {markdown}"]

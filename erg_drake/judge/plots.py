@@ -15,10 +15,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from erg_drake.erg.navigation_field import point_radii  # noqa: E402
-from erg_drake.erg.predictor import trajectory_points  # noqa: E402
+from erg_drake.model.chain import trajectory_points  # noqa: E402
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances  # noqa: E402
-from erg_drake.geometry import wall_clearance  # noqa: E402
-from erg_drake.metrics import _kinematic_model, _limits  # noqa: E402
+from erg_drake.obstacles.geometry import wall_clearance  # noqa: E402
+from erg_drake.judge.metrics import _kinematic_model, _limits  # noqa: E402
 
 
 def _save(fig, out: Path, name: str) -> Path:
@@ -170,7 +170,7 @@ def plot_timing(logs: dict[str, dict], out) -> Path:
 
 
 def main(logs, out, timing=False) -> int:
-    from erg_drake.runlog import load_log
+    from erg_drake.sim.runlog import load_log
 
     loaded = {Path(p).stem: load_log(p) for p in logs}  # every file read before any is drawn
     if timing:

@@ -10,11 +10,11 @@ import functools
 
 import numpy as np
 
-from erg_drake.erg.predictor import ChainModel, kinetic_energy, trajectory_points
+from erg_drake.model.chain import ChainModel, kinetic_energy, trajectory_points
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
-from erg_drake.geometry import wall_clearance
+from erg_drake.obstacles.geometry import wall_clearance
 from erg_drake.erg.navigation_field import point_radii
-from erg_drake.robot import make_panda_plant, panda_limits
+from erg_drake.model.robot import make_panda_plant, panda_limits
 
 
 @functools.cache

@@ -23,11 +23,12 @@ import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
-from erg_drake import diagram as names
-from erg_drake.diagram import build_diagram
+from erg_drake.sim import diagram as names
+from erg_drake.sim.diagram import build_diagram
 from erg_drake.errors import InputError
-from erg_drake.robot import NUM_JOINTS, default_segments
-from erg_drake.scenario import Scenario, dump_scenario
+from erg_drake.model.robot import NUM_JOINTS, default_segments
+from erg_drake.scenario.schema import Scenario
+from erg_drake.scenario.load import dump_scenario
 
 HTML_MARKER = "data:application/octet-binary;base64"
 LOG_CHUNK_SECONDS = 5.0  # [s] of simulated time between drains of the loggers
@@ -46,8 +47,8 @@ def _reflex_monitor(diagram, scenario, trips: list):
     """A Simulator monitor that ends the run at the first limit a Franka would refuse."""
     from pydrake.systems.framework import EventStatus
 
-    from erg_drake.erg.predictor import ChainModel, trajectory_points
-    from erg_drake.robot import make_panda_plant, panda_limits
+    from erg_drake.model.chain import ChainModel, trajectory_points
+    from erg_drake.model.robot import make_panda_plant, panda_limits
 
     limits = panda_limits(make_panda_plant())
     chain = ChainModel.from_plant(make_panda_plant(), default_segments().frames)
@@ -148,24 +149,24 @@ def collect_log(diagram, context, scenario: Scenario, sinks=None) -> dict[str, n
         age_t, age = sinks[names.LOG_OBSTACLE_AGE]
         out.update({"obstacle_age_t": age_t, "obstacle_age": age[:, 0]})
     if names.LOG_IK_DIAGNOSTICS in sinks:
-        from erg_drake.ik import DIAGNOSTIC_NAMES as IK_NAMES
+        from erg_drake.references.ik import IK_DIAGNOSTICS
 
         ik_t, target = sinks[names.LOG_EE_TARGET]
         out.update({"ik_t": ik_t, "ee_target": target,
                     "ik_diagnostics": sinks[names.LOG_IK_DIAGNOSTICS][1],
-                    "ik_diagnostic_names": np.array(IK_NAMES)})
+                    "ik_diagnostic_names": np.array(IK_DIAGNOSTICS)})
     if names.LOG_BRAKING_DIAGNOSTICS in sinks:
         out.update(_braking_log(sinks))
     return out
 
 
 def _braking_log(sinks):
-    from erg_drake.braking.systems import DIAGNOSTIC_NAMES
+    from erg_drake.braking.systems import BRAKING_DIAGNOSTICS
 
     braking_t, command = sinks[names.LOG_BRAKING_COMMAND]
     _, diag = sinks[names.LOG_BRAKING_DIAGNOSTICS]
     _, measured = sinks[names.LOG_SEPARATION]
-    column = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
+    column = {name: i for i, name in enumerate(BRAKING_DIAGNOSTICS)}
     # separation_now: the sensor's newest sample, before its delay: the d_s the controller
     # will see. It is the true d_s unless obstacle sensing is faulty; then the true one is
     # true_separation_now.
@@ -174,24 +175,24 @@ def _braking_log(sinks):
     return {
         "braking_t": braking_t, "qd_command": command, "braking_diagnostics": diag,
         "separation_now": measured[:, 0], "true_separation_now": truth,
-        "braking_diagnostic_names": np.array(DIAGNOSTIC_NAMES),
+        "braking_diagnostic_names": np.array(BRAKING_DIAGNOSTICS),
         "braking_compute_s": diag[:, column["compute_s"]],
     }
 
 
 def _erg_log(sinks):
-    from erg_drake.erg.governor import DIAGNOSTIC_NAMES
+    from erg_drake.erg.core import GOVERNOR_DIAGNOSTICS
     from erg_drake.erg.safety_margin import TERMS
 
     erg_t, q_v = sinks[names.LOG_ERG_Q_APPLIED]
     _, q_r = sinks[names.LOG_ERG_Q_TARGET]
     _, diag = sinks[names.LOG_ERG_DIAGNOSTICS]
-    column = {name: i for i, name in enumerate(DIAGNOSTIC_NAMES)}
+    column = {name: i for i, name in enumerate(GOVERNOR_DIAGNOSTICS)}
     terms = [column[f"dsm_{t}"] for t in TERMS]
     return {
         "erg_t": erg_t, "q_v": q_v, "q_r": q_r, "dsm": diag[:, column["dsm"]],
         "dsm_terms": diag[:, terms], "dsm_names": np.array(TERMS),
-        "erg_diagnostics": diag, "erg_diagnostic_names": np.array(DIAGNOSTIC_NAMES),
+        "erg_diagnostics": diag, "erg_diagnostic_names": np.array(GOVERNOR_DIAGNOSTICS),
         "erg_compute_s": diag[:, column["compute_s"]],
     }
 
@@ -318,7 +319,7 @@ def load_log(path) -> dict[str, np.ndarray]:
     parts = Path(f"{path}.parts")
     if not parts.is_dir() or not list(parts.glob("chunk_*.npz")):
         raise InputError(path, "", f"no run log and no partial log ({parts.name}/)")
-    from erg_drake.scenario import load_scenario_text
+    from erg_drake.scenario.load import load_scenario_text
 
     first = _read_npz(sorted(parts.glob("chunk_*.npz"))[0])
     if "scenario_yaml" not in first:

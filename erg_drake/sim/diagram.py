@@ -10,13 +10,14 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.trajectories import PiecewisePolynomial
 
-from erg_drake.geometry import ObstacleSet
-from erg_drake.obstacles import StaticObstacleSource
-from erg_drake.pd_gravity import PdGravityController
-from erg_drake.erg.governor import ErgGovernor, GovernorCore, governor_params
-from erg_drake.robot import add_panda, default_segments, make_panda_plant, panda_limits
-from erg_drake.scenario import Scenario
-from erg_drake import visualization
+from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.obstacles.sources import StaticObstacleSource
+from erg_drake.control.pd_gravity import PdGravityController
+from erg_drake.erg.systems import ErgGovernor
+from erg_drake.erg.core import GovernorCore, governor_params
+from erg_drake.model.robot import add_panda, default_segments, make_panda_plant, panda_limits
+from erg_drake.scenario.schema import Scenario
+from erg_drake.sim import visualization
 
 # Names of the subsystems that tools look up (run log, tests).
 PLANT = "plant"
@@ -58,7 +59,7 @@ def _pose_steps(scenario: Scenario) -> PiecewisePolynomial:
     """EE pose steps as a zero-order hold of 7-vectors [xyz, quaternion wxyz]."""
     from pydrake.math import RigidTransform, RollPitchYaw
 
-    from erg_drake.pose_reference import pose_vector
+    from erg_drake.references.pose import pose_vector
 
     def vector(pose):
         return pose_vector(RigidTransform(RollPitchYaw(np.radians(pose.rpy_deg)), pose.xyz))
@@ -81,8 +82,8 @@ def _add_references(builder, scenario: Scenario, controller_plant):
     if not uses_pose:
         source = builder.AddNamedSystem(REFERENCES, TrajectorySource(reference_trajectory(scenario)))
         return _References(source.get_output_port())
-    from erg_drake.ik import InverseKinematicsSystem
-    from erg_drake.pose_reference import PoseReferenceSource
+    from erg_drake.references.ik import InverseKinematicsSystem
+    from erg_drake.references.pose import PoseReferenceSource
 
     plate_port = None
     if scenario.plate is not None:
@@ -168,7 +169,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     obstacle_set = ObstacleSet.from_config(scenario.obstacles)
     if scenario.humans:
         from erg_drake.humans import HumanObstacleSource
-        from erg_drake.humans_config import human_model, make_motion
+        from erg_drake.humans.config import human_model, make_motion
 
         human = scenario.humans[0]
         obstacles = builder.AddNamedSystem(OBSTACLES, HumanObstacleSource(
@@ -231,7 +232,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
         _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
                            plant.get_state_output_port(arm), obstacles)
         if getattr(references, "pose_port", None) is not None:
-            from erg_drake.pose_reference import PoseVisualizer
+            from erg_drake.references.pose import PoseVisualizer
 
             period = scenario.visualization.publish_period
             PoseVisualizer.AddToBuilder(builder=builder, pose_port=references.pose_port,
@@ -251,7 +252,7 @@ def _measured_state(builder, scenario, true_state):
     f = scenario.faults
     if f.noise_q == 0 and f.noise_v == 0:
         return true_state
-    from erg_drake.faults import MeasurementNoise
+    from erg_drake.sim.faults import MeasurementNoise
 
     noise = builder.AddNamedSystem("measurement_noise", MeasurementNoise(
         sigma_q=f.noise_q, sigma_v=f.noise_v, period=scenario.plant.time_step, seed=f.noise_seed))
@@ -272,7 +273,7 @@ def _plant_actuation(builder, scenario, commanded, true_state):
         builder.Connect(port, delay.get_input_port())
         port = delay.get_output_port()
     if f.friction:
-        from erg_drake.faults import JointFriction
+        from erg_drake.sim.faults import JointFriction
 
         friction = builder.AddNamedSystem("joint_friction", JointFriction(scale=f.friction_scale))
         builder.Connect(true_state, friction.GetInputPort("state"))
@@ -299,7 +300,7 @@ def _sensed_obstacles(builder, scenario, source):
     f = scenario.faults
     if f.obstacle_period <= 0:
         return source.GetOutputPort("obstacles")
-    from erg_drake.sensing import AgedObstacles, ObstacleSensor
+    from erg_drake.obstacles.sensing import AgedObstacles, ObstacleSensor
 
     sensor = builder.AddNamedSystem("obstacle_sensor", ObstacleSensor(
         period=f.obstacle_period, latency=f.obstacle_latency, noise=f.obstacle_noise,

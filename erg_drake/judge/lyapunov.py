@@ -24,9 +24,9 @@ from pydrake.systems.analysis import MonteCarloSimulation, ResetIntegratorFromFl
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from erg_drake.erg.predictor import ChainModel, trajectory_points
-from erg_drake.pd_gravity import PdGravityController, lyapunov_energy
-from erg_drake.robot import add_panda, default_segments, make_panda_plant, panda_limits
+from erg_drake.model.chain import ChainModel, trajectory_points
+from erg_drake.control.pd_gravity import PdGravityController, lyapunov_energy
+from erg_drake.model.robot import add_panda, default_segments, make_panda_plant, panda_limits
 
 
 class DissipationIntegrator(LeafSystem):
@@ -324,7 +324,6 @@ def planar_arm_certificate(arm: PlanarArm, *, kp, kd, tau_max, tolerance=1e-4) -
     every such level set invariant.
     """
     from pydrake.solvers import MathematicalProgram, Solve
-    from pydrake.symbolic import Variables
 
     kp, kd, tau_max = (np.asarray(x, float) for x in (kp, kd, tau_max))
     slack = tau_max - arm.max_gravity_torque()

@@ -9,7 +9,8 @@ import numpy as np
 from erg_drake.humans import (
     BOX_LIFT_MAPPING, BOX_LIFT_PREFIX, CaptureTransform, HumanModel, Keyframe, RecordedMotion,
     ScriptedMotion, approach_retreat, standing_human)
-from erg_drake.scenario import HumanConfig, ScenarioError
+from erg_drake.scenario.schema import HumanConfig
+from erg_drake.errors import InputError
 
 MAPPINGS = {
     "box_lift": (BOX_LIFT_MAPPING, BOX_LIFT_PREFIX),
@@ -23,14 +24,14 @@ def human_model(config: HumanConfig) -> HumanModel:
 
 
 def make_motion(config: HumanConfig, *, source: str = "<scenario>", field: str = "humans[0]"):
-    """A ScriptedMotion or RecordedMotion; raises ScenarioError naming the field."""
+    """A ScriptedMotion or RecordedMotion; raises InputError naming the field."""
     kinds = [bool(config.keyframes), config.standing is not None, config.file is not None]
     if sum(kinds) != 1:
-        raise ScenarioError(source, field, "give exactly one of keyframes, standing (+ approaches) or file")
+        raise InputError(source, field, "give exactly one of keyframes, standing (+ approaches) or file")
     try:
         human_model(config)
     except ValueError as e:
-        raise ScenarioError(source, field, str(e)) from None
+        raise InputError(source, field, str(e)) from None
     if config.file is not None:
         return _recorded(config, source, field)
     try:
@@ -38,7 +39,7 @@ def make_motion(config: HumanConfig, *, source: str = "<scenario>", field: str =
             for i in range(1, len(config.keyframes)):
                 t, before = config.keyframes[i].t, config.keyframes[i - 1].t
                 if not t > before:
-                    raise ScenarioError(source, f"{field}.keyframes[{i}].t",
+                    raise InputError(source, f"{field}.keyframes[{i}].t",
                                         f"times must increase: {t:g} s does not follow {before:g} s")
             frames = [Keyframe(k.t, {name: np.asarray(getattr(k, name), float)
                                      for name in ("head", "shoulder", "elbow", "wrist")})
@@ -54,25 +55,25 @@ def make_motion(config: HumanConfig, *, source: str = "<scenario>", field: str =
                                       t_start=a.t_start, retreat_speed=a.retreat_speed,
                                       moving=a.moving)
             if frames and motion.keyframes[0].t <= frames[-1].t:
-                raise ScenarioError(source, f"{field}.approaches[{i}].t_start",
+                raise InputError(source, f"{field}.approaches[{i}].t_start",
                                     f"starts at {a.t_start} s, before the previous one ends "
                                     f"({frames[-1].t:.3f} s)")
             frames += list(motion.keyframes)
         return ScriptedMotion(frames)
-    except ScenarioError:
+    except InputError:
         raise
     except ValueError as e:
-        raise ScenarioError(source, field, str(e)) from None
+        raise InputError(source, field, str(e)) from None
 
 
 def _recorded(config: HumanConfig, source, field):
     if config.mapping not in MAPPINGS:
-        raise ScenarioError(source, f"{field}.mapping",
+        raise InputError(source, f"{field}.mapping",
                             f"unknown mapping {config.mapping!r} (known: {', '.join(MAPPINGS)})")
     mapping, prefix = MAPPINGS[config.mapping]
     path = Path(config.file)
     if not path.exists():
-        raise ScenarioError(source, f"{field}.file", f"motion file not found: {config.file}")
+        raise InputError(source, f"{field}.file", f"motion file not found: {config.file}")
     transform = CaptureTransform(rpy_deg=tuple(config.rpy_deg), xyz=tuple(config.xyz))
     try:
         return RecordedMotion.from_file(
@@ -81,6 +82,6 @@ def _recorded(config: HumanConfig, source, field):
             wrist_offset=config.wrist_offset, hold_time=config.hold_time,
             time_offset=config.time_offset)
     except ValueError as e:
-        if isinstance(e, ScenarioError):
+        if isinstance(e, InputError):
             raise
-        raise ScenarioError(str(path), field, str(e)) from None
+        raise InputError(str(path), field, str(e)) from None

@@ -1,0 +1,267 @@
+"""Semantic checks of a loaded scenario: values a simulation cannot run with, one line each."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from erg_drake.erg.navigation_field import point_radii
+from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+from erg_drake.errors import InputError
+from erg_drake.humans.config import make_motion
+from erg_drake.model.chain import ChainModel, point_jacobians
+from erg_drake.model.robot import (
+    NO_PAYLOAD,
+    NUM_JOINTS,
+    default_segments,
+    make_panda_plant,
+    panda_limits,
+    payload_names,
+)
+from erg_drake.obstacles.geometry import ObstacleSet, wall_clearance
+from erg_drake.scenario.schema import (
+    CONTROLLER_TYPES,
+    BrakingConfig,
+    ErgConfig,
+    Scenario,
+)
+
+
+def _vector(source, field, values, size=None, positive=False, nonnegative=False):
+    array = np.asarray(values, dtype=float)
+    if size is not None and array.shape != (size,):
+        raise InputError(source, field, f"expected {size} values, got {array.size}")
+    if not np.all(np.isfinite(array)):
+        raise InputError(source, field, "values must be finite")
+    if positive and np.any(array <= 0):
+        raise InputError(source, field, f"values must be > 0, got {list(values)}")
+    if nonnegative and np.any(array < 0):
+        raise InputError(source, field, f"values must be >= 0, got {list(values)}")
+    return array
+
+def _positive(source, field, value):
+    if not value > 0:
+        raise InputError(source, field, f"must be > 0, got {value!r}")
+
+def validate(scenario: Scenario, source: str = "<scenario>") -> None:
+    """Raises InputError on values a simulation cannot run with."""
+
+    s = scenario
+    _positive(source, "duration", s.duration)
+    r = s.robot
+    known = payload_names()
+    for field, name in (("robot.payload", r.payload),
+                        ("robot.controller_payload", r.controller_payload)):
+        if name is not None and name not in known:
+            raise InputError(source, field, f"unknown payload {name!r} (known: {known})")
+    for field, kg, name in (("robot.payload_kg", r.payload_kg, r.payload),
+                            ("robot.controller_payload_kg", r.controller_payload_kg,
+                             r.controller_payload or r.payload)):
+        if kg is not None:
+            _positive(source, field, kg)
+            if name == NO_PAYLOAD:
+                raise InputError(source, field, "set, but the payload is 'none'")
+    q0 = _vector(source, "robot.initial_q", r.initial_q, NUM_JOINTS)
+    segments = default_segments()
+    if r.segment_radii is not None:
+        _vector(source, "robot.segment_radii", r.segment_radii, len(segments.radii),
+                nonnegative=True)
+
+    c = s.controller
+    if c.type not in CONTROLLER_TYPES:
+        raise InputError(source, "controller.type",
+                            f"unknown type {c.type!r} (known: {', '.join(CONTROLLER_TYPES)})")
+    _vector(source, "controller.kp", c.kp, NUM_JOINTS, positive=True)
+    _vector(source, "controller.kd", c.kd, NUM_JOINTS, positive=True)
+    _positive(source, "plant.time_step", s.plant.time_step)
+    _positive(source, "visualization.publish_period", s.visualization.publish_period)
+
+    limits = panda_limits(make_panda_plant())
+    inside = (q0 >= limits.q_min) & (q0 <= limits.q_max)
+    if not np.all(inside):
+        j = int(np.argmin(inside))
+        raise InputError(source, "robot.initial_q",
+                            f"joint {j + 1} = {q0[j]:.4g} rad is outside "
+                            f"[{limits.q_min[j]:.4g}, {limits.q_max[j]:.4g}]")
+
+    last_t = -math.inf
+    for i, ref in enumerate(s.references):
+        field = f"references[{i}]"
+        if ref.t < 0 or ref.t < last_t:
+            raise InputError(source, f"{field}.t",
+                                f"times must be >= 0 and non-decreasing, got {ref.t!r}")
+        last_t = ref.t
+        if (ref.q is None) == (ref.pose is None):
+            raise InputError(source, field, "give exactly one of q or pose")
+        if (ref.pose is None) != (s.references[0].pose is None):
+            raise InputError(source, field, "joint and pose references cannot be mixed")
+        if ref.pose is not None:
+            _vector(source, f"{field}.pose.xyz", ref.pose.xyz, 3)
+            _vector(source, f"{field}.pose.rpy_deg", ref.pose.rpy_deg, 3)
+            continue
+        q = _vector(source, f"{field}.q", ref.q, NUM_JOINTS)
+        if c.type == "pd":
+            # Without a governor the reference goes straight to the PD+g layer.
+            outside = (q < limits.q_min) | (q > limits.q_max)
+            if np.any(outside):
+                j = int(np.argmax(outside))
+                raise InputError(
+                    source, f"{field}.q",
+                    f"joint {j + 1} = {q[j]:.4g} rad is outside the joint range "
+                    f"[{limits.q_min[j]:.4g}, {limits.q_max[j]:.4g}] (controller 'pd' has "
+                    "no governor to keep it admissible)")
+
+    if s.plate is not None:
+        if s.references:
+            raise InputError(source, "plate", "give either references or plate, not both")
+        if not s.plate.waypoints:
+            raise InputError(source, "plate.waypoints", "needs at least one waypoint")
+        last = -math.inf
+        for i, w in enumerate(s.plate.waypoints):
+            if not w.t > last:
+                raise InputError(source, f"plate.waypoints[{i}].t", f"times must increase, got {w.t!r}")
+            last = w.t
+            _vector(source, f"plate.waypoints[{i}].xyz", w.xyz, 3)
+            _vector(source, f"plate.waypoints[{i}].rpy_deg", w.rpy_deg, 3)
+    for i, wall in enumerate(s.obstacles.walls):
+        n = _vector(source, f"obstacles.walls[{i}].normal", wall.normal, 3)
+        if np.linalg.norm(n) < 1e-9:
+            raise InputError(source, f"obstacles.walls[{i}].normal", "must not be zero")
+    for i, sphere in enumerate(s.obstacles.spheres):
+        _vector(source, f"obstacles.spheres[{i}].center", sphere.center, 3)
+        _positive(source, f"obstacles.spheres[{i}].radius", sphere.radius)
+    for i, cyl in enumerate(s.obstacles.cylinders):
+        _vector(source, f"obstacles.cylinders[{i}].p0", cyl.p0, 3)
+        _vector(source, f"obstacles.cylinders[{i}].p1", cyl.p1, 3)
+        _positive(source, f"obstacles.cylinders[{i}].radius", cyl.radius)
+
+    f = s.faults
+    for name in ("noise_q", "noise_v", "friction_scale"):
+        if getattr(f, name) < 0:
+            raise InputError(source, f"faults.{name}", f"must be >= 0, got {getattr(f, name)!r}")
+    if f.actuation_delay_steps < 0:
+        raise InputError(source, "faults.actuation_delay_steps", "must be >= 0")
+    for name in ("obstacle_period", "obstacle_latency", "obstacle_noise", "obstacle_speed_bound"):
+        if getattr(f, name) < 0:
+            raise InputError(source, f"faults.{name}", f"must be >= 0, got {getattr(f, name)!r}")
+    if not 0 <= f.obstacle_drop_rate < 1:
+        raise InputError(source, "faults.obstacle_drop_rate", "must be in [0, 1)")
+    if f.obstacle_period > 0 and not f.obstacle_max_age > f.obstacle_latency:
+        raise InputError(source, "faults.obstacle_max_age",
+                            f"must exceed obstacle_latency = {f.obstacle_latency!r}")
+    _validate_initial_clearance(s, source, limits)
+    if c.type == "erg":
+        _validate_erg(s.erg, source)
+    if c.type == "braking_qp":
+        _validate_braking(s.braking, source)
+    if len(s.humans) > 1:
+        raise InputError(source, "humans", f"one human per scenario is supported, got {len(s.humans)}")
+    for i, human in enumerate(s.humans):
+
+        make_motion(human, source=source, field=f"humans[{i}]")  # reads and checks its file
+
+def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:
+    """Static obstacles must not already contain the initial configuration's links.
+
+    With erg.dsm_static_margins the DSM enforces the constraints tightened by δ, so the
+    initial configuration must also respect δ (else Δ = 0 from the start: q_v never moves).
+    """
+
+    static = s.controller.type == "erg" and s.erg.dsm_static_margins
+    margin = {kind: getattr(s.erg, f"delta_{kind[0]}") if static else 0.0
+              for kind in ("walls", "spheres", "cylinders")}
+    if static:
+        q0 = np.asarray(s.robot.initial_q, float)
+        room = np.minimum(q0 - limits.q_min, limits.q_max - q0)
+        j = int(np.argmin(room))
+        if room[j] < s.erg.delta_q:
+            raise InputError(source, f"robot.initial_q[{j}]",
+                                f"is {room[j]:.3f} rad from its limit, inside erg.delta_q = "
+                                f"{s.erg.delta_q:g} (erg.dsm_static_margins is on)")
+    obstacles = ObstacleSet.from_config(s.obstacles)
+    if not any(obstacles.counts):
+        return
+    segments = default_segments(s.robot.segment_radii)
+    P, _ = point_jacobians(ChainModel.from_plant(make_panda_plant(), segments.frames),
+                           np.asarray(s.robot.initial_q, float))
+    checks = (
+        ("walls", obstacles.walls, lambda rows: wall_clearance(P, rows, point_radii(segments.radii)).min(axis=0)),
+        ("spheres", obstacles.spheres, lambda rows: sphere_distances(P, rows, segments.radii).min(axis=0)),
+        ("cylinders", obstacles.cylinders, lambda rows: cylinder_distances(P, rows, segments.radii).min(axis=0)),
+    )
+    for kind, rows, clearance in checks:
+        if len(rows) == 0:
+            continue
+        values = clearance(rows)
+        j = int(np.argmin(values))
+        if values[j] < 0:
+            raise InputError(source, f"obstacles.{kind}[{j}]",
+                                f"already intersects the robot at robot.initial_q "
+                                f"(clearance {values[j]:.3f} m with the link radii)")
+        if values[j] < margin[kind]:
+            raise InputError(source, f"obstacles.{kind}[{j}]",
+                                f"is {values[j]:.3f} m from the robot at robot.initial_q, inside "
+                                f"erg.delta_{kind[0]} = {margin[kind]:g} (erg.dsm_static_margins is on)")
+
+def _validate_braking(b: BrakingConfig, source: str) -> None:
+    for name in ("period", "human_speed", "sensor_period", "k_reg", "omega_reg", "headroom",
+                 "range_horizon", "interface_bandwidth"):
+        _positive(source, f"braking.{name}", getattr(b, name))
+    for name in ("acquisition_time", "response_time"):
+        if getattr(b, name) < 0:
+            raise InputError(source, f"braking.{name}", f"must be >= 0, got {getattr(b, name)!r}")
+    samples = b.acquisition_time / b.sensor_period
+    if b.acquisition_time > 0 and abs(samples - round(samples)) > 1e-9:
+        raise InputError(source, "braking.acquisition_time",
+                            f"must be a multiple of sensor_period {b.sensor_period:g} s")
+    _vector(source, "braking.kp", b.kp, 6, positive=True)
+    if b.time_scaling not in ("feasible", "capability", "none"):
+        raise InputError(source, "braking.time_scaling",
+                            f"unknown rule {b.time_scaling!r} (known: feasible, capability, none)")
+    if b.separation not in ("workspace", "capsules"):
+        raise InputError(source, "braking.separation",
+                            f"unknown mode {b.separation!r} (known: workspace, capsules)")
+    t = b.trajectory
+    if t.start is not None:
+        _vector(source, "braking.trajectory.start", t.start, 3)
+    for name in ("acceleration", "speed"):
+        _positive(source, f"braking.trajectory.{name}", getattr(t, name))
+    if t.length == 0:
+        raise InputError(source, "braking.trajectory.length", "must not be 0")
+
+def _validate_erg(e: ErgConfig, source: str) -> None:
+    for name in ("period", "kappa_scale", "eta", "prediction_dt", "e_term", "kappa_tau",
+                 "kappa_q", "kappa_qd", "kappa_ee", "kappa_e", "eta_w", "kappa_w", "eta_s",
+                 "kappa_s", "eta_c", "kappa_c"):
+        _positive(source, f"erg.{name}", getattr(e, name))
+    if e.prediction_steps < 1:
+        raise InputError(source, "erg.prediction_steps", f"must be >= 1, got {e.prediction_steps}")
+    if e.predictor not in ("fast", "drake"):
+        raise InputError(source, "erg.predictor", f"unknown predictor {e.predictor!r} (known: fast, drake)")
+    horizon = e.prediction_dt * e.prediction_steps
+    if e.period > horizon + 1e-12:
+        raise InputError(source, "erg.period",
+                            f"the prediction horizon {horizon:g} s must cover one period {e.period:g} s")
+    if not 0 <= e.dsm_tightening < 1:
+        raise InputError(source, "erg.dsm_tightening", f"must be in [0, 1), got {e.dsm_tightening!r}")
+    for i, name in enumerate(e.payload_hypotheses):
+        if name not in payload_names():
+            raise InputError(source, f"erg.payload_hypotheses[{i}]",
+                                f"unknown payload {name!r} (known: {', '.join(payload_names())})")
+    for name in ("torque", "joint_range", "joint_speed", "ee_speed", "obstacle"):
+        if getattr(e.guard_margins, name) < 0:
+            raise InputError(source, f"erg.guard_margins.{name}", "must be >= 0")
+    if e.guard_extension_steps < 0:
+        raise InputError(source, "erg.guard_extension_steps",
+                            f"must be >= 0, got {e.guard_extension_steps}")
+    if e.max_step_halvings < 0:
+        raise InputError(source, "erg.max_step_halvings", "must be >= 0")
+    for kind in ("q", "w", "s", "c"):
+        delta, zeta = getattr(e, f"delta_{kind}"), getattr(e, f"zeta_{kind}")
+        if delta < 0:
+            raise InputError(source, f"erg.delta_{kind}", f"must be >= 0, got {delta!r}")
+        if not zeta > delta:
+            raise InputError(source, f"erg.zeta_{kind}",
+                                f"the influence margin must exceed delta_{kind} = {delta!r}, "
+                                f"got {zeta!r}")
