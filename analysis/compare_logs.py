@@ -21,7 +21,7 @@ from erg_drake.scenario.load import load_scenario
 
 TOLERANCE = 1e-12
 # Wall-clock timings and text that may change its spelling: not behaviour.
-IGNORED = {"erg_compute_s", "braking_compute_s", "scenario_yaml"}
+IGNORED = {"erg_compute_s", "braking_compute_s", "braking_core_s", "scenario_yaml"}
 
 
 def _timing_columns(log, names_key, data_key):

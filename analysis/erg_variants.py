@@ -14,7 +14,7 @@ from erg_drake.judge.metrics import run_metrics
 from erg_drake.resources import diagrams_dir
 from erg_drake.sim.runlog import run_scenario
 from erg_drake.scenario.load import load_scenario
-from erg_drake.sweep.runner import set_field
+from erg_drake.sweep.spec import set_field
 
 
 def variant(name, base, **changes):

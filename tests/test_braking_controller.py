@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from erg_drake.braking.controller import BrakingControllerCore, BrakingControllerParams
-from erg_drake.braking.systems import FlangeKinematics
+from erg_drake.braking.systems import DrakeFlangeKinematics
 from erg_drake.braking.trajectory import y_out_and_back
 from erg_drake.model.robot import make_panda_plant
 
@@ -14,7 +14,7 @@ Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 @pytest.fixture(scope="module")
 def setup(limits):
     plant = make_panda_plant(payload="flange_mass_2p5kg")
-    kinematics = FlangeKinematics(plant)
+    kinematics = DrakeFlangeKinematics(plant)
     p0, R0, _ = kinematics.pose_and_jacobian(Q0)
     trajectory = y_out_and_back(start=p0, length=0.5, rotation=R0, acceleration=0.8, speed=0.6)
     return kinematics, trajectory

@@ -18,7 +18,7 @@ from erg_drake.braking.controller import BrakingControllerParams
 from erg_drake.braking.systems import (
     BRAKING_DIAGNOSTICS,
     BrakingVelocityController,
-    FlangeKinematics,
+    DrakeFlangeKinematics,
     JointVelocityInterface,
     SeparationDistanceSource,
 )
@@ -39,7 +39,7 @@ def controller_plant():
 
 @pytest.fixture(scope="module")
 def task(controller_plant):
-    p0, R0, _ = FlangeKinematics(controller_plant).pose_and_jacobian(Q0)
+    p0, R0, _ = DrakeFlangeKinematics(controller_plant).pose_and_jacobian(Q0)
     return y_out_and_back(start=p0, length=0.5, rotation=R0, acceleration=0.8, speed=0.6)
 
 
@@ -58,7 +58,7 @@ def test_ports_and_diagnostics(controller_plant, task):
     assert [controller.get_input_port(i).get_name() for i in range(controller.num_input_ports())] == [
         "state", "separation_distance"]
     assert [controller.get_output_port(i).get_name() for i in range(controller.num_output_ports())] == [
-        "velocity_command", "diagnostics"]
+        "velocity_command", "diagnostics", "compute_time"]
     assert controller.GetInputPort("state").size() == 14
     assert controller.GetOutputPort("velocity_command").size() == 7
     assert controller.GetOutputPort("diagnostics").size() == len(BRAKING_DIAGNOSTICS)
@@ -71,7 +71,7 @@ def test_ports_and_diagnostics(controller_plant, task):
 
 
 def test_flange_jacobian_rows_give_the_flange_twist(controller_plant, rng):
-    kinematics = FlangeKinematics(controller_plant)
+    kinematics = DrakeFlangeKinematics(controller_plant)
     context = controller_plant.CreateDefaultContext()
     frame = controller_plant.GetFrameByName("panda_link8")
     for _ in range(5):
@@ -86,8 +86,8 @@ def test_flange_jacobian_rows_give_the_flange_twist(controller_plant, rng):
 def test_one_update_is_the_core_on_drakes_kinematics(controller_plant, task, rng):
     controller = BrakingVelocityController(controller_plant=controller_plant, trajectory=task)
     context = controller.CreateDefaultContext()
-    held = context.get_discrete_state_vector().get_value().copy()
-    assert held[0] == 0.0 and held[1] == 1.0  # phase 0, full rate
+    phase, rate = (context.get_discrete_state(i).get_value()[0] for i in (0, 1))
+    assert (phase, rate) == (0.0, 1.0)  # phase 0, full rate
     np.testing.assert_array_equal(controller.GetOutputPort("velocity_command").Eval(context), 0.0)
     for d_s in (2.0, 0.3, 0.05):
         q = Q0 + rng.normal(size=7) * 0.05
@@ -96,7 +96,7 @@ def test_one_update_is_the_core_on_drakes_kinematics(controller_plant, task, rng
         update = controller.EvalUniquePeriodicDiscreteUpdate(context)
         context.SetDiscreteState(update)
         p, R, J = drake_pose_and_jacobian(controller_plant, q)
-        expected = controller.core.update(q=q, separation=d_s, phase=held[0], rate=held[1],
+        expected = controller.core.update(q=q, separation=d_s, phase=phase, rate=rate,
                                           p=p, R=R, jacobian=J)
         command = controller.GetOutputPort("velocity_command").Eval(context)
         diagnostics = controller.GetOutputPort("diagnostics").Eval(context)
@@ -105,7 +105,7 @@ def test_one_update_is_the_core_on_drakes_kinematics(controller_plant, task, rng
         assert diagnostics[D["separation"]] == d_s
         assert diagnostics[D["phase"]] == pytest.approx(expected.phase)
         assert diagnostics[D["tracking_error"]] == pytest.approx(np.linalg.norm(expected.pose_error[:3]))
-        held = context.get_discrete_state_vector().get_value().copy()
+        phase, rate = (context.get_discrete_state(i).get_value()[0] for i in (0, 1))
     np.testing.assert_array_equal(command, 0.0)  # 5 cm: inside the stop distance
 
 

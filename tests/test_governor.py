@@ -44,8 +44,7 @@ def fixed_context(governor, q, v, q_r, obstacles=None):
 
 def tick(governor, context):
     """One periodic update; returns (q_applied, diagnostics)."""
-    state = governor.EvalUniquePeriodicDiscreteUpdate(context)
-    context.SetDiscreteState(state.get_vector().CopyToVector())
+    context.SetDiscreteState(governor.EvalUniquePeriodicDiscreteUpdate(context))
     return (governor.GetOutputPort("q_applied").Eval(context).copy(),
             governor.GetOutputPort("diagnostics").Eval(context).copy())
 

@@ -3,14 +3,12 @@
 import numpy as np
 
 from erg_drake.cli import main
-from erg_drake.resources import diagrams_dir
 
 
 def test_reflex_stops_the_run_and_keeps_the_log(tmp_path, capsys):
     # Exp. 1 with the printed κ and a true 10 ms step, no guard: it exceeds the limits.
-    text = (diagrams_dir() / "exp1_obstacle_free.yaml").read_text()
-    text = text.replace("kappa_scale: 0.1", "kappa_scale: 1.0\n  step_guard: false")
-    text += "plant:\n  reflex: true\n"
+    text = ("base: exp1_obstacle_free.yaml\nerg: {kappa_scale: 1.0, step_guard: false}\n"
+            "robot: {reflex: true}\n")
     scenario = tmp_path / "hot.yaml"
     scenario.write_text(text)
     log = tmp_path / "hot.npz"
@@ -23,7 +21,7 @@ def test_reflex_stops_the_run_and_keeps_the_log(tmp_path, capsys):
 
 
 def test_reflex_does_not_trip_on_the_shipped_run(tmp_path):
-    text = (diagrams_dir() / "exp1_obstacle_free.yaml").read_text() + "plant:\n  reflex: true\n"
+    text = "base: exp1_obstacle_free.yaml\nrobot: {reflex: true}\n"
     scenario = tmp_path / "exp1.yaml"
     scenario.write_text(text)
     assert main(["run", str(scenario), "--duration", "4.0", "--quiet"]) == 0

@@ -12,7 +12,8 @@ braking QP likewise moves while the true separation is 0 (robustness_sensing_bra
 
 import pytest
 
-from erg_drake.sweep.runner import Sweep, run_case
+from erg_drake.sweep.cases import Sweep
+from erg_drake.sweep.worker import run_case
 
 
 @pytest.fixture(scope="module")

@@ -9,10 +9,12 @@ import pytest
 from erg_drake.resources import diagrams_dir
 from erg_drake.errors import InputError
 from erg_drake.scenario.load import dump_scenario, load_scenario, load_scenario_text
-from erg_drake.sweep.runner import (
-    Journal, Sweep, field_schema, load_sweep_spec_text, main, run_case, run_id_of, set_field,
-    violation_depth, worst_first,
-)
+from erg_drake.sweep.journal import Journal
+from erg_drake.sweep.cases import Sweep, run_id_of
+from erg_drake.sweep.spec import field_schema, load_sweep_spec_text, set_field
+from erg_drake.sweep.runner import main
+from erg_drake.sweep.worker import run_case, violation_depth
+from erg_drake.sweep.report import worst_first
 from erg_drake.sweep.report import group_markdown, group_summary, sweep_report
 
 SWEEPS = diagrams_dir() / "sweeps"
@@ -406,7 +408,7 @@ def test_every_shipped_sweep_resolves_its_first_cases(name):
 
 
 def test_current_results_leave_out_rows_of_cases_the_sweep_no_longer_has(tmp_path):
-    from erg_drake.sweep.runner import current_results
+    from erg_drake.sweep.journal import current_results
 
     journal = Journal(tmp_path / "results.jsonl")
     for row in _rows():

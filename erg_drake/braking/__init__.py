@@ -36,7 +36,7 @@ from erg_drake.braking.separation import (
 from erg_drake.braking.systems import (
     BRAKING_DIAGNOSTICS,
     BrakingVelocityController,
-    FlangeKinematics,
+    DrakeFlangeKinematics,
     JointVelocityInterface,
     SeparationDistanceSource,
 )
@@ -69,7 +69,7 @@ from erg_drake.braking.velocity_qp import (
 __all__ = [
     "ActiveSetSolver", "BoxQp", "BrakingControllerCore", "BrakingControllerParams",
     "BrakingLimits", "BrakingParams", "BrakingVelocityController", "CartesianTrajectory",
-    "ControllerStep", "BRAKING_DIAGNOSTICS", "Ellipse", "FlangeKinematics",
+    "ControllerStep", "BRAKING_DIAGNOSTICS", "Ellipse", "DrakeFlangeKinematics",
     "JointVelocityInterface", "MathematicalProgramSolver", "QpSolution",
     "SeparationDistanceSource", "TickResult", "TrapezoidalProfile", "advance_phase",
     "available_stopping_time", "box_fallback", "braking_velocities", "braking_velocity_limits",

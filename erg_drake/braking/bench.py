@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from erg_drake.braking.controller import BrakingControllerCore, BrakingControllerParams
-from erg_drake.braking.systems import BrakingVelocityController, FlangeKinematics
+from erg_drake.braking.systems import BrakingVelocityController, DrakeFlangeKinematics
 from erg_drake.braking.trajectory import y_out_and_back
 from erg_drake.braking.velocity_qp import (
     ActiveSetSolver,
@@ -50,7 +50,7 @@ def _record_inputs(count: int, seed: int):
     """Controller inputs along the task: (q, d_s, phase, rate) with q near the trajectory."""
     rng = np.random.default_rng(seed)
     plant = make_panda_plant(payload="flange_mass_2p5kg")
-    kinematics = FlangeKinematics(plant)
+    kinematics = DrakeFlangeKinematics(plant)
     p0, R0, _ = kinematics.pose_and_jacobian(Q0)
     trajectory = y_out_and_back(start=p0, length=0.4, rotation=R0, acceleration=0.8, speed=0.6)
     core = BrakingControllerCore(limits=panda_limits(plant), trajectory=trajectory,
@@ -72,7 +72,7 @@ def _record_inputs(count: int, seed: int):
 def main(count: int = 2000, osqp_count: int = 300, seed: int = 0) -> int:
     plant, trajectory, inputs = _record_inputs(count, seed)
     limits = panda_limits(plant)
-    kinematics = FlangeKinematics(plant)
+    kinematics = DrakeFlangeKinematics(plant)
     fast = BrakingControllerCore(limits=limits, trajectory=trajectory)
     osqp = BrakingControllerCore(
         limits=limits, trajectory=trajectory,

@@ -17,7 +17,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from erg_drake.braking import separation
 from erg_drake.braking.controller import BrakingControllerCore, BrakingControllerParams
@@ -36,21 +36,24 @@ BRAKING_DIAGNOSTICS = (
     + _joint_names("qd_brake")
     + ("time_scale", "phase", "tracking_error", "orientation_error",
        "x_traj_x", "x_traj_y", "x_traj_z", "qp_iterations", "fallback_count",
-       "nonfinite_count", "core_s", "compute_s")
+       "nonfinite_count")
 )
 """Names of `BrakingVelocityController`'s diagnostics, in order. Units: separation d_s [m],
 t_col [s], t_stop_available t'_stop [s] (eq. 4), qd_brake_i |q̇_brake,i| [rad/s] (eq. 5),
 time_scale ṡ [-], phase s [s], tracking_error ‖p_traj − p‖ [m], orientation_error
 ‖log(R_traj Rᵀ)‖ [rad], x_traj_* the desired flange position [m], qp_iterations,
 fallback_count (cumulative ticks whose command is the QP fallback), nonfinite_count
-(cumulative ticks with a non-finite state or a NaN separation), core_s (the core: eqs.
-4–10 and the QP) and compute_s (the whole update, kinematics included) wall time [s]."""
+(cumulative ticks with a non-finite state or a NaN separation)."""
+
+BRAKING_COMPUTE_TIMES = ("core_s", "compute_s")
+"""The `compute_time` output: wall time [s] of the core (eqs. 4–10 and the QP) and of the
+whole update (kinematics included)."""
 
 _D = {name: i for i, name in enumerate(BRAKING_DIAGNOSTICS)}
 _BRAKE = slice(_D["qd_brake_1"], _D["qd_brake_1"] + NUM_JOINTS)
 
 
-class FlangeKinematics:
+class DrakeFlangeKinematics:
     """Flange pose and twist Jacobian of a plant, on a scratch context overwritten per call.
 
     `pose_and_jacobian(q)` → (p (3,) [m], R (3, 3), J (6, n) rows [v; ω]), measured and
@@ -86,16 +89,18 @@ class BrakingVelocityController(LeafSystem):
         output_ports:
         - velocity_command
         - diagnostics
+        - compute_time
 
     `state` is the measured [q; q̇] (2n); `separation_distance` d_s [m] (1), as the sensor
     reports it (its acquisition time is t_acq of eq. 4). Every period the controller reads
     both, computes the flange pose and Jacobian on `controller_plant` (Drake's
     CalcJacobianSpatialVelocity for "panda_link8", in the world frame), and runs
     `BrakingControllerCore.tick`: braking capability (eqs. 4–6), trajectory time scaling,
-    task (eq. 7), regularization (eq. 9), QP (eq. 10). Discrete state: the trajectory phase
-    s (from `initial_phase`) and rate ṡ (from 1), the command q̇_cmd (n, from 0) and the
-    diagnostics (BRAKING_DIAGNOSTICS); the outputs are that state, so the command computed at
-    t_k is held until t_k+1 (zero-order hold; a discrete plant at the same period applies
+    task (eq. 7), regularization (eq. 9), QP (eq. 10). Discrete state, one group each: the
+    trajectory phase s (from `initial_phase`) and rate ṡ (from 1), the command q̇_cmd (n,
+    from 0), the diagnostics (BRAKING_DIAGNOSTICS) and the compute times
+    (BRAKING_COMPUTE_TIMES); the last three are the outputs of the same names, so the
+    command computed at t_k is held until t_k+1 (zero-order hold; a discrete plant at the same period applies
     it from t_k+1). Non-finite state: the command is 0, the phase holds and its rate
     restarts from 0; a NaN separation counts as d_s = 0 (stop), +inf as nobody around. The
     command always satisfies the safe box of eq. (6) and, when q is within its range, the
@@ -108,29 +113,29 @@ class BrakingVelocityController(LeafSystem):
         super().__init__()
         limits = panda_limits(controller_plant) if limits is None else limits
         self._core = BrakingControllerCore(limits=limits, trajectory=trajectory, params=params)
-        self._kinematics = FlangeKinematics(controller_plant, ee_frame)
+        self._kinematics = DrakeFlangeKinematics(controller_plant, ee_frame)
         n = controller_plant.num_velocities()
         self._n = n
         self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
         self._separation_port = self.DeclareVectorInputPort(name="separation_distance", size=1)
-        initial = np.zeros(2 + n + len(BRAKING_DIAGNOSTICS))
-        initial[0], initial[1] = initial_phase, 1.0
-        self._state_index = self.DeclareDiscreteState(initial)
+        self._phase_index = self.DeclareDiscreteState([initial_phase])
+        self._rate_index = self.DeclareDiscreteState([1.0])
+        self._command_index = self.DeclareDiscreteState(n)
+        self._diagnostics_index = self.DeclareDiscreteState(len(BRAKING_DIAGNOSTICS))
+        self._compute_time_index = self.DeclareDiscreteState(len(BRAKING_COMPUTE_TIMES))
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=params.period, offset_sec=0.0, update=self._update)
-        ticket = {self.discrete_state_ticket(self._state_index)}
-        self._command_port = self.DeclareVectorOutputPort(
-            name="velocity_command", size=n, calc=self._calc_command, prerequisites_of_calc=ticket)
-        self._diagnostics_port = self.DeclareVectorOutputPort(
-            name="diagnostics", size=len(BRAKING_DIAGNOSTICS), calc=self._calc_diagnostics,
-            prerequisites_of_calc=ticket)
+        self._command_port = self.DeclareStateOutputPort("velocity_command", self._command_index)
+        self._diagnostics_port = self.DeclareStateOutputPort("diagnostics", self._diagnostics_index)
+        self._compute_time_port = self.DeclareStateOutputPort("compute_time",
+                                                              self._compute_time_index)
 
     @property
     def core(self) -> BrakingControllerCore:
         return self._core
 
     @property
-    def kinematics(self) -> FlangeKinematics:
+    def kinematics(self) -> DrakeFlangeKinematics:
         return self._kinematics
 
     def get_state_input_port(self):
@@ -145,12 +150,14 @@ class BrakingVelocityController(LeafSystem):
     def get_diagnostics_output_port(self):
         return self._diagnostics_port
 
+    def get_compute_time_output_port(self):
+        return self._compute_time_port
+
     def _update(self, context, discrete_state):
         start = time.perf_counter()
-        n = self._n
-        new = context.get_discrete_state(self._state_index).get_value().copy()
-        phase, rate = new[0], new[1]
-        diagnostics = new[2 + n:]  # a view: written in place
+        phase = context.get_discrete_state(self._phase_index).get_value()[0]
+        rate = context.get_discrete_state(self._rate_index).get_value()[0]
+        diagnostics = context.get_discrete_state(self._diagnostics_index).get_value().copy()
         x = self._state_port.Eval(context)
         d_s = float(self._separation_port.Eval(context)[0])
         state_finite = bool(np.isfinite(x).all())
@@ -159,20 +166,19 @@ class BrakingVelocityController(LeafSystem):
             if math.isnan(d_s):
                 d_s = 0.0
         diagnostics[_D["separation"]] = d_s
+        core_s = 0.0
         if not state_finite:
             # Stop, hold the phase, and resume from rate 0 (gently) once the state is back.
-            new[1] = 0.0
-            new[2:2 + n] = 0.0
+            rate = 0.0
+            command = np.zeros(self._n)
             diagnostics[_BRAKE] = 0.0
             diagnostics[_D["time_scale"]] = 0.0
-            diagnostics[_D["core_s"]] = 0.0
         else:
-            q = x[:n]
+            q = x[: self._n]
             p, R, J = self._kinematics.pose_and_jacobian(q)
             step = self._core.tick(q=q, separation=d_s, phase=phase, rate=rate,
                                    p=p, R=R, jacobian=J)
-            new[0], new[1] = step.phase, step.rate
-            new[2:2 + n] = step.qd_command
+            phase, rate, command = step.phase, step.rate, step.qd_command
             e = step.pose_error
             diagnostics[_D["t_col"]] = step.t_col
             diagnostics[_D["t_stop_available"]] = step.t_stop_available
@@ -183,18 +189,13 @@ class BrakingVelocityController(LeafSystem):
             diagnostics[_D["x_traj_x"]:_D["x_traj_z"] + 1] = step.p_desired
             diagnostics[_D["qp_iterations"]] = step.qp_iterations
             diagnostics[_D["fallback_count"]] += step.fallback
-            diagnostics[_D["core_s"]] = step.core_s
-        diagnostics[_D["phase"]] = new[0]
-        diagnostics[_D["compute_s"]] = time.perf_counter() - start
-        discrete_state.set_value(self._state_index, new)
-
-    def _calc_command(self, context, output: BasicVector):
-        held = context.get_discrete_state(self._state_index).get_value()
-        output.SetFromVector(held[2:2 + self._n])
-
-    def _calc_diagnostics(self, context, output: BasicVector):
-        held = context.get_discrete_state(self._state_index).get_value()
-        output.SetFromVector(held[2 + self._n:])
+            core_s = step.core_s
+        diagnostics[_D["phase"]] = phase
+        discrete_state.set_value(self._phase_index, [phase])
+        discrete_state.set_value(self._rate_index, [rate])
+        discrete_state.set_value(self._command_index, command)
+        discrete_state.set_value(self._diagnostics_index, diagnostics)
+        discrete_state.set_value(self._compute_time_index, [core_s, time.perf_counter() - start])
 
 
 class JointVelocityInterface(LeafSystem):

@@ -38,8 +38,11 @@ GOVERNOR_DIAGNOSTICS = (
     ("dsm",)
     + tuple(f"dsm_{t}" for t in sm.TERMS)
     + tuple(f"nf_{t}" for t in NF_TERMS)
-    + ("predicted_terminal_energy", "step_norm", "guard_halvings", "nonfinite_inputs", "compute_s")
+    + ("predicted_terminal_energy", "step_norm", "guard_halvings", "nonfinite_inputs")
 )
+"""Names of the governor's diagnostics vector, in order: Δ (eq. 43), each κΔ term, the NF
+term norms, the predicted V(T) [J], ‖step‖ [rad], guard halvings, and the count of updates
+with non-finite inputs."""
 
 @dataclass(frozen=True)
 class GovernorParams:
@@ -130,7 +133,7 @@ class GovernorCore:
         diagnostics = np.concatenate([
             [delta], scaled, [np.linalg.norm(parts[t]) for t in NF_TERMS],
             [p.margins.e_term - raw[sm.TERMS.index("terminal_energy")],
-             np.linalg.norm(step), halvings, 0.0, 0.0]])
+             np.linalg.norm(step), halvings, 0.0]])
         return GovernorStep(q_v=q_v + step, diagnostics=diagnostics)
 
 def governor_params(erg_config, limits, radii) -> GovernorParams:

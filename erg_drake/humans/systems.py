@@ -113,6 +113,13 @@ class HumanObstacleSource(LeafSystem):
         """(spheres, cylinders) of the human; its rows follow the static ones."""
         return self._layout.counts
 
+    @property
+    def obstacle_counts(self) -> tuple[int, int, int]:
+        """(walls, spheres, cylinders) of the `obstacles` output: static and human rows."""
+        nw, ns, nc = self._static.counts
+        hs, hc = self._layout.counts
+        return nw, ns + hs, nc + hc
+
     def get_obstacles_output_port(self):
         return self._obstacles_port
 

@@ -42,5 +42,10 @@ class StaticObstacleSource(LeafSystem):
     def obstacles(self) -> ObstacleSet:
         return self._obstacles
 
+    @property
+    def obstacle_counts(self) -> tuple[int, int, int]:
+        """(walls, spheres, cylinders) of the `obstacles` output."""
+        return self._obstacles.counts
+
     def _calc_obstacles(self, context, output):
         output.set_value(self._obstacles)

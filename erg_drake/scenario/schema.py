@@ -1,38 +1,62 @@
 """The scenario schema: dataclasses only (loaded by erg_drake.scenario.load).
 
-Each field's comment or docstring says what it means and its unit; defaults are the
-values in force when a scenario file does not set the field.
-"""
+Each field's docstring says what it means and its unit; the default is the value in force
+when a scenario file does not set the field. The ERG defaults are seed 000's printed
+parameters (§V-B..E), the braking defaults seed 001's (§IV, eq. 11): a paper scenario
+states only what its experiment changes. `diagrams/REFERENCE.md` is generated from this
+file (`python -m erg_drake.scenario.reference`).
 
+No `from __future__ import annotations` here: Drake's typed YAML loader reads the field
+types themselves.
+"""
 
 import dataclasses as dc
 import math
 import typing
 
-# Seed 000 §V-C: the initial configuration of every experiment.
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+
 PAPER_Q0 = [0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4]
+"""Seed 000 §V-C: the initial configuration of every experiment [rad]."""
 
 CONTROLLER_TYPES = ("pd", "erg", "braking_qp")
 
+
 @dc.dataclass
 class RobotConfig:
-    # Payload variant welded to the flange (models/payloads/*.urdf, or "none").
+    """The simulated Panda and the controller's model of it."""
+
     payload: str = "flange_mass_2p5kg"
-    # Overrides the variant's mass [kg] (inertia scaled with it).
+    """Payload variant welded to the flange (models/payloads/*.urdf, or "none")."""
     payload_kg: typing.Optional[float] = None
-    # The controller's model of the payload; None: the same as the simulated one.
+    """Overrides the variant's mass [kg] (its inertia scales with it)."""
     controller_payload: typing.Optional[str] = None
+    """The controller's model of the payload; null: the simulated one."""
     controller_payload_kg: typing.Optional[float] = None
+    """The controller model's payload mass [kg]; null: the variant's (or payload_kg)."""
     initial_q: list[float] = dc.field(default_factory=lambda: list(PAPER_Q0))
-    # Capsule radius per link segment [m]; None: the model file's radii; zeros: the paper.
+    """Initial joint configuration [rad] (seed 000's q0)."""
     segment_radii: typing.Optional[list[float]] = None
+    """Capsule radius per link segment [m]; null: the model file's radii; zeros: the paper."""
+    position_limits: bool = False
+    """Joint position limits in the simulated plant: off, so that a violation shows in the
+    log instead of hiding behind a hard stop (SAP) or a spring (TAMSI)."""
+    reflex: bool = False
+    """A Franka-like reflex: stop the run (exit 3, log kept) when the commanded torque, a
+    joint speed or the EE speed exceeds its hardware limit."""
+
 
 @dc.dataclass
 class ControllerConfig:
     type: str = "pd"
-    # PD+g gains of seed 000 §V-B (eq. 9) [N·m/rad], [N·m·s/rad].
-    kp: list[float] = dc.field(default_factory=lambda: [120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])
+    """"pd" (PD+g alone), "erg" (ERG + PD+g, seed 000) or "braking_qp" (seed 001)."""
+    kp: list[float] = dc.field(
+        default_factory=lambda: [120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])
+    """PD+g stiffness K_P (seed 000 §V-B, eq. 9) [N·m/rad]."""
     kd: list[float] = dc.field(default_factory=lambda: [8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0])
+    """PD+g damping K_D [N·m·s/rad]."""
+
 
 @dc.dataclass
 class ErgTerms:
@@ -42,10 +66,13 @@ class ErgTerms:
     joint_range: bool = True
     joint_speed: bool = True
     ee_speed: bool = True
+    """Seed 000 leaves it out in exps. 2-3."""
     wall: bool = True
+    """Exp. 2 leaves it out (the wall acts through the navigation field only)."""
     sphere: bool = True
     cylinder: bool = True
     terminal_energy: bool = True
+
 
 @dc.dataclass
 class GuardMargins:
@@ -56,102 +83,145 @@ class GuardMargins:
     2e-4 rad/s slip past the joint range, walls, cylinders and EE speed.
     """
 
-    torque: float = 0.5         # [N·m]
-    joint_range: float = 0.005  # [rad]
-    joint_speed: float = 0.02   # [rad/s]
-    ee_speed: float = 0.01      # [m/s] and [rad/s]
-    obstacle: float = 0.003     # [m] walls, spheres, cylinders
+    torque: float = 0.5
+    """[N·m]"""
+    joint_range: float = 0.005
+    """[rad]"""
+    joint_speed: float = 0.02
+    """[rad/s]"""
+    ee_speed: float = 0.01
+    """[m/s] and [rad/s]"""
+    obstacle: float = 0.003
+    """[m]: walls, spheres and cylinders."""
+
 
 @dc.dataclass
 class ErgConfig:
-    """Trajectory-based ERG parameters (seed 000 §IV-B, §V-B..E defaults)."""
+    """Trajectory-based ERG (seed 000 §IV-B); the defaults are the paper's printed values."""
 
     period: float = 0.01
-    # Multiplies every κ. The authors' code advanced q_v by ρΔ·1 ms once per 10 ms tick, so
-    # the printed κ assume q̇_v = ρΔ/10: the paper experiments set 0.1 here.
+    """T_s [s]: q_v ← q_v + T_s ρ Δ every period (eq. 12)."""
     kappa_scale: float = 1.0
+    """Multiplies every κ. The authors' code advanced q_v by ρΔ·1 ms once per 10 ms tick, so
+    the printed κ assume q̇_v = ρΔ/10: the paper experiments set 0.1."""
     eta: float = 0.05
+    """η of the attraction field (eq. 14) [rad]."""
     prediction_dt: float = 0.002
+    """Step of the DSM rollout (eqs. 31-32) [s]."""
     prediction_steps: int = 100
+    """Samples of the rollout: T = 100 × 2 ms = 0.2 s."""
     e_term: float = 12.0
+    """E_term of the terminal energy term (eq. 41) [J]."""
     kappa_tau: float = 9.0
     delta_q: float = 0.1
+    """δ_q: the joint-range field is 1 at δ_q from a limit (eqs. 16-17) [rad]."""
     zeta_q: float = 0.15
+    """ζ_q: influence margin of the joint-range field [rad]."""
     kappa_q: float = 115.0
     kappa_qd: float = 70.0
     kappa_ee: float = 70.0
     kappa_e: float = 7.5
     eta_w: float = 1e-3
     delta_w: float = 0.01
+    """δ_w [m]"""
     zeta_w: float = 0.25
+    """ζ_w [m] (exp. 4: 0.10)"""
     kappa_w: float = 100.0
+    """κ_w (exp. 4: 150)"""
     eta_s: float = 1e-3
     delta_s: float = 0.01
+    """δ_s [m]"""
     zeta_s: float = 0.40
+    """ζ_s [m]"""
     kappa_s: float = 150.0
     eta_c: float = 1e-3
     delta_c: float = 0.01
+    """δ_c [m]"""
     zeta_c: float = 0.40
+    """ζ_c [m]"""
     kappa_c: float = 150.0
     terms: ErgTerms = dc.field(default_factory=ErgTerms)
-    # Robustness to model mismatch (off by default, as in the paper, whose δ act in
-    # the NF only): the DSM enforces the joint range shrunk and the obstacles grown by the static
-    # safety margins delta_q/w/s/c, and the torque, joint-speed and EE-speed limits
-    # tightened by the fraction dsm_tightening.
     dsm_static_margins: bool = False
+    """Robustness to model mismatch (off, as in the paper, whose δ act in the NF only): the
+    DSM enforces the joint range shrunk by δ_q and the obstacles grown by δ_w, δ_s, δ_c."""
     dsm_tightening: float = 0.0
-    # Payloads the plant may carry besides the controller's model (names as in
-    # robot.payload): Δ is the smallest over the model and a rollout of each, with the
-    # controller's gravity compensation (erg_drake.erg.governor). Each costs a rollout.
+    """Fraction by which the DSM tightens the torque, joint-speed and EE-speed limits."""
     payload_hypotheses: list[str] = dc.field(default_factory=list)
-    # Accept a step of q_v only if the rollout from the new q_v keeps every margin >= 0
-    # (halving the step up to `max_step_halvings` times, else holding q_v).
+    """Payloads the plant may carry besides the controller's model (names as in
+    robot.payload): Δ is the smallest over the model and a rollout of each, with the
+    controller's gravity compensation. Each costs a rollout."""
     step_guard: bool = True
+    """Accept a step of q_v only if the rollout from the new q_v keeps every margin >= 0
+    (halving the step up to max_step_halvings times, else holding q_v)."""
     max_step_halvings: int = 4
-    # The guard also checks margins this many prediction steps beyond T (0.4 s more),
-    # because {V <= e_term} need not be constraint-admissible. 0: only the horizon T.
     guard_extension_steps: int = 200
+    """The guard also checks the margins this many prediction steps beyond T (0.4 s more),
+    because {V <= e_term} need not be constraint-admissible. 0: only the horizon T."""
     guard_margins: GuardMargins = dc.field(default_factory=GuardMargins)
-    # Rollout implementation: "fast" (compiled chain model) or "drake" (pydrake reference).
     predictor: str = "fast"
+    """Rollout implementation: "fast" (compiled chain model) or "drake" (pydrake reference)."""
+
 
 @dc.dataclass
 class BrakingTrajectory:
     """Seed 001's task: out along the base Y axis and back, trapezoidal profiles."""
 
-    # Start point [m]; None: the flange at robot.initial_q (orientation: the flange's there).
     start: typing.Optional[list[float]] = None
-    length: float = 0.5          # [m] along +Y (negative: −Y)
-    acceleration: float = 0.8    # [m/s²]
-    speed: float = 0.6           # [m/s]
-    dwell: float = 0.0           # [s] at each end
+    """Start point [m]; null: the flange at robot.initial_q (orientation: the flange's there)."""
+    length: float = 0.5
+    """[m] along +Y (negative: −Y)."""
+    acceleration: float = 0.8
+    """[m/s²]"""
+    speed: float = 0.6
+    """[m/s]"""
+    dwell: float = 0.0
+    """[s] at each end."""
     cyclic: bool = True
+
 
 @dc.dataclass
 class BrakingConfig:
-    """Braking-capability joint-velocity QP (seed 001), paper defaults (§IV, eq. 11)."""
+    """Braking-capability joint-velocity QP (seed 001); the defaults are the paper's."""
 
-    period: float = 0.001            # Δt [s]
-    human_speed: float = 1.6         # v_h [m/s] (ISO 13855)
-    acquisition_time: float = 0.03   # t_acq [s]; also the sensor's delay
-    # t_resp [s]: one more delay in eq. (4), for the lag of the joint-velocity interface
-    # behind a decelerating command (0: eq. 4 as printed; erg_drake.braking.capability).
+    period: float = 0.001
+    """Δt [s]"""
+    human_speed: float = 1.6
+    """v_h [m/s] (ISO 13855)."""
+    acquisition_time: float = 0.03
+    """t_acq [s]; also the separation sensor's delay."""
     response_time: float = 0.0
-    sensor_period: float = 0.01      # [s] (100 Hz, a motion-capture rate; a depth camera: 0.03)
+    """t_resp [s]: one more delay in eq. (4), for the lag of the joint-velocity interface
+    behind a decelerating command (0: eq. 4 as printed; 2/interface_bandwidth keeps the
+    measured velocity inside the printed box)."""
+    sensor_period: float = 0.01
+    """[s] (100 Hz, a motion-capture rate; a depth camera: 0.03)."""
     kp: list[float] = dc.field(default_factory=lambda: [20.0, 20.0, 20.0, 40.0, 40.0, 40.0])
+    """k_p of the task (eq. 7) [1/s], translation then rotation."""
     k_reg: float = 5.0
+    """k_p,reg of the regularization (eq. 9) [1/s]."""
     omega_reg: float = 1e-7
-    time_scaling: str = "feasible"   # "feasible", "capability" or "none"
+    """ω_reg, weight of the regularization in the QP (eq. 10)."""
+    time_scaling: str = "feasible"
+    """How the trajectory slows with the braking capability: "feasible", "capability" or
+    "none"."""
     headroom: float = 0.8
-    range_horizon: float = 0.02      # [s], see erg_drake.braking.velocity_qp
-    separation: str = "workspace"    # the paper's ellipse/circle, or "capsules" (exact 3D)
-    interface_bandwidth: float = 250.0  # [1/s] of the joint-velocity interface
+    """Fraction of the safe velocities the "feasible" time scaling plans for."""
+    range_horizon: float = 0.02
+    """[s] look-ahead of the joint-range bound q + T q̇ of eq. (10)."""
+    separation: str = "workspace"
+    """d_s: the paper's ellipse/circle ("workspace") or exact 3D capsules ("capsules")."""
+    interface_bandwidth: float = 250.0
+    """λ [1/s] of the joint-velocity interface (K_v = λ M(q))."""
     trajectory: BrakingTrajectory = dc.field(default_factory=BrakingTrajectory)
+
 
 @dc.dataclass
 class Pose:
     xyz: list[float] = dc.field(default_factory=lambda: [0.4, 0.0, 0.4])
+    """Flange position in the base frame [m]."""
     rpy_deg: list[float] = dc.field(default_factory=lambda: [180.0, 0.0, 0.0])
+    """Flange orientation, roll-pitch-yaw [deg]."""
+
 
 @dc.dataclass
 class Reference:
@@ -159,13 +229,16 @@ class Reference:
 
     t: float = 0.0
     q: typing.Optional[list[float]] = None
+    """[rad]"""
     pose: typing.Optional[Pose] = None
+
 
 @dc.dataclass
 class PlateWaypoint:
     t: float = 0.0
     xyz: list[float] = dc.field(default_factory=lambda: [0.3, 0.0, 0.34])
     rpy_deg: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, -45.0])
+
 
 @dc.dataclass
 class PlateConfig:
@@ -175,17 +248,21 @@ class PlateConfig:
     waypoints: list[PlateWaypoint] = dc.field(default_factory=list)
     offset: float = 0.25
 
+
 @dc.dataclass
 class Wall:
     """Half-space c·p <= d allowed (seed 000 eq. 6); c the unit normal into the wall."""
 
     normal: list[float] = dc.field(default_factory=lambda: [1.0, 0.0, 0.0])
     offset: float = 0.5
+    """d [m]"""
+
 
 @dc.dataclass
 class Sphere:
     center: list[float] = dc.field(default_factory=lambda: [0.5, 0.0, 0.5])
     radius: float = 0.1
+
 
 @dc.dataclass
 class Cylinder:
@@ -195,15 +272,19 @@ class Cylinder:
     p1: list[float] = dc.field(default_factory=lambda: [0.5, 0.0, 0.7])
     radius: float = 0.05
 
+
 @dc.dataclass
 class Obstacles:
+    """Static obstacles, in the robot base frame [m]."""
+
     walls: list[Wall] = dc.field(default_factory=list)
     spheres: list[Sphere] = dc.field(default_factory=list)
     cylinders: list[Cylinder] = dc.field(default_factory=list)
 
+
 @dc.dataclass
 class HumanKeyframe:
-    """Key points [m] of the human at time t [s] (torso_top/bottom, hand optional)."""
+    """Key points [m] of the human at time t [s]."""
 
     t: float = 0.0
     head: list[float] = dc.field(default_factory=lambda: [0.9, 0.0, 0.9])
@@ -211,18 +292,24 @@ class HumanKeyframe:
     elbow: list[float] = dc.field(default_factory=lambda: [0.6, -0.2, 0.45])
     wrist: list[float] = dc.field(default_factory=lambda: [0.45, -0.1, 0.45])
 
+
 @dc.dataclass
 class HumanApproach:
     """One approach/hold/retreat of the standing pose, min-jerk with this peak speed."""
 
     t_start: float = 0.0
     direction: list[float] = dc.field(default_factory=lambda: [-1.0, 0.0, 0.0])
-    distance: float = 0.3       # [m]
-    speed: float = 1.6          # peak [m/s]
-    hold: float = 1.0           # [s]
+    distance: float = 0.3
+    """[m]"""
+    speed: float = 1.6
+    """Peak speed [m/s]."""
+    hold: float = 1.0
+    """[s] at the end of the approach."""
     retreat_speed: typing.Optional[float] = None
-    # Key points that move (default: all).
+    """Peak speed of the retreat [m/s]; null: `speed`."""
     moving: typing.Optional[list[str]] = None
+    """Key points that move; null: all."""
+
 
 @dc.dataclass
 class HumanStanding:
@@ -231,6 +318,7 @@ class HumanStanding:
     shoulder: list[float] = dc.field(default_factory=lambda: [0.85, -0.15, 0.6])
     facing: list[float] = dc.field(default_factory=lambda: [-1.0, 0.0, 0.0])
     arm_direction: typing.Optional[list[float]] = None
+
 
 @dc.dataclass
 class HumanConfig:
@@ -252,63 +340,83 @@ class HumanConfig:
     xyz: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
     wrist_offset: float = 0.0
     hold_time: float = 0.1
+    """[s] a lost marker's last position is held before it counts as lost."""
     time_offset: float = 0.0
     head_radius: float = 0.10
+    """[m] (seed 000 §V-E)"""
     arm_radius: float = 0.05
+    """[m] upper and lower arm cylinders."""
     speed_bound: float = 2.0
+    """[m/s] a lost key point's region grows at this speed."""
+
 
 @dc.dataclass
 class FaultsConfig:
-    """Model mismatch, off by default (erg_drake.faults)."""
+    """Model mismatch and sensing faults, off by default (erg_drake.sim.faults,
+    erg_drake.obstacles.sensing)."""
 
-    friction: bool = False              # Gaz et al.'s joint friction on the plant
+    friction: bool = False
+    """Gaz et al.'s joint friction on the plant."""
     friction_scale: float = 1.0
-    noise_q: float = 0.0                # σ of the measured q [rad]
-    noise_v: float = 0.0                # σ of the measured q̇ [rad/s]
+    noise_q: float = 0.0
+    """σ of the measured q [rad]."""
+    noise_v: float = 0.0
+    """σ of the measured q̇ [rad/s]."""
     noise_seed: int = 0
-    actuation_delay_steps: int = 0      # plant periods between command and plant
-    # Obstacle sensing (erg_drake.sensing): on when obstacle_period > 0.
-    obstacle_period: float = 0.0        # [s] between captures (0: perfect, instantaneous)
-    obstacle_latency: float = 0.0       # [s] from capture to delivery
-    obstacle_noise: float = 0.0         # σ on sphere centres / cylinder ends [m]
-    obstacle_drop_rate: float = 0.0     # probability that a capture is lost
-    obstacle_freeze_after: typing.Optional[float] = None  # [s]: no capture afterwards
+    actuation_delay_steps: int = 0
+    """Plant periods between the command and the plant."""
+    obstacle_period: float = 0.0
+    """[s] between obstacle captures; 0: perfect, instantaneous sensing (no sensor)."""
+    obstacle_latency: float = 0.0
+    """[s] from capture to delivery."""
+    obstacle_noise: float = 0.0
+    """σ on sphere centres and cylinder ends [m]."""
+    obstacle_drop_rate: float = 0.0
+    """Probability that a capture is lost."""
+    obstacle_freeze_after: typing.Optional[float] = None
+    """[s]: no capture after this time."""
     obstacle_seed: int = 0
-    # Old data are inflated by this speed × age [m/s]; beyond max age the ERG holds q_v and
-    # the braking QP's obstacles keep growing (it stops along its braking capability).
     obstacle_speed_bound: float = 2.0
-    obstacle_max_age: float = 0.2       # [s]
+    """[m/s] old data are inflated by this speed × age; beyond obstacle_max_age the ERG
+    holds q_v and the braking QP's obstacles keep growing (it stops along its braking
+    capability)."""
+    obstacle_max_age: float = 0.2
+    """[s]"""
 
-@dc.dataclass
-class PlantConfig:
-    time_step: float = 0.001
-    # Joint position limits in the simulated plant: off so that a violation shows in the
-    # log instead of being hidden behind a hard stop (see DESIGN.md).
-    position_limits: bool = False
-    # A Franka-like reflex: stop the run when the commanded torque, a joint speed or the EE
-    # speed exceeds its hardware limit (the log up to then is still written).
-    reflex: bool = False
 
 @dc.dataclass
 class VisualizationConfig:
-    # Publish period of the Meshcat recording [s].
     publish_period: float = 0.02
+    """Publish period of the Meshcat recording [s]."""
     ghost: bool = True
+    """Draw the applied reference q_v as a translucent robot."""
+
+
+def _plant_config() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(time_step=0.001)
+
 
 @dc.dataclass
 class Scenario:
     name: str = "scenario"
     description: str = ""
     duration: float = 5.0
+    """Simulated time [s]."""
     robot: RobotConfig = dc.field(default_factory=RobotConfig)
     controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
     erg: ErgConfig = dc.field(default_factory=ErgConfig)
     braking: BrakingConfig = dc.field(default_factory=BrakingConfig)
     references: list[Reference] = dc.field(default_factory=list)
-    # A moving end-effector pose reference; replaces `references` (turned into q_r by IK).
+    """Joint or EE pose steps; robot.initial_q until the first."""
     plate: typing.Optional[PlateConfig] = None
+    """A moving end-effector pose reference; replaces `references` (turned into q_r by IK)."""
+    ik_period: float = 0.01
+    """[s] between IK solves of a pose reference (`references` with pose, or `plate`)."""
     obstacles: Obstacles = dc.field(default_factory=Obstacles)
     humans: list[HumanConfig] = dc.field(default_factory=list)
     faults: FaultsConfig = dc.field(default_factory=FaultsConfig)
-    plant: PlantConfig = dc.field(default_factory=PlantConfig)
+    plant: MultibodyPlantConfig = dc.field(default_factory=_plant_config)
+    """Drake's MultibodyPlantConfig of the simulated plant (discrete, time_step 1 ms)."""
+    simulator: SimulatorConfig = dc.field(default_factory=SimulatorConfig)
+    """Drake's SimulatorConfig (target_realtime_rate 0: as fast as possible)."""
     visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)

@@ -1,65 +1,68 @@
-"""Builds the Drake diagram of a scenario: Panda plant, controller, references, obstacles."""
+"""Builds the Drake diagram of a scenario: Panda plant, controller, references, obstacles.
+
+`build_diagram(scenario, meshcat=None)` reads like manipulation's MakeHardwareStation: a
+named diagram from a scenario dataclass, visualization only when a Meshcat is given,
+exported ports under their own names (erg_drake.sim.names). The controller is added by
+the builder function of its type (CONTROLLER_BUILDERS), which wires it between the
+measured state, the reference q_r, the sensed obstacles and the plant's actuation.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
-from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
+from pydrake.systems.primitives import DiscreteTimeDelay, LogVectorOutput, TrajectorySource
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.trajectories import PiecewisePolynomial
 
-from erg_drake.obstacles.geometry import ObstacleSet
-from erg_drake.obstacles.sources import StaticObstacleSource
+from erg_drake.braking.controller import BrakingControllerParams
+from erg_drake.braking.systems import (
+    BrakingVelocityController, DrakeFlangeKinematics, JointVelocityInterface,
+    SeparationDistanceSource)
+from erg_drake.braking.trajectory import y_out_and_back
 from erg_drake.control.pd_gravity import PdGravityController
-from erg_drake.erg.systems import ErgGovernor
 from erg_drake.erg.core import GovernorCore, governor_params
+from erg_drake.erg.systems import ErgGovernor
+from erg_drake.humans.config import human_model, make_motion
+from erg_drake.humans.systems import HumanObstacleSource, HumanVisualizer
 from erg_drake.model.robot import add_panda, default_segments, make_panda_plant, panda_limits
+from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.obstacles.sensing import AgedObstacles, ObstacleSensor
+from erg_drake.obstacles.sources import StaticObstacleSource
+from erg_drake.references.ik import InverseKinematicsSystem
+from erg_drake.references.pose import PoseReferenceSource, PoseVisualizer, pose_vector
 from erg_drake.scenario.schema import Scenario
-from erg_drake.sim import visualization
+from erg_drake.sim import names, visualization
+from erg_drake.sim.faults import JointFriction, MeasurementNoise
 
-# Names of the subsystems that tools look up (run log, tests).
-PLANT = "plant"
-CONTROLLER = "pd_gravity"
-REFERENCES = "references"
-OBSTACLES = "obstacles"
-VISUALIZER = "meshcat_visualizer"
-LOG_STATE = "log_state"
-LOG_ACTUATION = "log_actuation"
-LOG_Q_APPLIED = "log_q_applied"
-LOG_OBSTACLES = "log_obstacles"
-GOVERNOR = "erg"
-LOG_ERG_Q_APPLIED = "log_erg_q_applied"
-LOG_ERG_Q_TARGET = "log_erg_q_target"
-LOG_ERG_DIAGNOSTICS = "log_erg_diagnostics"
-SEPARATION = "separation_sensor"
-BRAKING = "braking_qp"
-LOG_BRAKING_COMMAND = "log_braking_command"
-LOG_BRAKING_DIAGNOSTICS = "log_braking_diagnostics"
-LOG_SEPARATION = "log_separation"
-TRUE_SEPARATION = "true_separation_sensor"
-LOG_TRUE_SEPARATION = "log_true_separation"
-LOG_EE_TARGET = "log_ee_target"
-LOG_IK_DIAGNOSTICS = "log_ik_diagnostics"
-LOG_OBSTACLE_AGE = "log_obstacle_age"
+# Moving obstacles (and their data age) are logged every 10 ms: evaluating a human at the
+# plant rate costs ~0.26 s per simulated second. Static ones once per recorded frame.
+MOVING_OBSTACLE_LOG_PERIOD = 0.01  # [s]
 
 
+def _log(builder: DiagramBuilder, port: OutputPort, name: str, period: float):
+    """Adds a logger of `port`; its name must be one of names.LOGGERS (the run log's)."""
+    if name not in names.LOGGERS:
+        raise ValueError(f"logger {name!r} is not in erg_drake.sim.names.LOGGERS")
+    LogVectorOutput(port, builder, publish_period=period).set_name(name)
+
+
+@dataclass
 class _References:
     """The q_r port of a scenario (joint steps, or a pose reference through IK)."""
 
-    def __init__(self, port, pose_port=None, plate_port=None, ik=None):
-        self._port, self.pose_port, self.plate_port, self.ik = port, pose_port, plate_port, ik
-
-    def get_output_port(self):
-        return self._port
+    q_reference: OutputPort
+    pose: OutputPort | None = None
+    plate_pose: OutputPort | None = None
 
 
 def _pose_steps(scenario: Scenario) -> PiecewisePolynomial:
     """EE pose steps as a zero-order hold of 7-vectors [xyz, quaternion wxyz]."""
-    from pydrake.math import RigidTransform, RollPitchYaw
-
-    from erg_drake.references.pose import pose_vector
 
     def vector(pose):
         return pose_vector(RigidTransform(RollPitchYaw(np.radians(pose.rpy_deg)), pose.xyz))
@@ -76,32 +79,31 @@ def _pose_steps(scenario: Scenario) -> PiecewisePolynomial:
     return PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(values))
 
 
-def _add_references(builder, scenario: Scenario, controller_plant):
-    uses_pose = scenario.plate is not None or (
+def uses_pose_reference(scenario: Scenario) -> bool:
+    return scenario.plate is not None or bool(
         scenario.references and scenario.references[0].pose is not None)
-    if not uses_pose:
-        source = builder.AddNamedSystem(REFERENCES, TrajectorySource(reference_trajectory(scenario)))
-        return _References(source.get_output_port())
-    from erg_drake.references.ik import InverseKinematicsSystem
-    from erg_drake.references.pose import PoseReferenceSource
 
-    plate_port = None
+
+def _add_references(builder, scenario: Scenario) -> _References:
+    if not uses_pose_reference(scenario):
+        source = builder.AddNamedSystem(names.REFERENCES,
+                                        TrajectorySource(reference_trajectory(scenario)))
+        return _References(source.get_output_port())
+    plate_pose = None
     if scenario.plate is not None:
         plate = builder.AddNamedSystem("plate", PoseReferenceSource(
             waypoints=[(w.t, w.xyz, w.rpy_deg) for w in scenario.plate.waypoints],
             offset=scenario.plate.offset))
-        pose_port, plate_port = plate.GetOutputPort("pose"), plate.GetOutputPort("plate_pose")
+        pose, plate_pose = plate.GetOutputPort("pose"), plate.GetOutputPort("plate_pose")
     else:
-        pose_port = builder.AddNamedSystem(
+        pose = builder.AddNamedSystem(
             "pose_references", TrajectorySource(_pose_steps(scenario))).get_output_port()
-    ik = builder.AddNamedSystem(REFERENCES, InverseKinematicsSystem(
-        plant=make_panda_plant(), q_initial=scenario.robot.initial_q,
-        period=scenario.erg.period))
-    builder.Connect(pose_port, ik.get_pose_input_port())
-    LogVectorOutput(pose_port, builder, publish_period=scenario.erg.period).set_name(LOG_EE_TARGET)
-    LogVectorOutput(ik.GetOutputPort("diagnostics"), builder,
-                    publish_period=scenario.erg.period).set_name(LOG_IK_DIAGNOSTICS)
-    return _References(ik.GetOutputPort("q_reference"), pose_port, plate_port, ik)
+    ik = builder.AddNamedSystem(names.REFERENCES, InverseKinematicsSystem(
+        plant=make_panda_plant(), q_initial=scenario.robot.initial_q, period=scenario.ik_period))
+    builder.Connect(pose, ik.get_pose_input_port())
+    _log(builder, pose, names.LOG_EE_TARGET, scenario.ik_period)
+    _log(builder, ik.GetOutputPort("diagnostics"), names.LOG_IK_DIAGNOSTICS, scenario.ik_period)
+    return _References(ik.GetOutputPort("q_reference"), pose, plate_pose)
 
 
 def reference_trajectory(scenario: Scenario) -> PiecewisePolynomial:
@@ -153,94 +155,181 @@ def make_governor(scenario: Scenario, controller_plant: MultibodyPlant) -> ErgGo
     return ErgGovernor(core=core)
 
 
+def braking_trajectory(scenario: Scenario, controller_plant: MultibodyPlant):
+    """Seed 001's out-and-back task, starting at the flange pose of robot.initial_q."""
+    t = scenario.braking.trajectory
+    p0, R0, _ = DrakeFlangeKinematics(controller_plant).pose_and_jacobian(
+        np.asarray(scenario.robot.initial_q, float))
+    start = p0 if t.start is None else np.asarray(t.start, float)
+    return y_out_and_back(start=start, length=t.length, rotation=R0, acceleration=t.acceleration,
+                          speed=t.speed, dwell=t.dwell, cyclic=t.cyclic)
+
+
+# ---------------------------------------------------------------------------------------
+# Controllers: one builder per controller type.
+
+
+@dataclass
+class _Wiring:
+    """What a controller builder connects to."""
+
+    builder: DiagramBuilder
+    scenario: Scenario
+    controller_plant: MultibodyPlant
+    state: OutputPort            # the measured [q; q̇]
+    references: _References
+    obstacles: OutputPort        # what the controller senses
+    true_obstacles: OutputPort   # the truth (for logging beside a faulty sensor)
+
+
+@dataclass
+class ControllerPorts:
+    actuation: OutputPort
+    q_applied: OutputPort | None = None
+
+
+def _add_pd_gravity(w: _Wiring, q_applied: OutputPort) -> OutputPort:
+    pd = w.builder.AddNamedSystem(names.CONTROLLER, PdGravityController(
+        controller_plant=w.controller_plant, kp=w.scenario.controller.kp,
+        kd=w.scenario.controller.kd))
+    w.builder.Connect(w.state, pd.get_state_input_port())
+    w.builder.Connect(q_applied, pd.get_q_applied_input_port())
+    return pd.GetOutputPort("actuation")
+
+
+def _add_pd(w: _Wiring) -> ControllerPorts:
+    """PD+g alone: the reference goes straight to q_applied."""
+    q_applied = w.references.q_reference
+    return ControllerPorts(_add_pd_gravity(w, q_applied), q_applied)
+
+
+def _add_erg(w: _Wiring) -> ControllerPorts:
+    """ERG (100 Hz) → q_v → PD+g (at the plant rate)."""
+    builder, period = w.builder, w.scenario.erg.period
+    governor = builder.AddNamedSystem(names.GOVERNOR, make_governor(w.scenario, w.controller_plant))
+    builder.Connect(w.state, governor.get_state_input_port())
+    builder.Connect(w.references.q_reference, governor.get_q_target_input_port())
+    builder.Connect(w.obstacles, governor.get_obstacles_input_port())
+    q_applied = governor.GetOutputPort("q_applied")
+    actuation = _add_pd_gravity(w, q_applied)
+    _log(builder, q_applied, names.LOG_ERG_Q_APPLIED, period)
+    _log(builder, w.references.q_reference, names.LOG_ERG_Q_TARGET, period)
+    _log(builder, governor.GetOutputPort("diagnostics"), names.LOG_ERG_DIAGNOSTICS, period)
+    _log(builder, governor.GetOutputPort("compute_time"), names.LOG_ERG_COMPUTE_TIME, period)
+    builder.ExportOutput(governor.GetOutputPort("diagnostics"), names.ERG_DIAGNOSTICS_PORT)
+    return ControllerPorts(actuation, q_applied)
+
+
+def _add_braking(w: _Wiring) -> ControllerPorts:
+    """Separation sensor → braking QP (1 kHz) → joint-velocity interface.
+
+    With obstacle-sensing faults the sensor sees the faulty stream; a second, logging-only
+    sensor on the true obstacles then records the true separation (LOG_TRUE_SEPARATION).
+    """
+    builder, scenario, b = w.builder, w.scenario, w.scenario.braking
+    params = BrakingControllerParams(
+        period=b.period, human_speed=b.human_speed, acquisition_time=b.acquisition_time,
+        response_time=b.response_time, kp=tuple(b.kp), k_reg=b.k_reg, omega_reg=b.omega_reg,
+        time_scaling=b.time_scaling, headroom=b.headroom, range_horizon=b.range_horizon)
+
+    def add_sensor(name, port):
+        sensor = builder.AddNamedSystem(name, SeparationDistanceSource(
+            plant=w.controller_plant, mode=b.separation, period=b.sensor_period,
+            delay=b.acquisition_time if b.acquisition_time > 0 else b.sensor_period,
+            segments=segments_for(scenario), cloud_points=200))
+        builder.Connect(port, sensor.GetInputPort("obstacles"))
+        if sensor.HasInputPort("state"):
+            builder.Connect(w.state, sensor.GetInputPort("state"))
+        return sensor
+
+    sensor = add_sensor(names.SEPARATION, w.obstacles)
+    if scenario.faults.obstacle_period > 0:
+        truth = add_sensor(names.TRUE_SEPARATION, w.true_obstacles)
+        _log(builder, truth.GetOutputPort("measured_distance"), names.LOG_TRUE_SEPARATION,
+             b.period)
+    controller = builder.AddNamedSystem(names.BRAKING, BrakingVelocityController(
+        controller_plant=w.controller_plant,
+        trajectory=braking_trajectory(scenario, w.controller_plant), params=params))
+    builder.Connect(w.state, controller.get_state_input_port())
+    builder.Connect(sensor.GetOutputPort("separation_distance"),
+                    controller.get_separation_distance_input_port())
+    interface = builder.AddNamedSystem(names.VELOCITY_INTERFACE, JointVelocityInterface(
+        controller_plant=w.controller_plant, bandwidth=b.interface_bandwidth))
+    builder.Connect(w.state, interface.GetInputPort("state"))
+    builder.Connect(controller.get_velocity_command_output_port(),
+                    interface.GetInputPort("velocity_command"))
+    _log(builder, controller.get_velocity_command_output_port(), names.LOG_BRAKING_COMMAND,
+         b.period)
+    _log(builder, controller.get_diagnostics_output_port(), names.LOG_BRAKING_DIAGNOSTICS,
+         b.period)
+    _log(builder, controller.get_compute_time_output_port(), names.LOG_BRAKING_COMPUTE_TIME,
+         b.period)
+    _log(builder, sensor.GetOutputPort("measured_distance"), names.LOG_SEPARATION, b.period)
+    builder.ExportOutput(controller.get_diagnostics_output_port(), names.BRAKING_DIAGNOSTICS_PORT)
+    builder.ExportOutput(controller.get_velocity_command_output_port(),
+                         names.VELOCITY_COMMAND_PORT)
+    return ControllerPorts(interface.GetOutputPort("actuation"))
+
+
+CONTROLLER_BUILDERS = {"pd": _add_pd, "erg": _add_erg, "braking_qp": _add_braking}
+"""controller.type → the function that adds that controller (its keys are CONTROLLER_TYPES)."""
+
+
+# ---------------------------------------------------------------------------------------
+# The diagram.
+
+
+def _add_obstacle_source(builder, scenario: Scenario, static: ObstacleSet):
+    if scenario.humans:
+        human = scenario.humans[0]
+        return builder.AddNamedSystem(names.OBSTACLES, HumanObstacleSource(
+            motion=make_motion(human), model=human_model(human), static_obstacles=static))
+    return builder.AddNamedSystem(names.OBSTACLES, StaticObstacleSource(obstacles=static))
+
+
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
     """The scenario's diagram; Meshcat visualization (robot, ghost, obstacles) if given."""
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(time_step=scenario.plant.time_step), builder)
-    plant.set_name(PLANT)
+    plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
+    plant.set_name(names.PLANT)
     arm = add_panda(plant, payload=scenario.robot.payload, payload_kg=scenario.robot.payload_kg,
-                    position_limits=scenario.plant.position_limits)
+                    position_limits=scenario.robot.position_limits)
     plant.Finalize()
     plant.SetDefaultPositions(arm, np.asarray(scenario.robot.initial_q, float))
+    true_state = plant.get_state_output_port(arm)
 
-    controller_plant = controller_plant_for(scenario)
-    references = _add_references(builder, scenario, controller_plant)
-    obstacle_set = ObstacleSet.from_config(scenario.obstacles)
-    if scenario.humans:
-        from erg_drake.humans import HumanObstacleSource
-        from erg_drake.humans.config import human_model, make_motion
-
-        human = scenario.humans[0]
-        obstacles = builder.AddNamedSystem(OBSTACLES, HumanObstacleSource(
-            motion=make_motion(human), model=human_model(human), static_obstacles=obstacle_set))
-    else:
-        obstacles = builder.AddNamedSystem(OBSTACLES, StaticObstacleSource(obstacles=obstacle_set))
-    sensed = _sensed_obstacles(builder, scenario, obstacles)
-
-    state = _measured_state(builder, scenario, plant.get_state_output_port(arm))
-    q_applied = None
-    if scenario.controller.type in ("pd", "erg"):
-        pd = builder.AddNamedSystem(CONTROLLER, PdGravityController(
-            controller_plant=controller_plant, kp=scenario.controller.kp, kd=scenario.controller.kd))
-        builder.Connect(state, pd.get_state_input_port())
-        actuation = pd.GetOutputPort("actuation")
-        if scenario.controller.type == "pd":
-            q_applied = references.get_output_port()
-        else:
-            governor = builder.AddNamedSystem(GOVERNOR, make_governor(scenario, controller_plant))
-            builder.Connect(state, governor.get_state_input_port())
-            builder.Connect(references.get_output_port(), governor.get_q_target_input_port())
-            builder.Connect(sensed, governor.get_obstacles_input_port())
-            q_applied = governor.GetOutputPort("q_applied")
-            period = scenario.erg.period
-            LogVectorOutput(q_applied, builder, publish_period=period).set_name(LOG_ERG_Q_APPLIED)
-            LogVectorOutput(references.get_output_port(), builder,
-                            publish_period=period).set_name(LOG_ERG_Q_TARGET)
-            LogVectorOutput(governor.GetOutputPort("diagnostics"), builder,
-                            publish_period=period).set_name(LOG_ERG_DIAGNOSTICS)
-            builder.ExportOutput(governor.GetOutputPort("diagnostics"), "erg_diagnostics")
-        builder.Connect(q_applied, pd.get_q_applied_input_port())
-    elif scenario.controller.type == "braking_qp":
-        actuation = _add_braking(builder, scenario, controller_plant, state, sensed,
-                                 obstacles.GetOutputPort("obstacles"))
-    else:  # validated in scenario.validate
-        raise NotImplementedError(scenario.controller.type)
-    builder.Connect(_plant_actuation(builder, scenario, actuation, plant.get_state_output_port(arm)),
+    references = _add_references(builder, scenario)
+    static = ObstacleSet.from_config(scenario.obstacles)
+    obstacles = _add_obstacle_source(builder, scenario, static)
+    wiring = _Wiring(builder=builder, scenario=scenario, controller_plant=controller_plant_for(scenario),
+                     state=_measured_state(builder, scenario, true_state),
+                     references=references,
+                     obstacles=_sensed_obstacles(builder, scenario, obstacles),
+                     true_obstacles=obstacles.GetOutputPort("obstacles"))
+    controller = CONTROLLER_BUILDERS[scenario.controller.type](wiring)
+    builder.Connect(_plant_actuation(builder, scenario, controller.actuation, true_state),
                     plant.get_actuation_input_port(arm))
 
     step = scenario.plant.time_step
-    LogVectorOutput(plant.get_state_output_port(arm), builder, publish_period=step).set_name(LOG_STATE)
-    LogVectorOutput(actuation, builder, publish_period=step).set_name(LOG_ACTUATION)
-    if q_applied is not None:
-        LogVectorOutput(q_applied, builder, publish_period=step).set_name(LOG_Q_APPLIED)
-    if any(obstacle_counts(obstacles)):
-        # Moving obstacles are logged every 10 ms (the ERG's rate; evaluating a human at the
-        # plant rate costs ~0.26 s per simulated second), static ones once per frame.
-        period = 0.01 if scenario.humans else scenario.visualization.publish_period
-        LogVectorOutput(obstacles.GetOutputPort("obstacles_vector"), builder,
-                        publish_period=period).set_name(LOG_OBSTACLES)
+    _log(builder, true_state, names.LOG_STATE, step)
+    _log(builder, controller.actuation, names.LOG_ACTUATION, step)
+    if controller.q_applied is not None:
+        _log(builder, controller.q_applied, names.LOG_Q_APPLIED, step)
+    if any(obstacles.obstacle_counts):
+        period = (MOVING_OBSTACLE_LOG_PERIOD if scenario.humans
+                  else scenario.visualization.publish_period)
+        _log(builder, obstacles.GetOutputPort("obstacles_vector"), names.LOG_OBSTACLES, period)
 
-    builder.ExportOutput(plant.get_state_output_port(arm), "state")
-    builder.ExportOutput(actuation, "actuation")
-    if q_applied is not None:
-        builder.ExportOutput(q_applied, "q_applied")
-    builder.ExportOutput(references.get_output_port(), "q_reference")
-    builder.ExportOutput(obstacles.GetOutputPort("obstacles"), "obstacles")
+    builder.ExportOutput(true_state, names.STATE_PORT)
+    builder.ExportOutput(controller.actuation, names.ACTUATION_PORT)
+    if controller.q_applied is not None:
+        builder.ExportOutput(controller.q_applied, names.Q_APPLIED_PORT)
+    builder.ExportOutput(references.q_reference, names.Q_REFERENCE_PORT)
+    builder.ExportOutput(obstacles.GetOutputPort("obstacles"), names.OBSTACLES_PORT)
 
     if meshcat is not None:
-        _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
-                           plant.get_state_output_port(arm), obstacles)
-        if getattr(references, "pose_port", None) is not None:
-            from erg_drake.references.pose import PoseVisualizer
-
-            period = scenario.visualization.publish_period
-            PoseVisualizer.AddToBuilder(builder=builder, pose_port=references.pose_port,
-                                        meshcat=meshcat, path="ee_target", publish_period=period)
-            if references.plate_port is not None:
-                PoseVisualizer.AddToBuilder(builder=builder, pose_port=references.plate_port,
-                                            meshcat=meshcat, path="plate", publish_period=period,
-                                            plate_size=(0.25, 0.2, 0.01), triad_length=0.0)
+        _add_visualization(builder, scenario, scene_graph, meshcat, controller.q_applied, static,
+                           true_state, obstacles, references)
 
     diagram = builder.Build()
     diagram.set_name(scenario.name or "erg_drake")
@@ -252,8 +341,6 @@ def _measured_state(builder, scenario, true_state):
     f = scenario.faults
     if f.noise_q == 0 and f.noise_v == 0:
         return true_state
-    from erg_drake.sim.faults import MeasurementNoise
-
     noise = builder.AddNamedSystem("measurement_noise", MeasurementNoise(
         sigma_q=f.noise_q, sigma_v=f.noise_v, period=scenario.plant.time_step, seed=f.noise_seed))
     builder.Connect(true_state, noise.GetInputPort("state"))
@@ -262,8 +349,6 @@ def _measured_state(builder, scenario, true_state):
 
 def _plant_actuation(builder, scenario, commanded, true_state):
     """The torque the plant receives: the command, delayed and/or minus joint friction."""
-    from pydrake.systems.primitives import DiscreteTimeDelay
-
     f = scenario.faults
     port = commanded
     if f.actuation_delay_steps > 0:
@@ -273,8 +358,6 @@ def _plant_actuation(builder, scenario, commanded, true_state):
         builder.Connect(port, delay.get_input_port())
         port = delay.get_output_port()
     if f.friction:
-        from erg_drake.sim.faults import JointFriction
-
         friction = builder.AddNamedSystem("joint_friction", JointFriction(scale=f.friction_scale))
         builder.Connect(true_state, friction.GetInputPort("state"))
         builder.Connect(port, friction.GetInputPort("actuation"))
@@ -282,26 +365,11 @@ def _plant_actuation(builder, scenario, commanded, true_state):
     return port
 
 
-def braking_trajectory(scenario: Scenario, controller_plant: MultibodyPlant):
-    """Seed 001's out-and-back task, starting at the flange pose of robot.initial_q."""
-    from erg_drake.braking.systems import FlangeKinematics
-    from erg_drake.braking.trajectory import y_out_and_back
-
-    t = scenario.braking.trajectory
-    p0, R0, _ = FlangeKinematics(controller_plant).pose_and_jacobian(
-        np.asarray(scenario.robot.initial_q, float))
-    start = p0 if t.start is None else np.asarray(t.start, float)
-    return y_out_and_back(start=start, length=t.length, rotation=R0, acceleration=t.acceleration,
-                          speed=t.speed, dwell=t.dwell, cyclic=t.cyclic)
-
-
 def _sensed_obstacles(builder, scenario, source):
     """The obstacles the controllers see: the truth, or a faulty stream made conservative."""
     f = scenario.faults
     if f.obstacle_period <= 0:
         return source.GetOutputPort("obstacles")
-    from erg_drake.obstacles.sensing import AgedObstacles, ObstacleSensor
-
     sensor = builder.AddNamedSystem("obstacle_sensor", ObstacleSensor(
         period=f.obstacle_period, latency=f.obstacle_latency, noise=f.obstacle_noise,
         drop_rate=f.obstacle_drop_rate, freeze_after=f.obstacle_freeze_after, seed=f.obstacle_seed))
@@ -311,75 +379,13 @@ def _sensed_obstacles(builder, scenario, source):
         hold_beyond_max_age=scenario.controller.type != "braking_qp"))
     builder.Connect(sensor.GetOutputPort("obstacles"), aged.GetInputPort("obstacles"))
     builder.Connect(sensor.GetOutputPort("obstacle_age"), aged.GetInputPort("obstacle_age"))
-    LogVectorOutput(sensor.GetOutputPort("obstacle_age"), builder,
-                    publish_period=scenario.erg.period).set_name(LOG_OBSTACLE_AGE)
+    _log(builder, sensor.GetOutputPort("obstacle_age"), names.LOG_OBSTACLE_AGE,
+         MOVING_OBSTACLE_LOG_PERIOD)
     return aged.GetOutputPort("obstacles")
 
 
-def _add_braking(builder, scenario, controller_plant, state, obstacles_port, true_obstacles_port):
-    """Separation sensor → braking QP (1 kHz) → joint-velocity interface; returns τ.
-
-    With obstacle-sensing faults the sensor sees the faulty stream; a second, logging-only
-    sensor on the true obstacles then records the true separation (LOG_TRUE_SEPARATION).
-    """
-    from erg_drake.braking.controller import BrakingControllerParams
-    from erg_drake.braking.systems import (
-        BrakingVelocityController, JointVelocityInterface, SeparationDistanceSource)
-
-    b = scenario.braking
-    params = BrakingControllerParams(
-        period=b.period, human_speed=b.human_speed, acquisition_time=b.acquisition_time,
-        response_time=b.response_time,
-        kp=tuple(b.kp), k_reg=b.k_reg, omega_reg=b.omega_reg, time_scaling=b.time_scaling,
-        headroom=b.headroom, range_horizon=b.range_horizon)
-    def add_sensor(name, port):
-        sensor = builder.AddNamedSystem(name, SeparationDistanceSource(
-            plant=controller_plant, mode=b.separation, period=b.sensor_period,
-            delay=b.acquisition_time if b.acquisition_time > 0 else b.sensor_period,
-            segments=segments_for(scenario), cloud_points=200))
-        builder.Connect(port, sensor.GetInputPort("obstacles"))
-        if sensor.HasInputPort("state"):
-            builder.Connect(state, sensor.GetInputPort("state"))
-        return sensor
-
-    sensor = add_sensor(SEPARATION, obstacles_port)
-    if scenario.faults.obstacle_period > 0:
-        truth = add_sensor(TRUE_SEPARATION, true_obstacles_port)
-        LogVectorOutput(truth.GetOutputPort("measured_distance"), builder,
-                        publish_period=b.period).set_name(LOG_TRUE_SEPARATION)
-    controller = builder.AddNamedSystem(BRAKING, BrakingVelocityController(
-        controller_plant=controller_plant, trajectory=braking_trajectory(scenario, controller_plant),
-        params=params))
-    builder.Connect(state, controller.get_state_input_port())
-    builder.Connect(sensor.GetOutputPort("separation_distance"),
-                    controller.get_separation_distance_input_port())
-    interface = builder.AddNamedSystem("joint_velocity_interface", JointVelocityInterface(
-        controller_plant=controller_plant, bandwidth=b.interface_bandwidth))
-    builder.Connect(state, interface.GetInputPort("state"))
-    builder.Connect(controller.get_velocity_command_output_port(),
-                    interface.GetInputPort("velocity_command"))
-    LogVectorOutput(controller.get_velocity_command_output_port(), builder,
-                    publish_period=b.period).set_name(LOG_BRAKING_COMMAND)
-    LogVectorOutput(controller.get_diagnostics_output_port(), builder,
-                    publish_period=b.period).set_name(LOG_BRAKING_DIAGNOSTICS)
-    LogVectorOutput(sensor.GetOutputPort("measured_distance"), builder,
-                    publish_period=b.period).set_name(LOG_SEPARATION)
-    builder.ExportOutput(controller.get_diagnostics_output_port(), "braking_diagnostics")
-    builder.ExportOutput(controller.get_velocity_command_output_port(), "velocity_command")
-    return interface.GetOutputPort("actuation")
-
-
-def obstacle_counts(source) -> tuple[int, int, int]:
-    """(walls, spheres, cylinders) that an obstacle source outputs (static + human)."""
-    if hasattr(source, "human_counts"):
-        nw, ns, nc = source.static_obstacles.counts
-        hs, hc = source.human_counts
-        return nw, ns + hs, nc + hc
-    return source.obstacles.counts
-
-
-def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obstacle_set,
-                       state_port, obstacle_source):
+def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, static, state_port,
+                       obstacle_source, references: _References):
     period = scenario.visualization.publish_period
     if scenario.visualization.ghost and q_applied is not None:
         # A visual-only second Panda posed by q_v: recorded with everything else.
@@ -394,18 +400,23 @@ def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, obsta
         builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(ghost.get_source_id()))
     params = MeshcatVisualizerParams(publish_period=period, role=Role.kIllustration)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
-    visualizer.set_name(VISUALIZER)
-    visualization.draw_obstacles(meshcat, obstacle_set)
+    visualizer.set_name(names.VISUALIZER)
+    visualization.draw_obstacles(meshcat, static)
     visualization.set_default_camera(meshcat)
-    counts = obstacle_counts(obstacle_source)
+    counts = obstacle_source.obstacle_counts
     if any(counts):
         lines = builder.AddNamedSystem("clearance_lines", visualization.ClearanceVisualizer(
             meshcat=meshcat, segments=segments_for(scenario), obstacle_counts=counts,
             publish_period=period))
         builder.Connect(state_port, lines.GetInputPort("state"))
         builder.Connect(obstacle_source.GetOutputPort("obstacles"), lines.GetInputPort("obstacles"))
-    if hasattr(obstacle_source, "human_counts"):
-        from erg_drake.humans import HumanVisualizer
-
+    if isinstance(obstacle_source, HumanObstacleSource):
         HumanVisualizer.AddToBuilder(builder=builder, human_source=obstacle_source,
                                      meshcat=meshcat, publish_period=period)
+    if references.pose is not None:
+        PoseVisualizer.AddToBuilder(builder=builder, pose_port=references.pose, meshcat=meshcat,
+                                    path="ee_target", publish_period=period)
+    if references.plate_pose is not None:
+        PoseVisualizer.AddToBuilder(builder=builder, pose_port=references.plate_pose,
+                                    meshcat=meshcat, path="plate", publish_period=period,
+                                    plate_size=(0.25, 0.2, 0.01), triad_length=0.0)

@@ -8,10 +8,8 @@ cylinders [K,Nc,7] sampled at obstacle_t; segment_frames, segment_radii; scenari
 
 from __future__ import annotations
 
-import os
 import shutil
 import sys
-import tempfile
 import time
 import zipfile
 import zlib
@@ -23,14 +21,22 @@ import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
-from erg_drake.sim import diagram as names
-from erg_drake.sim.diagram import build_diagram
-from erg_drake.errors import InputError
-from erg_drake.model.robot import NUM_JOINTS, default_segments
-from erg_drake.scenario.schema import Scenario
-from erg_drake.scenario.load import dump_scenario
+from pydrake.systems.analysis import ApplySimulatorConfig
+from pydrake.systems.framework import EventStatus
 
-HTML_MARKER = "data:application/octet-binary;base64"
+from erg_drake.braking.systems import BRAKING_COMPUTE_TIMES, BRAKING_DIAGNOSTICS
+from erg_drake.erg.core import GOVERNOR_DIAGNOSTICS
+from erg_drake.erg.safety_margin import TERMS
+from erg_drake.errors import InputError
+from erg_drake.files import atomic_write
+from erg_drake.model.chain import ChainModel, trajectory_points
+from erg_drake.model.robot import NUM_JOINTS, default_segments, make_panda_plant, panda_limits
+from erg_drake.references.ik import IK_DIAGNOSTICS
+from erg_drake.scenario.load import dump_scenario, load_scenario_text
+from erg_drake.scenario.schema import Scenario
+from erg_drake.sim import names
+from erg_drake.sim.diagram import build_diagram
+
 LOG_CHUNK_SECONDS = 5.0  # [s] of simulated time between drains of the loggers
 PROGRESS_MIN_DURATION = 3.0  # [s] of simulated time before a progress line is shown
 
@@ -45,15 +51,10 @@ class WallTimeout(RuntimeError):
 
 def _reflex_monitor(diagram, scenario, trips: list):
     """A Simulator monitor that ends the run at the first limit a Franka would refuse."""
-    from pydrake.systems.framework import EventStatus
-
-    from erg_drake.model.chain import ChainModel, trajectory_points
-    from erg_drake.model.robot import make_panda_plant, panda_limits
-
     limits = panda_limits(make_panda_plant())
     chain = ChainModel.from_plant(make_panda_plant(), default_segments().frames)
-    state_port = diagram.GetOutputPort("state")
-    actuation_port = diagram.GetOutputPort("actuation")
+    state_port = diagram.GetOutputPort(names.STATE_PORT)
+    actuation_port = diagram.GetOutputPort(names.ACTUATION_PORT)
 
     def monitor(context):
         x = state_port.Eval(context)
@@ -99,11 +100,10 @@ def drain_sinks(diagram, context, clear: bool = True) -> dict[str, tuple[np.ndar
     """Every logger's samples so far, {name: (times (K,), data (K, m))}; cleared if asked,
     so that a long run's loggers do not grow (the caller keeps or writes the chunk)."""
     out = {}
-    for system in diagram.GetSystems():
-        name = system.get_name()
-        if not name.startswith("log_"):
+    for name in names.LOGGERS:
+        if not diagram.HasSubsystemNamed(name):
             continue
-        log = system.FindMutableLog(context)
+        log = diagram.GetSubsystemByName(name).FindMutableLog(context)
         out[name] = (log.sample_times().copy(), log.data().T.copy())
         if clear:
             log.Clear()
@@ -149,8 +149,6 @@ def collect_log(diagram, context, scenario: Scenario, sinks=None) -> dict[str, n
         age_t, age = sinks[names.LOG_OBSTACLE_AGE]
         out.update({"obstacle_age_t": age_t, "obstacle_age": age[:, 0]})
     if names.LOG_IK_DIAGNOSTICS in sinks:
-        from erg_drake.references.ik import IK_DIAGNOSTICS
-
         ik_t, target = sinks[names.LOG_EE_TARGET]
         out.update({"ik_t": ik_t, "ee_target": target,
                     "ik_diagnostics": sinks[names.LOG_IK_DIAGNOSTICS][1],
@@ -161,12 +159,10 @@ def collect_log(diagram, context, scenario: Scenario, sinks=None) -> dict[str, n
 
 
 def _braking_log(sinks):
-    from erg_drake.braking.systems import BRAKING_DIAGNOSTICS
-
     braking_t, command = sinks[names.LOG_BRAKING_COMMAND]
     _, diag = sinks[names.LOG_BRAKING_DIAGNOSTICS]
+    _, compute = sinks[names.LOG_BRAKING_COMPUTE_TIME]
     _, measured = sinks[names.LOG_SEPARATION]
-    column = {name: i for i, name in enumerate(BRAKING_DIAGNOSTICS)}
     # separation_now: the sensor's newest sample, before its delay: the d_s the controller
     # will see. It is the true d_s unless obstacle sensing is faulty; then the true one is
     # true_separation_now.
@@ -176,29 +172,28 @@ def _braking_log(sinks):
         "braking_t": braking_t, "qd_command": command, "braking_diagnostics": diag,
         "separation_now": measured[:, 0], "true_separation_now": truth,
         "braking_diagnostic_names": np.array(BRAKING_DIAGNOSTICS),
-        "braking_compute_s": diag[:, column["compute_s"]],
+        "braking_compute_s": compute[:, BRAKING_COMPUTE_TIMES.index("compute_s")],
+        "braking_core_s": compute[:, BRAKING_COMPUTE_TIMES.index("core_s")],
     }
 
 
 def _erg_log(sinks):
-    from erg_drake.erg.core import GOVERNOR_DIAGNOSTICS
-    from erg_drake.erg.safety_margin import TERMS
-
     erg_t, q_v = sinks[names.LOG_ERG_Q_APPLIED]
     _, q_r = sinks[names.LOG_ERG_Q_TARGET]
     _, diag = sinks[names.LOG_ERG_DIAGNOSTICS]
+    _, compute = sinks[names.LOG_ERG_COMPUTE_TIME]
     column = {name: i for i, name in enumerate(GOVERNOR_DIAGNOSTICS)}
     terms = [column[f"dsm_{t}"] for t in TERMS]
     return {
         "erg_t": erg_t, "q_v": q_v, "q_r": q_r, "dsm": diag[:, column["dsm"]],
         "dsm_terms": diag[:, terms], "dsm_names": np.array(TERMS),
         "erg_diagnostics": diag, "erg_diagnostic_names": np.array(GOVERNOR_DIAGNOSTICS),
-        "erg_compute_s": diag[:, column["compute_s"]],
+        "erg_compute_s": compute[:, 0],
     }
 
 
 def _obstacle_log(diagram, sinks):
-    nw, ns, nc = names.obstacle_counts(diagram.GetSubsystemByName(names.OBSTACLES))
+    nw, ns, nc = diagram.GetSubsystemByName(names.OBSTACLES).obstacle_counts
     if names.LOG_OBSTACLES in sinks:
         obstacle_t, flat = sinks[names.LOG_OBSTACLES]
     else:
@@ -239,21 +234,6 @@ def reference_warnings(scenario: Scenario, log) -> list[str]:
     return out
 
 
-def _atomic_write(path: Path, write) -> int:
-    """Writes through a temporary file in the same folder, so no partial file is left."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-    return path.stat().st_size
-
-
 def _keep_chunk(chunk, chunks: list, parts: Path | None, scenario: Scenario) -> None:
     if parts is None:
         chunks.append(chunk)
@@ -263,7 +243,7 @@ def _keep_chunk(chunk, chunks: list, parts: Path | None, scenario: Scenario) -> 
     arrays = {f"{name}__t": t for name, (t, _) in chunk.items()}
     arrays.update({f"{name}__x": x for name, (_, x) in chunk.items()})
     arrays["scenario_yaml"] = np.array(dump_scenario(scenario))
-    _atomic_write(parts / f"chunk_{index:05d}.npz", lambda f: np.savez(f, **arrays))
+    atomic_write(parts / f"chunk_{index:05d}.npz", lambda f: np.savez(f, **arrays))
 
 
 def _read_parts(parts: Path) -> list:
@@ -319,8 +299,6 @@ def load_log(path) -> dict[str, np.ndarray]:
     parts = Path(f"{path}.parts")
     if not parts.is_dir() or not list(parts.glob("chunk_*.npz")):
         raise InputError(path, "", f"no run log and no partial log ({parts.name}/)")
-    from erg_drake.scenario.load import load_scenario_text
-
     first = _read_npz(sorted(parts.glob("chunk_*.npz"))[0])
     if "scenario_yaml" not in first:
         raise InputError(parts, "", "not a partial run log (no scenario_yaml)")
@@ -331,7 +309,7 @@ def load_log(path) -> dict[str, np.ndarray]:
 
 
 def save_log(path: Path, log: dict[str, np.ndarray]) -> None:
-    _atomic_write(Path(path), lambda f: np.savez_compressed(f, **log))
+    atomic_write(Path(path), lambda f: np.savez_compressed(f, **log))
 
 
 def run_scenario(
@@ -354,9 +332,9 @@ def run_scenario(
     meshcat = Meshcat() if html is not None else None
     diagram = build_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(diagram)
-    simulator.set_target_realtime_rate(0.0)
+    ApplySimulatorConfig(scenario.simulator, simulator)
     trips: list[str] = []
-    if scenario.plant.reflex:
+    if scenario.robot.reflex:
         simulator.set_monitor(_reflex_monitor(diagram, scenario, trips))
     visualizer = None
     if meshcat is not None:
@@ -412,7 +390,7 @@ def run_scenario(
         visualizer.PublishRecording()
         text = meshcat.StaticHtml().encode()
         result.html_path = Path(html)
-        result.html_bytes = _atomic_write(result.html_path, lambda f: f.write(text))
+        result.html_bytes = atomic_write(result.html_path, lambda f: f.write(text))
     if trips:
         result.log["reflex"] = np.array(trips[0])
         if result.log_path is not None:

@@ -18,12 +18,14 @@ joint-range margin and obstacle clearance. --markdown also writes that table to 
 from __future__ import annotations
 
 import argparse
+import typing
 import json
 import math
 import sys
 from pathlib import Path
 
-from erg_drake.sweep.runner import JOURNAL, META, current_results, read_results, worst_first
+from erg_drake.sweep.journal import JOURNAL, META, current_results, read_results
+from erg_drake.files import atomic_write
 
 REPORT = "report"
 MAIN_METRICS = ("violation_depth", "torque_usage", "joint_speed_usage", "ee_linear_speed_usage",
@@ -40,6 +42,31 @@ TABLE_METRICS = ("violation_depth", "torque_usage", "joint_speed_usage", "ee_lin
                  "ee_angular_speed_usage", "joint_range_margin", "wall_clearance",
                  "sphere_clearance", "cylinder_clearance", "max_kinetic_energy", "realtime_factor")
 
+
+
+LOWER_IS_WORSE = ("_margin", "_clearance", "realtime_factor")
+
+def worst_first(rows: list[dict], by: typing.Optional[str] = None) -> list[dict]:
+    """Finished rows, worst first: by `by`, else by violation depth then torque usage.
+
+    Margins, clearances and the real-time factor are worse when low, everything else
+    when high; rows without the metric go last.
+    """
+    def number(row, key):
+        value = row.get(key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+            return None
+        return float(value)
+
+    def badness(row, key):
+        value = number(row, key)
+        if value is None:
+            return (1, 0.0)
+        return (0, value if key.endswith(LOWER_IS_WORSE) else -value)
+
+    keys = [by] if by else ["violation_depth", "torque_usage"]
+    ok = [r for r in rows if r.get("status") == "ok"]
+    return sorted(ok, key=lambda r: tuple(badness(r, k) for k in keys))
 
 def _number(value):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -160,9 +187,7 @@ def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool =
         lines += ["", f"by {', '.join(group_by)} (violations of enforced constraints):",
                   _table(columns, body)]
         if markdown is not None:
-            from erg_drake.sweep.runner import _atomic_text
-
-            _atomic_text(Path(markdown), lambda f: f.write(group_markdown(rows, group_by)))
+            atomic_write(Path(markdown), text=True, write=lambda f: f.write(group_markdown(rows, group_by)))
             lines += [f"table: {markdown}"]
 
     if plots and ok:

@@ -1,0 +1,114 @@
+"""One sweep run in a worker process: the case's scenario text in, one flat row of metrics out."""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import tempfile
+import time
+import traceback
+import typing
+from pathlib import Path
+
+
+# Row columns that depend on the machine and its load, not on the case.
+TIMING_COLUMNS = ("wall_time_s", "realtime_factor", "erg_compute_median_s",
+                  "erg_compute_p99_s", "worker", "warm")
+
+def error_summary(error: BaseException) -> str:
+    """One line: exception type, first line of its message, innermost frame."""
+    message = str(error).strip().splitlines()
+    text = f"{type(error).__name__}: {message[0] if message else ''}".rstrip(": ")
+    frames = traceback.extract_tb(error.__traceback__)
+    if frames:
+        frame = frames[-1]
+        text += f" (at {Path(frame.filename).name}:{frame.lineno} in {frame.name})"
+    return text
+
+def violation_depth(metrics: dict) -> float:
+    """The largest amount by which a usage ratio exceeds 1 or a margin/clearance is < 0.
+
+    Zero when nothing is violated; mixed units (ratio, rad, m) as run_metrics reports them.
+    """
+    excess = [metrics[k] - 1.0 for k in metrics if k.endswith("_usage")]
+    excess += [-metrics[k] for k in metrics if k.endswith(("_margin", "_clearance"))]
+    return max([0.0] + [float(x) for x in excess if math.isfinite(x)])
+
+def _constraint_of(column: str) -> str:
+    """run_metrics column -> constraint name (torque_usage -> torque, wall_clearance -> wall)."""
+    for suffix in ("_usage", "_margin", "_clearance"):
+        if column.endswith(suffix):
+            return column[: -len(suffix)]
+    return ""
+
+def metrics_row(log: dict) -> dict:
+    """run_metrics flattened into row columns, plus violation depth and ERG compute time."""
+    import numpy as np
+    import yaml
+
+    from erg_drake.judge.metrics import enforced_constraints, run_metrics
+
+    metrics = run_metrics(log)
+    violations = metrics.pop("violations")
+    row = {k: float(v) for k, v in metrics.items()}
+    row["violations"] = ";".join(violations)
+    row["violation_count"] = len(violations)
+    row["violation_depth"] = violation_depth(row)
+    # The same over the constraints the controller enforces (what a robustness table counts).
+    enforced = enforced_constraints(yaml.safe_load(str(log["scenario_yaml"])) or {})
+    row["enforced_violations"] = ";".join(v for v in violations if v in enforced)
+    row["enforced_violation_count"] = sum(v in enforced for v in violations)
+    row["enforced_violation_depth"] = violation_depth(
+        {k: v for k, v in row.items() if _constraint_of(k) in enforced})
+    usage = [row[k] for k in row if k.endswith("_usage") and _constraint_of(k) in enforced]
+    row["enforced_usage"] = max(usage) if usage else math.nan
+    if "braking_diagnostics" in log:  # seed 001's promises, as braking_* columns
+        from erg_drake.judge.metrics import braking_metrics
+
+        row.update({f"braking_{k}": float(v) for k, v in braking_metrics(log).items()})
+    compute = np.asarray(log.get("erg_compute_s", []), float)[1:]
+    row["erg_compute_median_s"] = float(np.median(compute)) if compute.size else math.nan
+    row["erg_compute_p99_s"] = float(np.percentile(compute, 99)) if compute.size else math.nan
+    return row
+
+_RUNS_IN_PROCESS = [0]
+
+def _worker_name() -> str:
+    import socket
+
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+def run_case(text: str, run_id: str, timeout: typing.Optional[float] = None) -> dict:
+    """Builds and runs one resolved scenario; never raises: failures (a wall-clock
+    `timeout` [s] too) become a row."""
+    from erg_drake.sim.runlog import run_scenario
+    from erg_drake.scenario.load import load_scenario_text
+
+    logging.getLogger("drake").setLevel(logging.WARNING)
+    warm = _RUNS_IN_PROCESS[0] > 0
+    _RUNS_IN_PROCESS[0] += 1
+    start = time.perf_counter()
+    try:
+        result = run_scenario(load_scenario_text(text, source=run_id), quiet=True,
+                              wall_timeout=timeout)
+        measured = {"sim_time_s": result.sim_time_s, "realtime_factor": result.realtime_factor,
+                    **metrics_row(result.log)}
+        status, error = "ok", ""
+    except Exception as e:
+        measured, status, error = {}, "failed", error_summary(e)
+    return {"status": status, "error": error, "wall_time_s": time.perf_counter() - start,
+            **measured, "worker": _worker_name(), "warm": warm}
+
+def rerun_case(text: str, run_id: str, html: bool = True) -> dict:
+    """Runs a case again with logging on: its log, metrics and HTML recording (bytes)."""
+    from erg_drake.sim.runlog import run_scenario
+    from erg_drake.scenario.load import load_scenario_text
+
+    logging.getLogger("drake").setLevel(logging.WARNING)
+    scenario = load_scenario_text(text, source=run_id)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / f"{run_id}.html" if html else None
+        result = run_scenario(scenario, quiet=True, html=path)
+        recording = path.read_bytes() if html else None
+    return {"log": result.log, "html": recording, "metrics": metrics_row(result.log)}
