@@ -9,19 +9,10 @@
 name: box_lift_braking
 description: Braking QP while a real recorded arm (motion capture, box lift) works beside the robot
 duration: 6.0
-robot:
-  payload: flange_mass_2p5kg
 controller:
   type: braking_qp
 braking:
-  period: 0.001
-  human_speed: 1.6
-  acquisition_time: 0.03
-  kp: [20, 20, 20, 40, 40, 40]
-  k_reg: 5.0
-  omega_reg: 1.0e-7
   separation: capsules
-  trajectory: {length: 0.5, acceleration: 0.8, speed: 0.6, cyclic: true}
 humans:
   - file: data/humans/upper_limb_box_lift.c3d
     mapping: box_lift

@@ -12,14 +12,11 @@
 name: braking_human_close
 description: Seed 001 Fig. 6 - a human working close by (phases 1-3), the box binds
 duration: 20.0
-robot:
-  payload: flange_mass_2p5kg
 controller:
   type: braking_qp
 braking:
   time_scaling: none
   separation: workspace
-  trajectory: {length: 0.5, acceleration: 0.8, speed: 0.6, cyclic: true}
 humans:
   - standing:
       shoulder: [1.75, -0.15, 1.4]

@@ -7,19 +7,10 @@
 name: braking_human_walking
 description: Seed 001 Fig. 5 - a human walks toward the working robot and back
 duration: 10.0
-robot:
-  payload: flange_mass_2p5kg
 controller:
   type: braking_qp
 braking:
-  period: 0.001
-  human_speed: 1.6
-  acquisition_time: 0.03
-  kp: [20, 20, 20, 40, 40, 40]
-  k_reg: 5.0
-  omega_reg: 1.0e-7
   separation: workspace
-  trajectory: {length: 0.5, acceleration: 0.8, speed: 0.6, cyclic: true}
 humans:
   - standing:
       shoulder: [3.3, -0.15, 1.4]

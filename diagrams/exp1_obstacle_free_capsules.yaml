@@ -1,33 +1,6 @@
-# Seed 000 §V-C, experiment 1: obstacle-free joint steps (Figs. 4–5).
-# Links as capsules (radii as in models/panda_parameters.yaml); otherwise as exp1_obstacle_free.
-# kappa_scale 0.1: the authors' code runs the ERG every 10 ms but advances q_v by
-# ρΔ·1 ms, so the printed κ were tuned for q̇_v = ρΔ/10. Here q_v is integrated over the
-# true 10 ms period and every κ is scaled by 0.1 to reproduce that behaviour.
+# Experiment 1 with the links as capsules (the radii of models/panda_parameters.yaml).
+base: exp1_obstacle_free.yaml
 name: exp1_obstacle_free_capsules
 description: Seed 000 exp. 1 with capsule links
-duration: 10.0
 robot:
-  payload: flange_mass_2p5kg
-  segment_radii: [0.06, 0.06, 0.06, 0.06, 0.06, 0.05, 0.06]
-controller:
-  type: erg
-  kp: [120, 120, 120, 100, 50, 45, 15]
-  kd: [8, 8, 8, 5, 2, 2, 1]
-erg:
-  period: 0.01
-  kappa_scale: 0.1
-  eta: 0.05
-  prediction_dt: 0.002
-  prediction_steps: 100
-  e_term: 12.0
-  kappa_tau: 9.0
-  delta_q: 0.1
-  zeta_q: 0.15
-  kappa_q: 115.0
-  kappa_qd: 70.0
-  kappa_ee: 70.0
-  kappa_e: 7.5
-references:
-  - {t: 0.5, q: [0.72, 0.21, 0.05, -2.47, -0.07, 2.69, 0.75]}
-  - {t: 3.5, q: [0.18, 0.24, -0.85, -1.64, 0.14, 1.81, 0.85]}
-  - {t: 6.5, q: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]}
+  segment_radii: null

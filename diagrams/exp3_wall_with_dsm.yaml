@@ -1,38 +1,21 @@
 # Seed 000 §V-D1, experiment 3 (Figs. 8-9): wall in the navigation field and the DSM.
-# Paper parameters; links as zero-radius segments (the paper's model).
-# kappa_scale 0.1: the authors' code runs the ERG every 10 ms but advances q_v by
-# ρΔ·1 ms, so the printed κ were tuned for q̇_v = ρΔ/10. Here q_v is integrated over the
-# true 10 ms period and every κ is scaled by 0.1 to reproduce that behaviour.
+# Links as zero-radius segments (the paper's model); the EE-speed term is left out, as in
+# the paper (§V-D1, exps. 2-3).
+# kappa_scale 0.1: the authors' code runs the ERG every 10 ms but advances q_v by ρΔ·1 ms,
+# so the printed κ were tuned for q̇_v = ρΔ/10. Here q_v is integrated over the true 10 ms
+# period and every κ is scaled by 0.1 to reproduce that behaviour.
+# Every other ERG and PD+g parameter is seed 000's printed value (the schema's defaults).
 name: exp3_wall_with_dsm
 description: Seed 000 exp. 3 - wall with its DSM term
 duration: 8.0
 robot:
-  payload: flange_mass_2p5kg
   segment_radii: [0, 0, 0, 0, 0, 0, 0]
 controller:
   type: erg
-  kp: [120, 120, 120, 100, 50, 45, 15]
-  kd: [8, 8, 8, 5, 2, 2, 1]
 erg:
-  period: 0.01
   kappa_scale: 0.1
-  eta: 0.05
-  prediction_dt: 0.002
-  prediction_steps: 100
-  e_term: 12.0
-  kappa_tau: 9.0
-  delta_q: 0.1
-  zeta_q: 0.15
-  kappa_q: 115.0
-  kappa_qd: 70.0
-  kappa_ee: 70.0
-  kappa_e: 7.5
-  delta_w: 0.01
-  zeta_w: 0.25
-  kappa_w: 100.0
   terms:
-    ee_speed: false      # left out in exps. 2-3 (paper §V-D1)
-    wall: true
+    ee_speed: false
 obstacles:
   walls:
     # c = [cos 310°, sin 310°, 0], d = 0.55 m (paper §V-D)

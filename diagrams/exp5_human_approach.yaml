@@ -4,40 +4,19 @@
 # A scripted person stands in front of the robot with the right arm reaching toward it:
 # a slow approach the robot can evade, then a 2.0 m/s one it cannot (the paper's ~21 s
 # and ~28 s events). Links as zero-radius segments (the paper's model).
-# kappa_scale 0.1: the authors' code advanced q_v by rho*Delta*1 ms per 10 ms tick.
+# kappa_scale 0.1: the authors' code runs the ERG every 10 ms but advances q_v by ρΔ·1 ms,
+# so the printed κ were tuned for q̇_v = ρΔ/10. Here q_v is integrated over the true 10 ms
+# period and every κ is scaled by 0.1 to reproduce that behaviour.
+# Every other ERG and PD+g parameter is seed 000's printed value (the schema's defaults).
 name: exp5_human_approach
 description: Seed 000 exp. 5 - the robot holds q0 while a human arm and head approach and retreat
 duration: 16.0
 robot:
-  payload: flange_mass_2p5kg
   segment_radii: [0, 0, 0, 0, 0, 0, 0]
 controller:
   type: erg
-  kp: [120, 120, 120, 100, 50, 45, 15]
-  kd: [8, 8, 8, 5, 2, 2, 1]
 erg:
-  period: 0.01
   kappa_scale: 0.1
-  eta: 0.05
-  prediction_dt: 0.002
-  prediction_steps: 100
-  e_term: 12.0
-  kappa_tau: 9.0
-  delta_q: 0.1
-  zeta_q: 0.15
-  kappa_q: 115.0
-  kappa_qd: 70.0
-  kappa_ee: 70.0
-  kappa_e: 7.5
-  delta_w: 0.01
-  zeta_w: 0.25
-  kappa_w: 100.0
-  delta_s: 0.01
-  zeta_s: 0.40
-  kappa_s: 150.0
-  delta_c: 0.01
-  zeta_c: 0.40
-  kappa_c: 150.0
 humans:
   - standing:
       shoulder: [1.35, -0.15, 0.55]

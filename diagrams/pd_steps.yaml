@@ -3,8 +3,6 @@
 name: pd_steps
 description: PD+g tracking of small joint steps, no governor
 duration: 4.0
-robot:
-  payload: flange_mass_2p5kg
 controller:
   type: pd
 references:

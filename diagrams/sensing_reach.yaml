@@ -4,39 +4,19 @@
 # t = 0.5 s and holds; the reference (flange at about (0.60, -0.15, 0.47) m, where the
 # forearm ends up) comes at t = 0.3 s. With perfect sensing the ERG stops short of the
 # arm; with old obstacle data it may not.
+# kappa_scale 0.1: the authors' code runs the ERG every 10 ms but advances q_v by ρΔ·1 ms,
+# so the printed κ were tuned for q̇_v = ρΔ/10. Here q_v is integrated over the true 10 ms
+# period and every κ is scaled by 0.1 to reproduce that behaviour.
+# Every other ERG and PD+g parameter is seed 000's printed value (the schema's defaults).
 name: sensing_reach
 description: the robot reaches toward where a human arm moves
 duration: 5.0
 robot:
-  payload: flange_mass_2p5kg
   segment_radii: [0, 0, 0, 0, 0, 0, 0]
 controller:
   type: erg
-  kp: [120, 120, 120, 100, 50, 45, 15]
-  kd: [8, 8, 8, 5, 2, 2, 1]
 erg:
-  period: 0.01
   kappa_scale: 0.1
-  eta: 0.05
-  prediction_dt: 0.002
-  prediction_steps: 100
-  e_term: 12.0
-  kappa_tau: 9.0
-  delta_q: 0.1
-  zeta_q: 0.15
-  kappa_q: 115.0
-  kappa_qd: 70.0
-  kappa_ee: 70.0
-  kappa_e: 7.5
-  delta_w: 0.01
-  zeta_w: 0.25
-  kappa_w: 100.0
-  delta_s: 0.01
-  zeta_s: 0.40
-  kappa_s: 150.0
-  delta_c: 0.01
-  zeta_c: 0.40
-  kappa_c: 150.0
 humans:
   - standing:
       shoulder: [1.35, -0.15, 0.55]

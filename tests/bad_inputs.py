@@ -10,49 +10,59 @@ PD_SCENARIO = diagrams_dir() / "pd_steps.yaml"
 
 BASE = PD_SCENARIO.read_text()
 
+
+def changed(text: str, old: str, new: str) -> str:
+    """text with old replaced by new; old must be there (a silent no-op would test nothing)."""
+    assert old in text, old
+    return text.replace(old, new)
+
+
+
 BAD_INPUTS = {
     "yaml_syntax": ("name: [unclosed\n", "YAML syntax error: line"),
     "unknown_key": (BASE + "colour: red\n", "colour: unknown key"),
-    "unknown_nested_key": (BASE.replace("payload: flange", "paylod: flange"),
+    "unknown_nested_key": (BASE + "robot: {paylod: flange_mass_2p5kg}\n",
                            "robot.paylod: unknown key"),
-    "wrong_type": (BASE.replace("duration: 4.0", "duration: soon"),
+    "wrong_type": (changed(BASE, "duration: 4.0", "duration: soon"),
                    "duration: expected a number, got 'soon'"),
-    "wrong_length": (BASE.replace("[0.2, -0.6, 0.1, -2.2, 0.1, 1.7, 0.9]", "[0.2, -0.6]"),
+    "wrong_length": (changed(BASE, "[0.2, -0.6, 0.1, -2.2, 0.1, 1.7, 0.9]", "[0.2, -0.6]"),
                      "references[0].q: expected 7 values, got 2"),
-    "nan": (BASE.replace("[0.2, -0.6, 0.1,", "[.nan, -0.6, 0.1,"),
+    "nan": (changed(BASE, "[0.2, -0.6, 0.1,", "[.nan, -0.6, 0.1,"),
             "references[0].q[0]: must be finite"),
-    "inf": (BASE.replace("duration: 4.0", "duration: .inf"), "duration: must be finite"),
-    "outside_limits_for_pd": (BASE.replace("[0.2, -0.6, 0.1, -2.2", "[0.2, -0.6, 0.1, 0.5"),
+    "inf": (changed(BASE, "duration: 4.0", "duration: .inf"), "duration: must be finite"),
+    "outside_limits_for_pd": (changed(BASE, "[0.2, -0.6, 0.1, -2.2", "[0.2, -0.6, 0.1, 0.5"),
                               "references[0].q: joint 4 = 0.5 rad is outside the joint range"),
-    "unknown_controller": (BASE.replace("type: pd", "type: lqr"),
+    "unknown_controller": (changed(BASE, "type: pd", "type: lqr"),
                            "controller.type: unknown type 'lqr'"),
-    "negative_gain": (BASE.replace("type: pd", "type: pd\n  kp: [120, 120, 120, 100, 50, 45, -1]"),
+    "negative_gain": (changed(BASE, "type: pd", "type: pd\n  kp: [120, 120, 120, 100, 50, 45, -1]"),
                       "controller.kp: values must be > 0"),
 }
 
 
-ERG = (diagrams_dir() / "exp3_wall_with_dsm.yaml").read_text()
+# Exp. 3 with one field changed (the shipped file extended by `base`).
+ERG = "base: exp3_wall_with_dsm.yaml\n"
+WALL = "[0.6427876096865393, -0.7660444431189781, 0.0]"
 BAD_INPUTS.update({
-    "erg_kappa_not_positive": (ERG.replace("kappa_w: 100.0", "kappa_w: 0.0"), "erg.kappa_w: must be > 0"),
-    "erg_zeta_not_above_delta": (ERG.replace("zeta_w: 0.25", "zeta_w: 0.005"),
+    "erg_kappa_not_positive": (ERG + "erg: {kappa_w: 0.0}\n", "erg.kappa_w: must be > 0"),
+    "erg_zeta_not_above_delta": (ERG + "erg: {zeta_w: 0.005}\n",
                                  "erg.zeta_w: the influence margin must exceed delta_w"),
-    "erg_e_term_not_positive": (ERG.replace("e_term: 12.0", "e_term: -1.0"), "erg.e_term: must be > 0"),
-    "erg_zero_steps": (ERG.replace("prediction_steps: 100", "prediction_steps: 0"),
-                       "erg.prediction_steps: must be >= 1"),
-    "erg_horizon_shorter_than_period": (ERG.replace("prediction_steps: 100", "prediction_steps: 2"),
+    "erg_e_term_not_positive": (ERG + "erg: {e_term: -1.0}\n", "erg.e_term: must be > 0"),
+    "erg_zero_steps": (ERG + "erg: {prediction_steps: 0}\n", "erg.prediction_steps: must be >= 1"),
+    "erg_horizon_shorter_than_period": (ERG + "erg: {prediction_steps: 2}\n",
                                         "erg.period: the prediction horizon"),
-    "wall_zero_normal": (ERG.replace("[0.6427876096865393, -0.7660444431189781, 0.0]", "[0, 0, 0]"),
+    "wall_zero_normal": (ERG + "obstacles: {walls: [{normal: [0, 0, 0], offset: 0.55}]}\n",
                          "obstacles.walls[0].normal: must not be zero"),
-    "wall_contains_robot": (ERG.replace("offset: 0.55}", "offset: 0.05}"),
+    "wall_contains_robot": (ERG + f"obstacles: {{walls: [{{normal: {WALL}, offset: 0.05}}]}}\n",
                             "obstacles.walls[0]: already intersects the robot at robot.initial_q"),
-    "negative_radius": (ERG.replace("segment_radii: [0, 0, 0, 0, 0, 0, 0]", "segment_radii: [0, 0, -0.1, 0, 0, 0, 0]"),
+    "negative_radius": (ERG + "robot: {segment_radii: [0, 0, -0.1, 0, 0, 0, 0]}\n",
                         "robot.segment_radii: values must be >= 0"),
-    "sphere_contains_robot": (ERG.replace("  walls:\n", "  spheres: [{center: [0.3, 0.0, 0.6], radius: 0.1}]\n  walls:\n"),
+    "sphere_contains_robot": (ERG + "obstacles: {spheres: [{center: [0.3, 0.0, 0.6], radius: 0.1}]}\n",
                               "obstacles.spheres[0]: already intersects the robot"),
-    "unknown_payload": (ERG.replace("payload: flange_mass_2p5kg", "payload: anvil"),
-                        "robot.payload: unknown payload 'anvil'"),
+    "unknown_payload": (ERG + "robot: {payload: anvil}\n", "robot.payload: unknown payload 'anvil'"),
     "missing_motion_file": (ERG + "humans: [{file: nowhere.c3d}]\n", "humans[0].file: motion file not found: nowhere.c3d"),
+    "missing_base": ("base: nowhere.yaml\n", "base: base scenario 'nowhere.yaml' not found"),
 })
+
 
 KEYFRAMES = """humans:
   - keyframes:
@@ -65,9 +75,9 @@ BAD_INPUTS.update({
     "top_level_list": ("- 1\n- 2\n", "(top level): expected a mapping, got list"),
     "keyframe_times_do_not_increase": (
         BASE + KEYFRAMES, "humans[0].keyframes[1].t: times must increase: 0 s does not follow 0 s"),
-    "integer_field_with_a_fraction": (ERG.replace("prediction_steps: 100", "prediction_steps: 100.5"),
+    "integer_field_with_a_fraction": (ERG + "erg: {prediction_steps: 100.5}\n",
                                       "erg.prediction_steps: expected an integer, got 100.5"),
-    "negative_response_time": (BASE.replace("type: pd", "type: braking_qp") + "braking: {response_time: -1}\n",
+    "negative_response_time": (changed(BASE, "type: pd", "type: braking_qp") + "braking: {response_time: -1}\n",
                                "braking.response_time: must be >= 0"),
 })
 

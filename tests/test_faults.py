@@ -46,9 +46,9 @@ def test_noise_is_seeded_and_resampled():
 
 
 def test_faults_are_spliced_into_the_diagram_and_the_run_stays_safe():
-    text = (diagrams_dir() / "exp1_obstacle_free.yaml").read_text()
-    text += "faults: {friction: true, noise_q: 0.001, noise_v: 0.01, actuation_delay_steps: 1}\n"
-    scenario = load_scenario_text(text.replace("duration: 10.0", "duration: 3.0"))
+    scenario = load_scenario_text(
+        "base: exp1_obstacle_free.yaml\nduration: 3.0\n"
+        "faults: {friction: true, noise_q: 0.001, noise_v: 0.01, actuation_delay_steps: 1}\n")
     diagram = build_diagram(scenario)
     for name in ("joint_friction", "measurement_noise", "actuation_delay"):
         assert diagram.HasSubsystemNamed(name)
@@ -57,11 +57,11 @@ def test_faults_are_spliced_into_the_diagram_and_the_run_stays_safe():
 
 
 def test_bad_fault_values():
-    text = (diagrams_dir() / "exp1_obstacle_free.yaml").read_text()
+    text = "base: exp1_obstacle_free.yaml\n"
     with pytest.raises(ValueError, match="faults.noise_q: must be >= 0"):
         load_scenario_text(text + "faults: {noise_q: -1.0}\n")
     with pytest.raises(ValueError, match="erg.dsm_tightening: must be in"):
-        load_scenario_text(text.replace("  kappa_e: 7.5\n", "  kappa_e: 7.5\n  dsm_tightening: 1.5\n"))
+        load_scenario_text(text + "erg: {dsm_tightening: 1.5}\n")
 
 
 def test_static_margins_and_limit_tightening_are_separate_options():
@@ -91,26 +91,22 @@ def test_static_margins_and_limit_tightening_are_separate_options():
 def test_static_margins_in_the_dsm_keep_the_wall_delta_away():
     # exp. 3 comes within 3.3 cm of the wall; with δ_w = 5 cm enforced by the DSM it must
     # stay 5 cm away (the NF alone does not: δ_w only sets where its repulsion peaks).
-    text = (diagrams_dir() / "exp3_wall_with_dsm.yaml").read_text()
-    text = text.replace("  delta_w: 0.01\n", "  delta_w: 0.05\n  dsm_static_margins: true\n")
-    scenario = load_scenario_text(text)
+    scenario = load_scenario_text(
+        "base: exp3_wall_with_dsm.yaml\nerg: {delta_w: 0.05, dsm_static_margins: true}\n")
     assert scenario.erg.dsm_static_margins and scenario.erg.delta_w == 0.05
     m = run_metrics(run_scenario(scenario, quiet=True).log)
     assert 0.05 <= m["wall_clearance"] < 0.06
 
 
 def test_static_margins_need_the_initial_configuration_outside_delta():
-    text = (diagrams_dir() / "exp3_wall_with_dsm.yaml").read_text()
-    on = text.replace("  delta_w: 0.01\n", "  delta_w: 0.05\n  dsm_static_margins: true\n")
-    on = on.replace("offset: 0.55", "offset: 0.2")  # the arm starts 3 mm from the wall
+    wall = ("base: exp3_wall_with_dsm.yaml\nobstacles: {walls: [{normal: "
+            "[0.6427876096865393, -0.7660444431189781, 0.0], offset: 0.2}]}\n")  # 3 mm away
     with pytest.raises(ValueError, match=r"obstacles.walls\[0\]: is 0.003 m from the robot at "
                                          r"robot.initial_q, inside erg.delta_w = 0.05"):
-        load_scenario_text(on)
-    load_scenario_text(on.replace("  dsm_static_margins: true\n", ""))  # δ in the NF only: fine
-    near_limit = text.replace("  delta_q: 0.1\n", "  delta_q: 0.1\n  dsm_static_margins: true\n")
-    near_limit = near_limit.replace("  payload: flange_mass_2p5kg\n", "  payload: flange_mass_2p5kg\n"
-                                    "  initial_q: [2.85, -0.785, 0, -2.356, 0, 1.571, 0.785]\n")
-    assert "2.85" in near_limit
+        load_scenario_text(wall + "erg: {delta_w: 0.05, dsm_static_margins: true}\n")
+    load_scenario_text(wall + "erg: {delta_w: 0.05}\n")  # δ in the NF only: fine
+    near_limit = ("base: exp3_wall_with_dsm.yaml\nerg: {dsm_static_margins: true}\n"
+                  "robot: {initial_q: [2.85, -0.785, 0, -2.356, 0, 1.571, 0.785]}\n")
     with pytest.raises(ValueError, match=r"robot.initial_q\[0\]: is 0.047 rad from its limit, "
                                          r"inside erg.delta_q = 0.1"):
         load_scenario_text(near_limit)
@@ -129,7 +125,6 @@ def test_enforced_constraints_follow_the_dsm_terms():
 
 
 def test_unknown_payload_hypothesis_is_named():
-    text = (diagrams_dir() / "exp1_obstacle_free.yaml").read_text()
-    text = text.replace("  kappa_e: 7.5\n", "  kappa_e: 7.5\n  payload_hypotheses: [franka_hand_0p7kg, brick]\n")
+    text = "base: exp1_obstacle_free.yaml\nerg: {payload_hypotheses: [franka_hand_0p7kg, brick]}\n"
     with pytest.raises(ValueError, match=r"erg.payload_hypotheses\[1\]: unknown payload 'brick'"):
         load_scenario_text(text)

@@ -41,12 +41,12 @@ def test_exp6_follows_the_plate_around_the_arm():
 
 
 def test_pose_step_references_and_unreachable_poses():
-    text = (diagrams_dir() / "exp1_obstacle_free.yaml").read_text().split("references:")[0]
-    text += """references:
+    scenario = load_scenario_text("""base: exp1_obstacle_free.yaml
+duration: 5.0
+references:
   - {t: 0.5, pose: {xyz: [0.45, 0.2, 0.45], rpy_deg: [180, 0, 0]}}
   - {t: 3.0, pose: {xyz: [2.0, 0.0, 0.5], rpy_deg: [180, 0, 0]}}
-"""
-    scenario = load_scenario_text(text.replace("duration: 10.0", "duration: 5.0"))
+""")
     log = run_scenario(scenario, quiet=True).log
     error, t = ee_error(log), log["ik_t"]
     assert np.min(error[(t > 2.0) & (t < 3.0)]) < 1e-2  # the reachable pose is being reached
@@ -57,10 +57,11 @@ def test_pose_step_references_and_unreachable_poses():
 
 
 def test_mixed_and_conflicting_references_are_rejected():
-    base = (diagrams_dir() / "exp4_plate_virtual_wall.yaml").read_text()
+    base = "base: exp4_plate_virtual_wall.yaml\n"
     with pytest.raises(ValueError, match="plate: give either references or plate"):
         load_scenario_text(base + "references: [{t: 1.0, q: [0, 0, 0, -1, 0, 1, 0]}]\n")
-    text = base.split("plate:")[0] + """references:
+    text = base + """plate: null
+references:
   - {t: 0.5, pose: {xyz: [0.45, 0.2, 0.45], rpy_deg: [180, 0, 0]}}
   - {t: 1.0, q: [0, 0, 0, -1, 0, 1, 0]}
 """
