@@ -14,10 +14,10 @@ import argparse
 import numpy as np
 
 from erg_drake.judge.metrics import run_metrics
-from erg_drake.sweep.random_cases import random_human_approach_case
 from erg_drake.resources import diagrams_dir
-from erg_drake.sim.runlog import run_scenario
 from erg_drake.scenario.load import load_scenario
+from erg_drake.sim.runlog import run_scenario
+from erg_drake.sweep.random_cases import random_human_approach_case
 
 
 def main(argv=None) -> int:

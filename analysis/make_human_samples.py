@@ -3,7 +3,8 @@
 A person stands in front of the Panda (+x), facing it, right arm reaching forward, and
 leans in along −x by 0.30 m with a minimum-jerk profile peaking at ISO 13855's arm speed
 (2.0 m/s), holds, and leans back. The key points are turned into the markers that
-`erg_drake.humans.BOX_LIFT_MAPPING` reads (no name prefix): `ACRO_tip` at the shoulder,
+the shipped box-lift mapping file reads
+(diagrams/data/humans/upper_limb_box_lift.markers.yaml, without its name prefix): `ACRO_tip` at the shoulder,
 `EPICl`/`EPICm` and `STYLr`/`STYLu` on either side of the elbow and the wrist, `T10` and
 `T1` below the head on a vertical trunk axis (head = T1 + 0.25 m along T10 → T1). They are
 expressed in a capture frame whose pose in the robot base is SAMPLE_TRANSFORM and sampled
@@ -23,16 +24,18 @@ from pathlib import Path
 import numpy as np
 
 from erg_drake.humans import (
-    BOX_LIFT_MAPPING, ISO13855_ARM_SPEED, CaptureTransform, MarkerData, ScriptedMotion,
-    approach_retreat, standing_human, write_c3d, write_marker_csv)
+    CaptureTransform, ISO13855_ARM_SPEED, MarkerData, ScriptedMotion,
+    approach_retreat, read_marker_mapping, standing_human, write_c3d, write_marker_csv)
+from erg_drake.resources import diagrams_dir
 
 SAMPLE_NAME = "scripted_arm_approach"
 SAMPLE_RATE = 100.0  # [Hz]
 SAMPLE_DURATION = 2.0  # [s]
 # The capture frame in the robot base: a lab frame turned by 90° about z, origin elsewhere.
 SAMPLE_TRANSFORM = CaptureTransform(rpy_deg=(0.0, 0.0, 90.0), xyz=(0.5, -1.0, 0.0))
-SAMPLE_MAPPING = BOX_LIFT_MAPPING
-HEAD_ABOVE_T1 = 0.25  # [m], as in BOX_LIFT_MAPPING
+SAMPLE_MAPPING = read_marker_mapping(
+    diagrams_dir() / "data/humans/upper_limb_box_lift.markers.yaml").key_points
+HEAD_ABOVE_T1 = 0.25  # [m], as in that mapping
 T1_ABOVE_T10 = 0.30  # [m]
 EPICONDYLE_HALF_WIDTH = 0.035  # [m]
 STYLOID_HALF_WIDTH = 0.025  # [m]

@@ -27,8 +27,8 @@ from pathlib import Path
 import yaml
 
 from erg_drake.resources import diagrams_dir
+from erg_drake.sweep.report import GROUP_COLUMNS, group_summary, summary_cells
 from erg_drake.sweep.runner import run_sweep
-from erg_drake.sweep.report import GROUP_COLUMNS, summary_cells, group_summary
 
 SPEC = diagrams_dir() / "sweeps" / "robustness.yaml"
 SENSING_SPEC = diagrams_dir() / "sweeps" / "robustness_sensing.yaml"

@@ -15,7 +15,7 @@ braking:
   separation: capsules
 humans:
   - file: data/humans/upper_limb_box_lift.c3d
-    mapping: box_lift
+    mapping: data/humans/upper_limb_box_lift.markers.yaml
     rpy_deg: [0.0, 0.0, 0.0]
     xyz: [0.10, -0.35, 0.0]
     hold_time: 0.1

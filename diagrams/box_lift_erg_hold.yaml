@@ -19,7 +19,7 @@ erg:
   kappa_scale: 0.1
 humans:
   - file: data/humans/upper_limb_box_lift.c3d
-    mapping: box_lift
+    mapping: data/humans/upper_limb_box_lift.markers.yaml
     rpy_deg: [0.0, 0.0, 0.0]
     xyz: [0.10, -0.35, 0.0]
     hold_time: 0.1

@@ -8,15 +8,17 @@ quantity per prediction step), in the same process. Timings are printed, never a
 
 from __future__ import annotations
 
+import copy
 import time
 
 import numpy as np
 
-from erg_drake.sim.diagram import controller_plant_for, make_governor
+from erg_drake.braking import bench as braking_bench
 from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.resources import diagrams_dir
-from erg_drake.sim.runlog import run_scenario
 from erg_drake.scenario.load import load_scenario
+from erg_drake.sim.diagram import controller_plant_for, make_governor
+from erg_drake.sim.runlog import run_scenario
 
 CASES = {"exp1": "exp1_obstacle_free.yaml", "exp3": "exp3_wall_with_dsm.yaml"}
 
@@ -77,7 +79,6 @@ def bench_erg(fast_samples: int = 400, reference_samples: int = 40) -> None:
 
 
 def _with_payload_set(scenario):
-    import copy
 
     s = copy.deepcopy(scenario)
     s.erg.predictor = "fast"
@@ -86,7 +87,6 @@ def _with_payload_set(scenario):
 
 
 def _without_guard(scenario):
-    import copy
 
     s = copy.deepcopy(scenario)
     s.erg.predictor = "fast"
@@ -99,7 +99,6 @@ def main(what: str = "erg") -> int:
         bench_erg()
         return 0
     if what == "braking":
-        from erg_drake.braking import bench as braking_bench
 
         return braking_bench.main()
     raise ValueError(f"unknown benchmark {what!r}")

@@ -13,20 +13,23 @@ SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_steps)
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 
+from erg_drake import bench
 from erg_drake.errors import InputError
+from erg_drake.judge import checks, plots
 from erg_drake.resources import resolve_scenario_path
+from erg_drake.scenario.load import load_scenario
+from erg_drake.sim.runlog import ReflexError, run_scenario
+from erg_drake.sweep import (
+    report as sweep_report, report as report_cli, runner as sweep, runner as sweep_cli)
 
 
 def _run(args) -> int:
-    import logging
 
     if args.quiet:
         logging.getLogger("drake").setLevel(logging.WARNING)
-    from erg_drake.sim.runlog import ReflexError, run_scenario
-    from erg_drake.errors import InputError
-    from erg_drake.scenario.load import load_scenario
 
     path = resolve_scenario_path(args.scenario)
     try:
@@ -54,37 +57,31 @@ def _run(args) -> int:
 
 
 def _bench(args) -> int:
-    from erg_drake import bench
 
     return bench.main(args.what)
 
 
 def _check(args) -> int:
-    from erg_drake.judge import checks
 
     return checks.main(args.log)
 
 
 def _plot(args) -> int:
-    from erg_drake.judge import plots
 
     return plots.main(args.logs, args.out, timing=args.timing)
 
 
 def _sweep(args) -> int:
-    from erg_drake.sweep import runner as sweep
 
     return sweep.run_from_args(args)
 
 
 def _sweep_report(args) -> int:
-    from erg_drake.sweep import report as sweep_report
 
     return sweep_report.run_from_args(args)
 
 
 def make_parser() -> argparse.ArgumentParser:
-    from erg_drake.sweep import runner as sweep_cli, report as report_cli
 
     parser = argparse.ArgumentParser(prog="erg-drake", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)

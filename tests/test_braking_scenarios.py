@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from erg_drake.judge.metrics import box_active, braking_metrics, run_metrics
-from erg_drake.sweep.random_cases import random_braking_approach_case
 from erg_drake.resources import diagrams_dir
-from erg_drake.sim.runlog import run_scenario
 from erg_drake.scenario.load import load_scenario
+from erg_drake.sim.runlog import run_scenario
+from erg_drake.sweep.random_cases import random_braking_approach_case
 
 # Measured velocities lag the command through the joint-velocity interface (bandwidth λ):
 # at most q̈_max (1/λ + 2Δt) = 20 · (1/250 + 0.002) = 0.12 rad/s beyond the box.

@@ -12,19 +12,14 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from erg_drake.braking import capability as cap
-from erg_drake.braking import separation as sep
+from erg_drake.braking import capability as cap, separation as sep
 from erg_drake.braking.controller import BrakingControllerParams
 from erg_drake.braking.systems import (
-    BRAKING_DIAGNOSTICS,
-    BrakingVelocityController,
-    DrakeFlangeKinematics,
-    JointVelocityInterface,
-    SeparationDistanceSource,
-)
+    BRAKING_DIAGNOSTICS, BrakingVelocityController, DrakeFlangeKinematics, JointVelocityInterface,
+    SeparationDistanceSource)
 from erg_drake.braking.trajectory import y_out_and_back
-from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.model.robot import add_panda, default_segments, make_panda_plant
+from erg_drake.obstacles.geometry import ObstacleSet
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 D = {name: i for i, name in enumerate(BRAKING_DIAGNOSTICS)}

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from erg_drake.judge.checks import check_log
 from erg_drake.cli import main
+from erg_drake.judge.checks import check_log
 from erg_drake.resources import diagrams_dir
 
 

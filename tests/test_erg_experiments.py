@@ -3,14 +3,13 @@
 
 import numpy as np
 import pytest
-import yaml
 
+from erg_drake.judge.metrics import kinematic_model, enforced_violations, run_metrics
 from erg_drake.model.chain import trajectory_points
 from erg_drake.obstacles.geometry import wall_clearance
-from erg_drake.judge.metrics import _kinematic_model, enforced_violations, run_metrics
 from erg_drake.resources import diagrams_dir
+from erg_drake.scenario.load import load_scenario, scenario_from_log
 from erg_drake.sim.runlog import run_scenario
-from erg_drake.scenario.load import load_scenario
 
 
 def run(name, duration=None):
@@ -52,14 +51,13 @@ def wall_runs():
 
 def promised_violations(log):
     """Violated constraints whose DSM term the run's ERG has on (what it promises)."""
-    return enforced_violations(run_metrics(log)["violations"],
-                               yaml.safe_load(str(log["scenario_yaml"])))
+    return enforced_violations(run_metrics(log)["violations"], scenario_from_log(log))
 
 
 def q_v_wall_clearance(log):
     """The wall clearance of the applied references' own configurations (statically)."""
     frames = tuple(str(f) for f in log["segment_frames"])
-    points, _ = trajectory_points(_kinematic_model(frames), log["q_v"], np.zeros_like(log["q_v"]))
+    points, _ = trajectory_points(kinematic_model(frames), log["q_v"], np.zeros_like(log["q_v"]))
     return float(np.min(wall_clearance(points, log["walls"])))
 
 

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from erg_drake.model.chain import trajectory_points
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
-from erg_drake.judge.metrics import _kinematic_model, run_metrics
-from erg_drake.sweep.random_cases import random_human_approach_case
+from erg_drake.judge.metrics import kinematic_model, run_metrics
+from erg_drake.model.chain import trajectory_points
 from erg_drake.resources import diagrams_dir
-from erg_drake.sim.runlog import run_scenario
 from erg_drake.scenario.load import load_scenario
+from erg_drake.sim.runlog import run_scenario
+from erg_drake.sweep.random_cases import random_human_approach_case
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 
@@ -34,7 +34,7 @@ def test_exp5_robot_moves_away_and_returns_to_q0(exp5):
 def in_contact_at(log, times):
     frames = tuple(str(f) for f in log["segment_frames"])
     index = np.searchsorted(log["t"], times - 1e-9)
-    P, _ = trajectory_points(_kinematic_model(frames), log["q"][index], log["v"][index])
+    P, _ = trajectory_points(kinematic_model(frames), log["q"][index], log["v"][index])
     rows = np.clip(np.searchsorted(log["obstacle_t"], log["t"][index], side="right") - 1, 0, None)
     d = np.minimum(
         sphere_distances(P, log["spheres"][rows], log["segment_radii"]).min(axis=(-2, -1)),

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from erg_drake.sim.diagram import build_diagram
-from erg_drake.sim.faults import JointFriction, MeasurementNoise, gaz_friction
 from erg_drake.judge.metrics import run_metrics
 from erg_drake.resources import diagrams_dir
-from erg_drake.sim.runlog import run_scenario
 from erg_drake.scenario.load import load_scenario, load_scenario_text
+from erg_drake.sim.diagram import build_diagram
+from erg_drake.sim.faults import JointFriction, MeasurementNoise, gaz_friction
+from erg_drake.sim.runlog import run_scenario
 
 
 def test_gaz_friction_by_hand():
@@ -115,13 +115,15 @@ def test_static_margins_need_the_initial_configuration_outside_delta():
 def test_enforced_constraints_follow_the_dsm_terms():
     from erg_drake.judge.metrics import CONSTRAINTS, enforced_constraints, enforced_violations
 
-    exp3 = {"controller": {"type": "erg"}, "erg": {"terms": {"ee_speed": False}}}
+    exp3 = load_scenario(diagrams_dir() / "exp3_wall_with_dsm.yaml")
     assert "ee_linear_speed" not in enforced_constraints(exp3)
     assert enforced_violations(["wall", "ee_angular_speed"], exp3) == ["wall"]
-    exp2 = {"controller": {"type": "erg"}, "erg": {"terms": {"ee_speed": False, "wall": False}}}
+    exp2 = load_scenario(diagrams_dir() / "exp2_wall_without_dsm.yaml")
     assert enforced_violations(["wall", "torque"], exp2) == ["torque"]
-    assert enforced_constraints({"controller": {"type": "erg"}}) == list(CONSTRAINTS)
-    assert enforced_constraints({"controller": {"type": "braking_qp"}}) == list(CONSTRAINTS)
+    assert enforced_constraints(load_scenario(diagrams_dir() / "exp1_obstacle_free.yaml")) == list(CONSTRAINTS)
+    braking = load_scenario(diagrams_dir() / "braking_human_walking.yaml")
+    braking.erg.terms.wall = False  # ERG terms do not matter to another controller
+    assert enforced_constraints(braking) == list(CONSTRAINTS)
 
 
 def test_unknown_payload_hypothesis_is_named():

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from erg_drake.obstacles.geometry import (
-    ObstacleSet, closest_point_on_segment, closest_points_segments, wall_clearance,
-)
+    ObstacleSet, closest_point_on_segment, closest_points_segments, wall_clearance)
 
 GRID = np.linspace(0.0, 1.0, 801)
 

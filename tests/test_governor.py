@@ -9,14 +9,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from erg_drake.sim.diagram import controller_plant_for, make_governor
+from erg_drake.control.pd_gravity import PdGravityController
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.core import GOVERNOR_DIAGNOSTICS
-from erg_drake.obstacles.geometry import ObstacleSet
-from erg_drake.control.pd_gravity import PdGravityController
-from erg_drake.resources import diagrams_dir
 from erg_drake.model.robot import add_panda, default_segments
+from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
+from erg_drake.sim.diagram import controller_plant_for, make_governor
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 Q1 = np.array([0.72, 0.21, 0.05, -2.47, -0.07, 2.69, 0.75])

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.humans import (
-    TRACKING_HELD, TRACKING_LOST, TRACKING_OK, HumanModel, KeyPointSample, human_layout,
+    HumanModel, KeyPointSample, TRACKING_HELD, TRACKING_LOST, TRACKING_OK, human_layout,
     human_obstacles, human_primitives, inflate, inflate_rows, tracked_primitives)
+from erg_drake.obstacles.geometry import ObstacleSet
 
 POINTS = {
     "head": np.array([0.9, -0.1, 0.9]),

@@ -6,12 +6,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from erg_drake.errors import InputError
 from erg_drake.humans import (
-    BOX_LIFT_MAPPING, TRACKING_HELD, TRACKING_LOST, TRACKING_OK, CaptureTransform, HumanModel,
-    MarkerData, RecordedMotion, box_lift_motion, read_c3d, read_marker_csv, tracked_primitives,
+    CaptureTransform, HumanModel, MarkerData, RecordedMotion, TRACKING_HELD,
+    TRACKING_LOST, TRACKING_OK, read_c3d, read_marker_mapping, read_marker_csv, tracked_primitives,
     write_c3d, write_marker_csv)
 from erg_drake.humans.recorded import marker_validity
-from erg_drake.errors import InputError
+from erg_drake.resources import diagrams_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data" / "humans"
@@ -224,9 +225,17 @@ def test_good_csv_loads():
     np.testing.assert_allclose(motion.key_points(0.015)["wrist"], [0.27, 0.1, 0.5])
 
 
+def box_lift_motion():
+    """The shipped trial as box_lift_erg_hold.yaml places it in front of the robot."""
+    mapping = read_marker_mapping(diagrams_dir() / "data/humans/upper_limb_box_lift.markers.yaml")
+    return RecordedMotion.from_file(
+        diagrams_dir() / "data/humans/upper_limb_box_lift.c3d", mapping.key_points,
+        marker_prefix=mapping.marker_prefix, transform=CaptureTransform(xyz=(0.10, -0.35, 0.0)))
+
+
 def test_real_trial_gives_finite_key_points_for_most_frames():
     motion = box_lift_motion()
-    assert motion.key_point_names == tuple(BOX_LIFT_MAPPING)
+    assert motion.key_point_names == ("shoulder", "elbow", "wrist", "head")
     assert len(motion.times) == 580 and motion.time_range == pytest.approx((0.0, 5.79))
     valid = np.all(np.stack(list(motion.frame_valid.values())), axis=0)
     assert valid.mean() > 0.94  # STYLu (wrist) is occluded for 29 of 580 frames
@@ -240,3 +249,18 @@ def test_real_trial_gives_finite_key_points_for_most_frames():
     # In the robot frame the wrist sweeps the space in front of the Panda.
     wrist = motion.frame_points["wrist"]
     assert 0.2 < np.nanmin(wrist[:, 0]) < 0.3 and np.nanmax(wrist[:, 2]) > 0.9
+
+
+@pytest.mark.parametrize("text, field, problem", [
+    ("- a\n", "", "expected a mapping with key_points (and marker_prefix)"),
+    ("key_points: {}\n", "key_points", "expected a mapping from key points to markers"),
+    ("key_points: {head: a}\nprefix: x\n", "prefix", "unknown key (known: key_points, marker_prefix)"),
+    ("key_points: {head: a}\nmarker_prefix: 3\n", "marker_prefix", "expected a string, got 3"),
+    ("key_points: [\n", "", "YAML syntax error: line"),
+])
+def test_bad_mapping_file_names_the_file_and_field(text, field, problem, tmp_path):
+    path = tmp_path / "m.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError) as error:
+        read_marker_mapping(path)
+    assert str(error.value).startswith(str(InputError(path, field, problem))), error.value

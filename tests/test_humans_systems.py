@@ -9,10 +9,10 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer, SceneGraph
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.humans import (
-    TRACKING_LOST, HumanModel, HumanObstacleSource, HumanVisualizer, MarkerData, RecordedMotion,
+    HumanModel, HumanObstacleSource, HumanVisualizer, MarkerData, RecordedMotion, TRACKING_LOST,
     approach_retreat, human_primitives, standing_human, tracked_primitives)
+from erg_drake.obstacles.geometry import ObstacleSet
 
 STATIC = ObstacleSet(walls=[[1.0, 0.0, 0.0, 0.8]], spheres=[[0.5, 0.5, 0.5, 0.1]],
                      cylinders=[[0.2, -0.5, 0.0, 0.2, -0.5, 1.0, 0.05]])

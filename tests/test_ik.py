@@ -11,12 +11,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from erg_drake.references.ik import (
-    IK_DIAGNOSTICS, FlangeKinematics, InverseKinematicsSystem, diagnostics_dict,
-    drake_flange_pose_jacobian, flange_pose_jacobian, rotation_error, solve_ik, solve_ik_drake,
-)
-from erg_drake.references.pose import PoseReferenceSource, pose_vector
 from erg_drake.model.robot import FLANGE_FRAME, make_panda_plant
+from erg_drake.references.ik import (
+    FlangeKinematics, IK_DIAGNOSTICS, InverseKinematicsSystem, diagnostics_dict,
+    drake_flange_pose_jacobian, flange_pose_jacobian, rotation_error, solve_ik, solve_ik_drake)
+from erg_drake.references.pose import PoseReferenceSource, pose_vector
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 # Elbow straight against joint 4's upper limit: from here q0's flange pose is a local

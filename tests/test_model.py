@@ -5,11 +5,10 @@ import pytest
 import yaml
 from pydrake.multibody.plant import MultibodyPlant
 
-from erg_drake.resources import models_dir
 from erg_drake.model.robot import (
     FLANGE_FRAME, add_panda, default_segments, make_panda_plant, model_parameters, panda_limits,
-    payload_names,
-)
+    payload_names)
+from erg_drake.resources import models_dir
 
 
 def test_flange_at_zero_configuration():

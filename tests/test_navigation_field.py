@@ -5,8 +5,8 @@ import pytest
 
 from erg_drake.erg import navigation_field as nf
 from erg_drake.model.chain import ChainModel, point_jacobians
-from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.model.robot import default_segments, make_panda_plant
+from erg_drake.obstacles.geometry import ObstacleSet
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 

@@ -1,15 +1,15 @@
 """PD+gravity layer (seed 000 eqs. 9–11): torque, gravity model, closed-loop behaviour."""
 
 import numpy as np
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from erg_drake.control.pd_gravity import PdGravityController, lyapunov_energy, pd_gravity_torque
-from erg_drake.resources import models_dir
 from erg_drake.model.robot import add_panda, make_panda_plant
+from erg_drake.resources import models_dir
 
 KP = np.array([120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])
 KD = np.array([8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0])

@@ -10,12 +10,11 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
+from erg_drake.model.robot import make_panda_plant
 from erg_drake.references.ik import drake_flange_pose_jacobian, rotation_error
 from erg_drake.references.pose import (
     PAPER_PLATE_OFFSET, PlateTrajectory, PoseReferenceSource, PoseVisualizer,
-    ee_reference_from_plate, is_valid_pose_vector, minimum_jerk, pose_from_vector, pose_vector,
-)
-from erg_drake.model.robot import make_panda_plant
+    ee_reference_from_plate, is_valid_pose_vector, minimum_jerk, pose_from_vector, pose_vector)
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 WAYPOINTS = [

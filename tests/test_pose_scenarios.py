@@ -3,16 +3,16 @@
 import numpy as np
 import pytest
 
+from erg_drake.judge.metrics import kinematic_model, run_metrics
 from erg_drake.model.chain import trajectory_points
-from erg_drake.judge.metrics import _kinematic_model, run_metrics
 from erg_drake.resources import diagrams_dir
-from erg_drake.sim.runlog import run_scenario
 from erg_drake.scenario.load import load_scenario, load_scenario_text
+from erg_drake.sim.runlog import run_scenario
 
 
 def ee_error(log):
     """‖flange − EE target‖ at the IK ticks [m]."""
-    P, _ = trajectory_points(_kinematic_model(tuple(str(f) for f in log["segment_frames"])),
+    P, _ = trajectory_points(kinematic_model(tuple(str(f) for f in log["segment_frames"])),
                              log["q"], log["v"])
     index = np.clip(np.searchsorted(log["t"], log["ik_t"] - 1e-9), 0, len(log["t"]) - 1)
     return np.linalg.norm(P[index, -1] - log["ee_target"][:, :3], axis=1)

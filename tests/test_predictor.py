@@ -7,11 +7,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from erg_drake.model.chain import (
-    ChainModel, drake_point_jacobians, point_jacobians, trajectory_points,
-)
-from erg_drake.erg.predictor import DrakePredictor, FastPredictor
 from erg_drake.control.pd_gravity import PdGravityController
+from erg_drake.erg.predictor import DrakePredictor, FastPredictor
+from erg_drake.model.chain import (
+    ChainModel, drake_point_jacobians, point_jacobians, trajectory_points)
 from erg_drake.model.robot import add_panda, default_segments, make_panda_plant
 
 KP = np.array([120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])

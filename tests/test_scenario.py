@@ -1,8 +1,8 @@
 """The scenario loader: every bad input gives one "file: field: problem" error, at the loader."""
 
 import pytest
-
 from bad_inputs import BAD_INPUTS, BASE, GOOD_NUMBERS
+
 from erg_drake.errors import InputError
 from erg_drake.scenario.load import load_scenario, load_scenario_text
 

@@ -6,16 +6,15 @@ from pathlib import Path
 
 import pytest
 
-from erg_drake.resources import diagrams_dir
 from erg_drake.errors import InputError
+from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import dump_scenario, load_scenario, load_scenario_text
-from erg_drake.sweep.journal import Journal
 from erg_drake.sweep.cases import Sweep, run_id_of
-from erg_drake.sweep.spec import field_schema, load_sweep_spec_text, set_field
+from erg_drake.sweep.journal import Journal
+from erg_drake.sweep.report import group_markdown, group_summary, sweep_report, worst_first
 from erg_drake.sweep.runner import main
+from erg_drake.sweep.spec import field_schema, load_sweep_spec_text, set_field
 from erg_drake.sweep.worker import run_case, violation_depth
-from erg_drake.sweep.report import worst_first
-from erg_drake.sweep.report import group_markdown, group_summary, sweep_report
 
 SWEEPS = diagrams_dir() / "sweeps"
 GRID = """\

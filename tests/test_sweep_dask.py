@@ -16,10 +16,10 @@ import psutil
 import pytest
 
 from erg_drake.scenario.load import load_scenario
-from erg_drake.sweep.journal import JOURNAL, Journal, read_results
-from erg_drake.sweep.worker import TIMING_COLUMNS
 from erg_drake.sweep.cases import Sweep
+from erg_drake.sweep.journal import JOURNAL, Journal, read_results
 from erg_drake.sweep.runner import run_sweep
+from erg_drake.sweep.worker import TIMING_COLUMNS
 
 DATA = Path(__file__).parent / "data" / "sweep"
 GRID = DATA / "exp3_grid_short.yaml"        # 4 runs of 1 s

@@ -7,64 +7,25 @@ tick), `compiled` (the same tick fused and compiled). Thin Drake systems: `syste
 """
 
 from erg_drake.braking.capability import (
-    BrakingLimits,
-    BrakingParams,
-    available_stopping_time,
-    braking_velocities,
-    braking_velocity_limits,
-    joint_stopping_times,
-    safe_velocity_box,
-    stopping_time,
-    time_to_collision,
-)
+    BrakingLimits, BrakingParams, available_stopping_time, braking_velocities,
+    braking_velocity_limits, joint_stopping_times, safe_velocity_box, stopping_time,
+    time_to_collision)
 from erg_drake.braking.controller import (
-    BrakingControllerCore,
-    BrakingControllerParams,
-    ControllerStep,
-    TickResult,
-)
+    BrakingControllerCore, BrakingControllerParams, ControllerStep, TickResult)
 from erg_drake.braking.separation import (
-    Ellipse,
-    capsule_separation,
-    ellipse_circle_separation,
-    minimum_area_ellipse,
-    point_ellipse_distance,
-    sample_surface_points,
-    workspace_radius,
-    workspace_separation,
-)
+    Ellipse, capsule_separation, ellipse_circle_separation, minimum_area_ellipse,
+    point_ellipse_distance, sample_surface_points, workspace_radius, workspace_separation)
 from erg_drake.braking.systems import (
-    BRAKING_DIAGNOSTICS,
-    BrakingVelocityController,
-    DrakeFlangeKinematics,
-    JointVelocityInterface,
-    SeparationDistanceSource,
-)
+    BRAKING_DIAGNOSTICS, BrakingVelocityController, DrakeFlangeKinematics, JointVelocityInterface,
+    SeparationDistanceSource)
 from erg_drake.braking.task import (
-    pose_error,
-    regularization_posture,
-    regularization_velocity,
-    rotation_vector,
-    task_velocity,
-)
+    pose_error, regularization_posture, regularization_velocity, rotation_vector, task_velocity)
 from erg_drake.braking.trajectory import (
-    CartesianTrajectory,
-    TrapezoidalProfile,
-    advance_phase,
-    time_scale_capability,
-    time_scale_feasible,
-    y_out_and_back,
-)
+    CartesianTrajectory, TrapezoidalProfile, advance_phase, time_scale_capability,
+    time_scale_feasible, y_out_and_back)
 from erg_drake.braking.velocity_qp import (
-    ActiveSetSolver,
-    BoxQp,
-    MathematicalProgramSolver,
-    QpSolution,
-    box_fallback,
-    build_velocity_qp,
-    make_qp_solver,
-    solve_box_qp,
-)
+    ActiveSetSolver, BoxQp, MathematicalProgramSolver, QpSolution, box_fallback, build_velocity_qp,
+    make_qp_solver, solve_box_qp)
 
 __all__ = [
     "ActiveSetSolver", "BoxQp", "BrakingControllerCore", "BrakingControllerParams",

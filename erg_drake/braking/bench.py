@@ -22,10 +22,7 @@ from erg_drake.braking.controller import BrakingControllerCore, BrakingControlle
 from erg_drake.braking.systems import BrakingVelocityController, DrakeFlangeKinematics
 from erg_drake.braking.trajectory import y_out_and_back
 from erg_drake.braking.velocity_qp import (
-    ActiveSetSolver,
-    MathematicalProgramSolver,
-    solve_box_qp_compiled,
-)
+    ActiveSetSolver, MathematicalProgramSolver, solve_box_qp_compiled)
 from erg_drake.model.robot import make_panda_plant, panda_limits
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])

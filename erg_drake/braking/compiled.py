@@ -11,10 +11,9 @@ parameters and trajectory into arrays once.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from erg_drake.braking.velocity_qp import _cholesky_solve_subset, solve_box_qp_compiled
-
-from numba import njit
 
 RULE_CODES = {"feasible": 0, "capability": 1, "none": 2}
 

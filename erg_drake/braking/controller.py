@@ -21,18 +21,11 @@ from typing import NamedTuple
 import numpy as np
 
 from erg_drake.braking.capability import BrakingLimits, BrakingParams, braking_velocity_limits
+from erg_drake.braking.compiled import CompiledTick
 from erg_drake.braking.task import (
-    pose_error,
-    regularization_posture,
-    regularization_velocity,
-    task_velocity,
-)
+    pose_error, regularization_posture, regularization_velocity, task_velocity)
 from erg_drake.braking.trajectory import (
-    CartesianTrajectory,
-    advance_phase,
-    time_scale_capability,
-    time_scale_feasible,
-)
+    CartesianTrajectory, advance_phase, time_scale_capability, time_scale_feasible)
 from erg_drake.braking.velocity_qp import BoxQp, QpSolution, build_velocity_qp, make_qp_solver
 
 TIME_SCALING_RULES = ("feasible", "capability", "none")
@@ -163,7 +156,6 @@ class BrakingControllerCore:
         self.solver = make_qp_solver(params.solver)
         self._compiled = None
         if params.implementation == "compiled":
-            from erg_drake.braking.compiled import CompiledTick
 
             self._compiled = CompiledTick(self)
 

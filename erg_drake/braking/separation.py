@@ -25,11 +25,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
 from erg_drake.model.robot import BASE_FRAME
-
-from numba import njit
 
 
 # ---------------------------------------------------------------------------------------

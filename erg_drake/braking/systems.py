@@ -23,8 +23,8 @@ from erg_drake.braking import separation
 from erg_drake.braking.controller import BrakingControllerCore, BrakingControllerParams
 from erg_drake.braking.task import twist_rows_from_drake
 from erg_drake.braking.trajectory import CartesianTrajectory
-from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.model.robot import FLANGE_FRAME, NUM_JOINTS, default_segments, panda_limits
+from erg_drake.obstacles.geometry import ObstacleSet
 
 
 def _joint_names(prefix: str) -> tuple[str, ...]:

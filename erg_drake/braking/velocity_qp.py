@@ -40,8 +40,8 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-
 from numba import njit
+from pydrake.solvers import ClarabelSolver, MathematicalProgram, OsqpSolver, SolverOptions
 
 
 @dataclass(frozen=True)
@@ -368,7 +368,6 @@ class MathematicalProgramSolver:
     """
 
     def __init__(self, *, solver: str = "osqp", tolerance: float = 1e-10):
-        from pydrake.solvers import ClarabelSolver, OsqpSolver, SolverOptions
 
         if solver == "osqp":
             self._solver = OsqpSolver()
@@ -392,7 +391,6 @@ class MathematicalProgramSolver:
         self.name = solver
 
     def _solve(self, problem: BoxQp):
-        from pydrake.solvers import MathematicalProgram
 
         prog = MathematicalProgram()
         x = prog.NewContinuousVariables(problem.size, "qd")

@@ -24,11 +24,13 @@ guard checks them all. Vertices of a payload set, not a proof for the set betwee
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
+
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.navigation_field import NavigationFieldParams, navigation_field
-from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.erg.predictor import Prediction, make_predictor
+from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.obstacles.geometry import ObstacleSet
 
 

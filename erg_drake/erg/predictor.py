@@ -22,13 +22,15 @@ Two implementations return the same `Prediction`:
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
-from pydrake.multibody.plant import MultibodyPlant
-from erg_drake.model.robot import FLANGE_FRAME
 from numba import njit
+from pydrake.multibody.plant import MultibodyPlant
+
 from erg_drake.model.chain import (
     ChainModel, chain_dynamics, chain_gravity, chain_kinematics, dynamics_workspace,
     points_and_ee_speed, solve_spd)
+from erg_drake.model.robot import FLANGE_FRAME
 
 
 @dataclass

@@ -12,10 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from erg_drake.obstacles.geometry import (
-    closest_point_on_segment, closest_points_segments, min_capsule_distances, wall_clearance,
-)
 from erg_drake.erg.navigation_field import point_radii
+from erg_drake.obstacles.geometry import (
+    closest_point_on_segment, closest_points_segments, min_capsule_distances, wall_clearance)
 
 TERMS = ("torque", "joint_range", "joint_speed", "ee_speed", "wall", "sphere", "cylinder",
          "terminal_energy")

@@ -6,16 +6,15 @@ from pathlib import Path
 
 import numpy as np
 
-from erg_drake.humans import (
-    BOX_LIFT_MAPPING, BOX_LIFT_PREFIX, CaptureTransform, HumanModel, Keyframe, RecordedMotion,
-    ScriptedMotion, approach_retreat, standing_human)
-from erg_drake.scenario.schema import HumanConfig
 from erg_drake.errors import InputError
+from erg_drake.humans.model import HumanModel
+from erg_drake.humans.recorded import CaptureTransform, RecordedMotion, read_marker_mapping
+from erg_drake.humans.scripted import Keyframe, ScriptedMotion, approach_retreat, standing_human
+from erg_drake.scenario.schema import HumanConfig
 
-MAPPINGS = {
-    "box_lift": (BOX_LIFT_MAPPING, BOX_LIFT_PREFIX),
-    "direct": ({"head": "head", "shoulder": "shoulder", "elbow": "elbow", "wrist": "wrist"}, ""),
-}
+DIRECT = "direct"
+# mapping: direct — markers named as the key points themselves.
+DIRECT_MAPPING = {"head": "head", "shoulder": "shoulder", "elbow": "elbow", "wrist": "wrist"}
 
 
 def human_model(config: HumanConfig) -> HumanModel:
@@ -67,10 +66,14 @@ def make_motion(config: HumanConfig, *, source: str = "<scenario>", field: str =
 
 
 def _recorded(config: HumanConfig, source, field):
-    if config.mapping not in MAPPINGS:
-        raise InputError(source, f"{field}.mapping",
-                            f"unknown mapping {config.mapping!r} (known: {', '.join(MAPPINGS)})")
-    mapping, prefix = MAPPINGS[config.mapping]
+    if config.mapping == DIRECT:
+        mapping, prefix = DIRECT_MAPPING, ""
+    else:
+        if not Path(config.mapping).is_file():
+            raise InputError(source, f"{field}.mapping", f"expected {DIRECT!r} or a marker mapping "
+                                                         f"file; not found: {config.mapping}")
+        marker_mapping = read_marker_mapping(config.mapping)
+        mapping, prefix = marker_mapping.key_points, marker_mapping.marker_prefix
     path = Path(config.file)
     if not path.exists():
         raise InputError(source, f"{field}.file", f"motion file not found: {config.file}")

@@ -59,11 +59,12 @@ from pathlib import Path
 from typing import Mapping
 
 import numpy as np
+import yaml
 from pydrake.math import RigidTransform, RollPitchYaw
 
+from erg_drake.errors import InputError
 from erg_drake.humans.model import (
     KeyPointSample, TRACKING_HELD, TRACKING_LOST, TRACKING_OK, human_layout)
-from erg_drake.errors import InputError
 
 CSV_COLUMNS = ("time", "marker", "x", "y", "z")
 C3D_UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
@@ -547,47 +548,40 @@ class RecordedMotion:
 
 
 # ---------------------------------------------------------------------------------------
-# The shipped real trial (diagrams/data/humans/README.md).
-
-BOX_LIFT_FILE = "upper_limb_box_lift.c3d"
-BOX_LIFT_PREFIX = "Daphnee:"
-# Seed 000's primitives from the pyomeca trial's markers.
-BOX_LIFT_MAPPING = {
-    "shoulder": "ACRO_tip",
-    "elbow": ["EPICl", "EPICm"],
-    "wrist": ["STYLr", "STYLu"],
-    "head": {"from": "T1", "offset_along": ["T10", "T1"], "distance": 0.25},
-}
-# The same plus the optional torso (thorax axis between the T1/STER and T10/XIPH
-# midpoints) and hand (the mean of the index and lateral hand markers).
-BOX_LIFT_MAPPING_FULL = {
-    **BOX_LIFT_MAPPING,
-    "torso_top": ["T1", "STER"],
-    "torso_bottom": ["T10", "XIPH"],
-    "hand": ["INDEX", "LATH"],
-}
-# Capture (lab) frame → robot base. The lab frame is z up with the seated subject facing
-# −x and the lab origin near table height, so no rotation is needed: the translation puts
-# the right shoulder ~0.8 m in front of the base (+x) and near y = 0, with the robot on the
-# subject's table. The lift then sweeps the right wrist through x 0.24..0.73, y −0.09..0.28,
-# z 0.11..0.98 m, within 0.14 m of the flange at seed 000's q0, and the lower arm enters
-# the Panda's q0 capsules by ~5 cm near t = 1.9 s (diagrams/data/humans/README.md).
-BOX_LIFT_TRANSFORM = CaptureTransform(rpy_deg=(0.0, 0.0, 0.0), xyz=(0.10, -0.35, 0.0))
+# Mapping files.
 
 
-def box_lift_path() -> Path:
-    from erg_drake.resources import diagrams_dir
+@dc.dataclass(frozen=True)
+class MarkerMapping:
+    """A marker → key point mapping read from a YAML file (`read_marker_mapping`)."""
 
-    return diagrams_dir() / "data" / "humans" / BOX_LIFT_FILE
+    key_points: Mapping
+    marker_prefix: str = ""
 
 
-def box_lift_motion(path=None, *, full: bool = False, **kwargs) -> RecordedMotion:
-    """The shipped real trial as a RecordedMotion in the robot base frame.
-
-    `full` adds the torso and hand; keyword arguments (transform, hold_time, ...) override
-    the defaults of RecordedMotion.
-    """
-    kwargs.setdefault("transform", BOX_LIFT_TRANSFORM)
-    kwargs.setdefault("marker_prefix", BOX_LIFT_PREFIX)
-    mapping = BOX_LIFT_MAPPING_FULL if full else BOX_LIFT_MAPPING
-    return RecordedMotion.from_file(box_lift_path() if path is None else path, mapping, **kwargs)
+def read_marker_mapping(path) -> MarkerMapping:
+    """A mapping file: `key_points` (key point → marker spec, as in the module docstring)
+    and an optional `marker_prefix`; InputError naming the file and field otherwise."""
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(path, "", "marker mapping file not found") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(path, "", f"cannot read a marker mapping: {e}") from None
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}: " if mark else ""
+        raise InputError(path, "", f"YAML syntax error: {where}{getattr(e, 'problem', e)}") from None
+    if not isinstance(raw, dict):
+        raise InputError(path, "", "expected a mapping with key_points (and marker_prefix)")
+    unknown = sorted(set(raw) - {"key_points", "marker_prefix"})
+    if unknown:
+        raise InputError(path, unknown[0], "unknown key (known: key_points, marker_prefix)")
+    key_points = raw.get("key_points")
+    if not isinstance(key_points, dict) or not key_points:
+        raise InputError(path, "key_points", "expected a mapping from key points to markers")
+    prefix = raw.get("marker_prefix", "")
+    if not isinstance(prefix, str):
+        raise InputError(path, "marker_prefix", f"expected a string, got {prefix!r}")
+    return MarkerMapping(key_points=key_points, marker_prefix=prefix)

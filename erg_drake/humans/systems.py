@@ -8,8 +8,8 @@ from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.humans.model import HumanModel, human_layout, tracked_primitives
+from erg_drake.obstacles.geometry import ObstacleSet
 
 HUMAN_RGBA = Rgba(0.2, 0.45, 0.9, 0.6)
 # Smallest drawn cylinder length [m]: a zero scale would make the node's matrix singular.

@@ -10,12 +10,14 @@ as information.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-import yaml
 
-from erg_drake.judge.metrics import run_metrics
+from erg_drake.judge.metrics import braking_metrics, run_metrics
+from erg_drake.scenario.load import scenario_from_log
+from erg_drake.sim.runlog import load_log
 
 TOLERANCE = 1e-9
 
@@ -27,15 +29,9 @@ class Check:
     passed: bool | None  # None: reported, not promised
 
 
-def _scenario(log) -> dict:
-    return yaml.safe_load(str(log["scenario_yaml"])) or {}
-
-
 def erg_checks(log) -> list[Check]:
-    scenario = _scenario(log)
-    erg = scenario.get("erg", {})
-    terms = {**{t: True for t in ("torque", "joint_range", "joint_speed", "ee_speed", "wall",
-                                  "sphere", "cylinder", "terminal_energy")}, **erg.get("terms", {})}
+    scenario = scenario_from_log(log)
+    terms = dataclasses.asdict(scenario.erg.terms)
     names = [str(n) for n in log["erg_diagnostic_names"]]
     diag = log["erg_diagnostics"]
     column = {n: i for i, n in enumerate(names)}
@@ -52,11 +48,11 @@ def erg_checks(log) -> list[Check]:
                             f"min over {int(moved.sum())} moves = {worst:.4g}", bool(worst >= -TOLERANCE)))
         if terms["terminal_energy"]:
             v_t = diag[ticks, column["predicted_terminal_energy"]][moved]
-            e_term = float(erg.get("e_term", 12.0))
+            e_term = scenario.erg.e_term
             checks.append(Check(f"q_v moved only with predicted V(T) <= E_term = {e_term:g} J (eq. 41)",
                                 f"max V(T) = {v_t.max():.4g} J", bool(v_t.max() <= e_term + TOLERANCE)))
     m = run_metrics(log)
-    moving = bool(scenario.get("humans"))
+    moving = bool(scenario.humans)
     rows = [("torque", "torque_usage", "|τ| / τ_max <= 1 (commanded)", 1.0, "usage"),
             ("joint_range", "joint_range_margin", "joint range margin >= 0 [rad]", 0.0, "margin"),
             ("joint_speed", "joint_speed_usage", "|q̇| / q̇_max <= 1", 1.0, "usage"),
@@ -83,7 +79,6 @@ def erg_checks(log) -> list[Check]:
 
 def braking_checks(log) -> list[Check]:
     """Seed 001's promises: every command in the safe box (eq. 6); at rest at contact."""
-    from erg_drake.judge.metrics import braking_metrics
 
     b = braking_metrics(log)
     m = run_metrics(log)
@@ -121,7 +116,6 @@ def format_table(checks: list[Check]) -> str:
 
 
 def main(path) -> int:
-    from erg_drake.sim.runlog import load_log
 
     checks = check_log(load_log(path))  # InputError: the CLI's one-line error
     print(format_table(checks))

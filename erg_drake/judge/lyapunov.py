@@ -20,12 +20,13 @@ import numpy as np
 from pydrake.autodiffutils import InitializeAutoDiff
 from pydrake.common import RandomGenerator
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.solvers import MathematicalProgram, Solve
 from pydrake.systems.analysis import MonteCarloSimulation, ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from erg_drake.model.chain import ChainModel, trajectory_points
 from erg_drake.control.pd_gravity import PdGravityController, lyapunov_energy
+from erg_drake.model.chain import ChainModel, trajectory_points
 from erg_drake.model.robot import add_panda, default_segments, make_panda_plant, panda_limits
 
 
@@ -323,7 +324,6 @@ def planar_arm_certificate(arm: PlanarArm, *, kp, kd, tau_max, tolerance=1e-4) -
     found by bisection on that SOS feasibility problem. V̇ = −q̇ᵀK_D q̇ <= 0 (eq. 10) keeps
     every such level set invariant.
     """
-    from pydrake.solvers import MathematicalProgram, Solve
 
     kp, kd, tau_max = (np.asarray(x, float) for x in (kp, kd, tau_max))
     slack = tau_max - arm.max_gravity_torque()

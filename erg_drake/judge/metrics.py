@@ -10,34 +10,28 @@ import functools
 
 import numpy as np
 
-from erg_drake.model.chain import ChainModel, kinetic_energy, trajectory_points
-from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
-from erg_drake.obstacles.geometry import wall_clearance
 from erg_drake.erg.navigation_field import point_radii
+from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+from erg_drake.model.chain import ChainModel, kinetic_energy, trajectory_points
 from erg_drake.model.robot import make_panda_plant, panda_limits
+from erg_drake.obstacles.geometry import wall_clearance
+from erg_drake.scenario.load import scenario_from_log
+from erg_drake.scenario.schema import Scenario
 
 
 @functools.cache
-def _kinematic_model(frames: tuple[str, ...]) -> ChainModel:
+def kinematic_model(frames: tuple[str, ...]) -> ChainModel:
     # Kinematics do not depend on the payload's inertia.
     return ChainModel.from_plant(make_panda_plant(), frames)
 
 
 @functools.cache
-def _dynamic_model(payload: str, payload_kg, frames: tuple[str, ...]) -> ChainModel:
+def dynamic_model(payload: str, payload_kg, frames: tuple[str, ...]) -> ChainModel:
     return ChainModel.from_plant(make_panda_plant(payload=payload, payload_kg=payload_kg), frames)
 
 
-def _simulated_payload(log):
-    """The simulated plant's payload, from the resolved scenario in the log."""
-    import yaml
-
-    robot = yaml.safe_load(str(log["scenario_yaml"])).get("robot", {})
-    return robot.get("payload", "none"), robot.get("payload_kg")
-
-
 @functools.cache
-def _limits():
+def hardware_limits():
     return panda_limits(make_panda_plant())
 
 
@@ -47,11 +41,11 @@ def run_metrics(log) -> dict[str, float]:
     Ratios > 1 and margins/clearances < 0 are violations. Clearances are +inf when the
     run has no obstacle of that kind.
     """
-    limits = _limits()
+    limits = hardware_limits()
     q, v, tau, t = log["q"], log["v"], log["tau"], log["t"]
     frames = tuple(str(f) for f in log["segment_frames"])
     radii = np.asarray(log["segment_radii"], float)
-    points, ee = trajectory_points(_kinematic_model(frames), q, v)
+    points, ee = trajectory_points(kinematic_model(frames), q, v)
     out = {
         "torque_usage": float(np.max(np.abs(tau) / limits.tau_max)),
         "joint_speed_usage": float(np.max(np.abs(v) / limits.qd_max)),
@@ -74,7 +68,8 @@ def run_metrics(log) -> dict[str, float]:
         d = distances(points, rows[index], radii)
         out[f"{kind}_clearance"] = float(np.min(d))
         in_contact |= np.min(d, axis=(-2, -1)) < 0
-    energy = kinetic_energy(_dynamic_model(*_simulated_payload(log), frames), q, v)
+    robot = scenario_from_log(log).robot  # the simulated plant's payload
+    energy = kinetic_energy(dynamic_model(robot.payload, robot.payload_kg, frames), q, v)
     out["max_kinetic_energy"] = float(np.max(energy))
     # Seed 000's claim for moving obstacles: at contact the robot is (nearly) at rest.
     out["contact_time"] = float(np.sum(in_contact) * (t[1] - t[0])) if len(t) > 1 else 0.0
@@ -99,19 +94,19 @@ _ENFORCING_TERM = {"torque": "torque", "joint_range": "joint_range", "joint_spee
 CONSTRAINTS = tuple(_ENFORCING_TERM)
 
 
-def enforced_constraints(scenario: dict) -> list[str]:
-    """The run_metrics constraints the run's controller enforces (scenario as a dict).
+def enforced_constraints(scenario: Scenario) -> list[str]:
+    """The run_metrics constraints the run's controller enforces.
 
     An ERG run enforces the constraints whose DSM term is on (exp. 2 turns the wall term
     off, exp. 3 the EE speed term); for other controllers every constraint counts.
     """
-    if (scenario.get("controller") or {}).get("type", "pd") != "erg":
+    if scenario.controller.type != "erg":
         return list(CONSTRAINTS)
-    terms = (scenario.get("erg") or {}).get("terms") or {}
-    return [c for c in CONSTRAINTS if terms.get(_ENFORCING_TERM[c], True)]
+    terms = scenario.erg.terms
+    return [c for c in CONSTRAINTS if getattr(terms, _ENFORCING_TERM[c])]
 
 
-def enforced_violations(violations, scenario: dict) -> list[str]:
+def enforced_violations(violations, scenario: Scenario) -> list[str]:
     """The violations of constraints the run's controller enforces."""
     enforced = enforced_constraints(scenario)
     return [v for v in violations if v in enforced]
@@ -129,7 +124,7 @@ def box_active(log) -> np.ndarray:
     brake = log["braking_diagnostics"][:, [column[f"qd_brake_{j + 1}"]
                                            for j in range(log["q"].shape[1])]]
     on_bound = ((np.abs(log["qd_command"]) >= brake - 1e-9) & (brake > 1e-9)
-                & (brake < _limits().qd_max - 1e-9))
+                & (brake < hardware_limits().qd_max - 1e-9))
     return np.any(on_bound, axis=1)
 
 

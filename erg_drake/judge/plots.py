@@ -18,7 +18,8 @@ from erg_drake.erg.navigation_field import point_radii  # noqa: E402
 from erg_drake.model.chain import trajectory_points  # noqa: E402
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances  # noqa: E402
 from erg_drake.obstacles.geometry import wall_clearance  # noqa: E402
-from erg_drake.judge.metrics import _kinematic_model, _limits  # noqa: E402
+from erg_drake.judge.metrics import hardware_limits, kinematic_model  # noqa: E402
+from erg_drake.sim.runlog import load_log  # noqa: E402
 
 
 def _save(fig, out: Path, name: str) -> Path:
@@ -32,7 +33,7 @@ def _save(fig, out: Path, name: str) -> Path:
 
 def plot_joints(log, out: Path) -> Path:
     """q, q_v and q_r per joint (Figs. 4, 6, 8 top)."""
-    limits = _limits()
+    limits = hardware_limits()
     fig, axes = plt.subplots(7, 1, figsize=(8, 12), sharex=True)
     for j, ax in enumerate(axes):
         ax.axhspan(limits.q_max[j], limits.q_max[j] + 0.3, color="red", alpha=0.1)
@@ -74,7 +75,7 @@ def plot_dsm(log, out: Path) -> Path:
 
 def plot_usage(log, out: Path) -> Path:
     """Commanded torque and joint speed over their limits (limit band at 1)."""
-    limits = _limits()
+    limits = hardware_limits()
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for ax, values, limit, label in ((axes[0], log["tau"], limits.tau_max, "|τ_i| / τ_max,i"),
                                      (axes[1], log["v"], limits.qd_max, "|q̇_i| / q̇_max,i")):
@@ -92,7 +93,7 @@ def plot_clearance(log, out: Path) -> Path | None:
     """Minimum clearance per obstacle type over time (Figs. 7, 9)."""
     frames = tuple(str(f) for f in log["segment_frames"])
     radii = np.asarray(log["segment_radii"], float)
-    points, _ = trajectory_points(_kinematic_model(frames), log["q"], log["v"])
+    points, _ = trajectory_points(kinematic_model(frames), log["q"], log["v"])
     t = log["t"]
     index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
     fig, ax = plt.subplots(figsize=(8, 4))
@@ -170,7 +171,6 @@ def plot_timing(logs: dict[str, dict], out) -> Path:
 
 
 def main(logs, out, timing=False) -> int:
-    from erg_drake.sim.runlog import load_log
 
     loaded = {Path(p).stem: load_log(p) for p in logs}  # every file read before any is drawn
     if timing:

@@ -18,11 +18,13 @@ the robot's kinematics and dynamics is in force everywhere.
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
+from numba import njit
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
+
 from erg_drake.model.robot import FLANGE_FRAME
-from numba import njit
 
 
 @dataclass(frozen=True)

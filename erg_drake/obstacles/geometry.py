@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 _EPS = 1e-12
 
@@ -129,7 +130,6 @@ def wall_clearance(points, walls, radii=0.0):
 # ---------------------------------------------------------------------------------------
 # Compiled minimum distances for the DSM (the same minimisers as above, one pair at a time).
 
-from numba import njit  # noqa: E402
 
 _EPS_C = 1e-12
 

@@ -15,12 +15,7 @@ from pydrake.common.yaml import yaml_dump_typed
 from erg_drake.errors import InputError
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.schema import Scenario
-from erg_drake.scenario.typed_yaml import (
-    check_tree,
-    load_typed,
-    parse_yaml,
-    read_source,
-)
+from erg_drake.scenario.typed_yaml import check_tree, load_typed, parse_yaml, read_source
 from erg_drake.scenario.validate import validate
 
 BASE_KEY = "base"
@@ -81,15 +76,23 @@ def scenario_from_log(log) -> Scenario:
                       "scenario_yaml")
 
 
+def _resolved(name: str, base_dir) -> str:
+    """A data file named in a scenario: relative to the scenario file's folder, else the
+    working directory, else diagrams/ (left as given when none has it)."""
+    if Path(name).is_absolute():
+        return name
+    candidates = [Path(base_dir) / name] if base_dir is not None else []
+    candidates += [Path(name), diagrams_dir() / name]
+    found = next((c for c in candidates if c.exists()), None)
+    return name if found is None else str(found.resolve())
+
+
 def _resolve_files(scenario: Scenario, base_dir) -> None:
     for human in scenario.humans:
-        if human.file is None or Path(human.file).is_absolute():
-            continue
-        candidates = [Path(base_dir) / human.file] if base_dir is not None else []
-        candidates += [Path(human.file), diagrams_dir() / human.file]
-        found = next((c for c in candidates if c.exists()), None)
-        if found is not None:
-            human.file = str(found.resolve())
+        if human.file is not None:
+            human.file = _resolved(human.file, base_dir)
+        if human.mapping != "direct":
+            human.mapping = _resolved(human.mapping, base_dir)
 
 
 def load_scenario(path) -> Scenario:

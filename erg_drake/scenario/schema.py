@@ -324,10 +324,11 @@ class HumanStanding:
 class HumanConfig:
     """A moving human: scripted (keyframes, or approaches of a standing pose) or recorded.
 
-    Recorded motion: `file` (.c3d or .csv; relative to the scenario file, else to
-    diagrams/) with `mapping` "box_lift" (the shipped trial's markers) or "direct"
-    (markers named head, shoulder, elbow, wrist), placed by the rigid transform
-    (`rpy_deg`, `xyz`) from the capture frame to the robot base.
+    Recorded motion: `file` (.c3d or .csv) with `mapping` "direct" (markers named head,
+    shoulder, elbow, wrist) or a marker mapping file (YAML: key_points, marker_prefix; e.g.
+    data/humans/upper_limb_box_lift.markers.yaml), placed by the rigid transform (`rpy_deg`,
+    `xyz`) from the capture frame to the robot base. Files are found relative to the
+    scenario file, else the working directory, else diagrams/.
     """
 
     keyframes: list[HumanKeyframe] = dc.field(default_factory=list)

@@ -12,20 +12,9 @@ from erg_drake.errors import InputError
 from erg_drake.humans.config import make_motion
 from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.model.robot import (
-    NO_PAYLOAD,
-    NUM_JOINTS,
-    default_segments,
-    make_panda_plant,
-    panda_limits,
-    payload_names,
-)
+    NO_PAYLOAD, NUM_JOINTS, default_segments, make_panda_plant, panda_limits, payload_names)
 from erg_drake.obstacles.geometry import ObstacleSet, wall_clearance
-from erg_drake.scenario.schema import (
-    CONTROLLER_TYPES,
-    BrakingConfig,
-    ErgConfig,
-    Scenario,
-)
+from erg_drake.scenario.schema import BrakingConfig, CONTROLLER_TYPES, ErgConfig, Scenario
 
 
 def _vector(source, field, values, size=None, positive=False, nonnegative=False):

@@ -19,9 +19,7 @@ from typing import TextIO
 
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.systems.analysis import Simulator
-
-from pydrake.systems.analysis import ApplySimulatorConfig
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
 from erg_drake.braking.systems import BRAKING_COMPUTE_TIMES, BRAKING_DIAGNOSTICS

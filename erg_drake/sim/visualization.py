@@ -8,7 +8,11 @@ from pydrake.geometry import Box, Capsule, Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.erg.navigation_field import point_radii
+from erg_drake.model.chain import ChainModel, point_jacobians
+from erg_drake.model.robot import make_panda_plant
+from erg_drake.obstacles.geometry import (
+    ObstacleSet, closest_point_on_segment, closest_points_segments)
 
 WALL_RGBA = Rgba(0.9, 0.35, 0.2, 0.25)
 OBSTACLE_RGBA = Rgba(0.85, 0.2, 0.2, 0.6)
@@ -61,8 +65,6 @@ def closest_point_lines(points, radii, obstacles: ObstacleSet):
 
     Returns a list of (kind, index, a, b, clearance) with a on the robot, b on the obstacle.
     """
-    from erg_drake.erg.navigation_field import point_radii
-    from erg_drake.obstacles.geometry import closest_point_on_segment, closest_points_segments
 
     lines = []
     r_points = point_radii(radii)
@@ -107,8 +109,6 @@ class ClearanceVisualizer(LeafSystem):
     def __init__(self, *, meshcat: Meshcat, segments, obstacle_counts, publish_period: float,
                  prefix: str = "clearance"):
         super().__init__()
-        from erg_drake.model.chain import ChainModel
-        from erg_drake.model.robot import make_panda_plant
 
         self._meshcat = meshcat
         self._chain = ChainModel.from_plant(make_panda_plant(), segments.frames)
@@ -128,7 +128,6 @@ class ClearanceVisualizer(LeafSystem):
                 meshcat.SetObject(f"{prefix}/{kind}_{j}/shape", Cylinder(LINE_RADIUS, 1.0), LINE_RGBA)
 
     def _publish(self, context):
-        from erg_drake.model.chain import point_jacobians
 
         x = self._state_port.Eval(context)
         obstacles = self._obstacles_port.Eval(context)

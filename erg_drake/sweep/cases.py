@@ -12,19 +12,21 @@ import itertools
 import math
 import typing
 from pathlib import Path
-from erg_drake.resources import diagrams_dir
-from erg_drake.scenario.schema import Scenario
+
 from erg_drake.errors import InputError
+from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import dump_scenario, load_scenario
+from erg_drake.scenario.schema import Scenario
 from erg_drake.scenario.validate import validate
-from erg_drake.sweep.spec import field_schema, load_sweep_spec, resolve_sweep_path, set_field, unwrap_optional
+from erg_drake.sweep import random_cases
+from erg_drake.sweep.spec import (
+    field_schema, load_sweep_spec, resolve_sweep_path, set_field, unwrap_optional)
 from erg_drake.sweep.worker import error_summary
 
 
 ID_LENGTH = 12
 
 def _random_kinds():
-    from erg_drake.sweep import random_cases
 
     return {"static_obstacles": random_cases.random_static_case,
             "human_approach": random_cases.random_human_approach_case}
@@ -44,19 +46,25 @@ def run_id_of(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:ID_LENGTH]
 
 def portable_text(scenario: Scenario) -> str:
-    """dump_scenario, with human motion files under diagrams/ relative to it.
+    """dump_scenario, with human motion and marker mapping files under diagrams/ relative
+    to it.
 
     So the text (and the run id) does not depend on where erg_drake is installed, and a
     worker on another machine finds the file in its own diagrams/.
     """
     shipped = diagrams_dir().resolve()
-    if any(h.file and Path(h.file).is_absolute() for h in scenario.humans):
-        scenario = copy.deepcopy(scenario)
-        for human in scenario.humans:
-            if human.file and Path(human.file).is_absolute():
-                with contextlib.suppress(ValueError):
-                    human.file = str(Path(human.file).resolve().relative_to(shipped))
+
+    def portable(name):
+        if name and Path(name).is_absolute():
+            with contextlib.suppress(ValueError):
+                return str(Path(name).resolve().relative_to(shipped))
+        return name
+
+    scenario = copy.deepcopy(scenario)
+    for human in scenario.humans:
+        human.file, human.mapping = portable(human.file), portable(human.mapping)
     return dump_scenario(scenario)
+
 
 class Sweep:
     """A loaded sweep file: its base scenario and a lazy sequence of resolved cases."""

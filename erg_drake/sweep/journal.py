@@ -9,6 +9,7 @@ import math
 import os
 import typing
 from pathlib import Path
+
 from erg_drake.errors import InputError
 from erg_drake.files import atomic_write
 

@@ -13,10 +13,11 @@ import copy
 import numpy as np
 
 from erg_drake.erg.navigation_field import point_radii
-from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.model.robot import default_segments, make_panda_plant, panda_limits
-from erg_drake.scenario.schema import Cylinder, Reference, Scenario, Sphere, Wall
+from erg_drake.scenario.schema import (
+    Cylinder, HumanApproach, HumanConfig, HumanStanding, Reference, Scenario, Sphere, Wall)
 from erg_drake.scenario.validate import validate
 
 
@@ -111,7 +112,6 @@ def random_human_approach_case(base: Scenario, seed: int, *, duration: float = 5
     13855 walking speed to a fast arm motion) and far enough that the wrist passes 5–15 cm
     beyond it: faster than the robot can evade, so contact is expected.
     """
-    from erg_drake.scenario.schema import HumanApproach, HumanConfig, HumanStanding
 
     rng = np.random.default_rng(seed)
     scenario = copy.deepcopy(base)
@@ -140,7 +140,6 @@ def random_braking_approach_case(base: Scenario, seed: int, *, duration: float =
     Random direction (in front of the robot, ±70°), start 2.5–3.5 m from the base, peak
     speed 1.0–2.0 m/s; the controller's v_h is set to 2.0 m/s so that it bounds the human.
     """
-    from erg_drake.scenario.schema import HumanApproach, HumanConfig, HumanStanding
 
     rng = np.random.default_rng(seed)
     scenario = copy.deepcopy(base)

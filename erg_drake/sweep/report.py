@@ -18,14 +18,14 @@ joint-range margin and obstacle clearance. --markdown also writes that table to 
 from __future__ import annotations
 
 import argparse
-import typing
 import json
 import math
 import sys
+import typing
 from pathlib import Path
 
-from erg_drake.sweep.journal import JOURNAL, META, current_results, read_results
 from erg_drake.files import atomic_write
+from erg_drake.sweep.journal import JOURNAL, META, current_results, read_results
 
 REPORT = "report"
 MAIN_METRICS = ("violation_depth", "torque_usage", "joint_speed_usage", "ee_linear_speed_usage",

@@ -80,10 +80,13 @@ import sys
 import time
 import typing
 from pathlib import Path
+
 from erg_drake.errors import InputError
 from erg_drake.files import atomic_write
+from erg_drake.sim.runlog import save_log
 from erg_drake.sweep.cases import Case, Sweep
-from erg_drake.sweep.journal import JOURNAL, META, RUNS, TABLE, Journal, column_names, current_results, write_table
+from erg_drake.sweep.journal import (
+    JOURNAL, Journal, META, RUNS, TABLE, column_names, current_results, write_table)
 from erg_drake.sweep.report import worst_first
 from erg_drake.sweep.worker import error_summary, rerun_case, run_case
 
@@ -284,7 +287,6 @@ def _write_meta(out: Path, sweep: Sweep, limit, ids=None, warn: bool = True) -> 
 def save_worst(client, out: Path, rows: list[dict], texts: dict[str, str], *,
                html: bool = True) -> list[Path]:
     """Re-runs these rows' cases with logging on; writes DIR/runs/<id>.npz/.html/.yaml."""
-    from erg_drake.sim.runlog import save_log
 
     runs = out / RUNS
     todo = [r for r in rows if not (runs / f"{r['id']}.npz").exists()

@@ -5,11 +5,18 @@ from __future__ import annotations
 import logging
 import math
 import os
+import socket
 import tempfile
 import time
 import traceback
 import typing
 from pathlib import Path
+
+import numpy as np
+
+from erg_drake.judge.metrics import braking_metrics, enforced_constraints, run_metrics
+from erg_drake.scenario.load import load_scenario_text, scenario_from_log
+from erg_drake.sim.runlog import run_scenario
 
 
 # Row columns that depend on the machine and its load, not on the case.
@@ -44,10 +51,7 @@ def _constraint_of(column: str) -> str:
 
 def metrics_row(log: dict) -> dict:
     """run_metrics flattened into row columns, plus violation depth and ERG compute time."""
-    import numpy as np
-    import yaml
 
-    from erg_drake.judge.metrics import enforced_constraints, run_metrics
 
     metrics = run_metrics(log)
     violations = metrics.pop("violations")
@@ -56,7 +60,7 @@ def metrics_row(log: dict) -> dict:
     row["violation_count"] = len(violations)
     row["violation_depth"] = violation_depth(row)
     # The same over the constraints the controller enforces (what a robustness table counts).
-    enforced = enforced_constraints(yaml.safe_load(str(log["scenario_yaml"])) or {})
+    enforced = enforced_constraints(scenario_from_log(log))
     row["enforced_violations"] = ";".join(v for v in violations if v in enforced)
     row["enforced_violation_count"] = sum(v in enforced for v in violations)
     row["enforced_violation_depth"] = violation_depth(
@@ -64,7 +68,6 @@ def metrics_row(log: dict) -> dict:
     usage = [row[k] for k in row if k.endswith("_usage") and _constraint_of(k) in enforced]
     row["enforced_usage"] = max(usage) if usage else math.nan
     if "braking_diagnostics" in log:  # seed 001's promises, as braking_* columns
-        from erg_drake.judge.metrics import braking_metrics
 
         row.update({f"braking_{k}": float(v) for k, v in braking_metrics(log).items()})
     compute = np.asarray(log.get("erg_compute_s", []), float)[1:]
@@ -75,15 +78,12 @@ def metrics_row(log: dict) -> dict:
 _RUNS_IN_PROCESS = [0]
 
 def _worker_name() -> str:
-    import socket
 
     return f"{socket.gethostname()}:{os.getpid()}"
 
 def run_case(text: str, run_id: str, timeout: typing.Optional[float] = None) -> dict:
     """Builds and runs one resolved scenario; never raises: failures (a wall-clock
     `timeout` [s] too) become a row."""
-    from erg_drake.sim.runlog import run_scenario
-    from erg_drake.scenario.load import load_scenario_text
 
     logging.getLogger("drake").setLevel(logging.WARNING)
     warm = _RUNS_IN_PROCESS[0] > 0
@@ -102,8 +102,6 @@ def run_case(text: str, run_id: str, timeout: typing.Optional[float] = None) -> 
 
 def rerun_case(text: str, run_id: str, html: bool = True) -> dict:
     """Runs a case again with logging on: its log, metrics and HTML recording (bytes)."""
-    from erg_drake.sim.runlog import run_scenario
-    from erg_drake.scenario.load import load_scenario_text
 
     logging.getLogger("drake").setLevel(logging.WARNING)
     scenario = load_scenario_text(text, source=run_id)

@@ -34,11 +34,15 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.solvers import Solve
+
 from erg_drake.model.chain import ChainModel, chain_kinematics, cross3, solve_spd
 from erg_drake.model.robot import FLANGE_FRAME
 
@@ -502,8 +506,6 @@ def solve_ik_drake(
     Position and orientation constraints of `frame` within the tolerances [m], [rad], and
     the cost ‖q − q_seed‖², from q_seed. Slow (milliseconds); for cross-checks only.
     """
-    from pydrake.multibody.inverse_kinematics import InverseKinematics
-    from pydrake.solvers import Solve
 
     R_t, p_t = _as_rotation_translation(target_pose)
     ik = InverseKinematics(plant, with_joint_limits=True)

@@ -7,9 +7,10 @@ from __future__ import annotations
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem
-from erg_drake.references.pose import POSE_VECTOR_SIZE, is_valid_pose_vector, pose_from_vector
+
 from erg_drake.model.robot import FLANGE_FRAME
 from erg_drake.references.ik.solver import FlangeKinematics, flange_pose_jacobian, solve_ik
+from erg_drake.references.pose import POSE_VECTOR_SIZE, is_valid_pose_vector, pose_from_vector
 
 IK_DIAGNOSTICS = (
     "position_error", "orientation_error", "converged", "iterations", "reachable",
