@@ -17,7 +17,6 @@ def changed(text: str, old: str, new: str) -> str:
     return text.replace(old, new)
 
 
-
 BAD_INPUTS = {
     "yaml_syntax": ("name: [unclosed\n", "YAML syntax error: line"),
     "unknown_key": (BASE + "colour: red\n", "colour: unknown key"),

@@ -16,7 +16,7 @@ KD = np.array([8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0])
 
 
 def independent_plant():
-    """The arm and 2.5 kg payload parsed and welded here, not through erg_drake.robot."""
+    """The arm and 2.5 kg payload parsed and welded here, not through erg_drake.model.robot."""
     plant = MultibodyPlant(0.0)
     parser = Parser(plant)
     (arm,) = parser.AddModels(str(models_dir() / "panda_arm.urdf"))

@@ -1,6 +1,6 @@
 """Seed 000's safety claim: with static obstacles and any reference, no constraint is violated.
 
-Seeded random cases (erg_drake.random_cases): walls, spheres and cylinders around an
+Seeded random cases (erg_drake.sweep.random_cases): walls, spheres and cylinders around an
 admissible initial configuration, joint-step references inside and outside the joint
 range and behind obstacles. The simulated 1 kHz plant must violate nothing.
 """

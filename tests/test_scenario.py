@@ -49,3 +49,38 @@ def test_numbers_in_any_yaml_spelling_are_numbers(case):
     scenario = load_scenario_text(BASE.replace(old, new))
     assert getattr(scenario, field) == value
     assert isinstance(getattr(scenario, field), float)
+
+
+def test_the_checked_in_scenario_reference_is_generated_from_the_schema():
+    from erg_drake.resources import diagrams_dir
+    from erg_drake.scenario.reference import reference
+
+    text = reference()
+    assert (diagrams_dir() / "REFERENCE.md").read_text() == text, \
+        "regenerate: python -m erg_drake.scenario.reference > diagrams/REFERENCE.md"
+    for field in ("`kappa_scale`", "`response_time`", "`discrete_contact_approximation`",
+                  "`target_realtime_rate`", "`segment_radii`"):
+        assert field in text
+
+
+def test_drake_config_structs_load_from_yaml():
+    scenario = load_scenario_text(BASE + "plant: {discrete_contact_approximation: sap}\n"
+                                  "simulator: {target_realtime_rate: 0.5}\n")
+    assert scenario.plant.discrete_contact_approximation == "sap"
+    assert scenario.plant.time_step == 0.001  # the rest keeps its default
+    assert scenario.simulator.target_realtime_rate == 0.5
+    with pytest.raises(InputError, match="plant.timestep: unknown key"):
+        load_scenario_text(BASE + "plant: {timestep: 0.01}\n")
+
+
+def test_a_scenario_extends_its_base_file(tmp_path):
+    (tmp_path / "a.yaml").write_text("name: a\nduration: 2.0\nerg: {kappa_w: 50.0, eta: 0.1}\n")
+    (tmp_path / "b.yaml").write_text("base: a.yaml\nname: b\nerg: {eta: 0.2}\n")
+    b = load_scenario(tmp_path / "b.yaml")
+    assert (b.name, b.duration, b.erg.kappa_w, b.erg.eta) == ("b", 2.0, 50.0, 0.2)
+    (tmp_path / "a.yaml").write_text("base: b.yaml\n")
+    with pytest.raises(InputError, match=r"base: '.\.yaml' is already in the base chain \(a cycle\)"):
+        load_scenario(tmp_path / "b.yaml")
+    (tmp_path / "a.yaml").write_text("duration: soon\n")
+    with pytest.raises(InputError, match=r"a\.yaml: duration: expected a number"):
+        load_scenario(tmp_path / "b.yaml")

@@ -27,7 +27,7 @@ by q̈_max·t_resp. Counting t_resp as one more delay keeps the *measured* veloc
 the box of eq. (6) computed without it.
 
 All functions broadcast over leading axes (several distances at once). The limits come
-from the model (`erg_drake.robot.panda_limits`), never from this module.
+from the model (`erg_drake.model.robot.panda_limits`), never from this module.
 """
 
 from __future__ import annotations
@@ -122,7 +122,7 @@ class BrakingParams:
     @staticmethod
     def from_limits(limits, *, human_speed: float, control_period: float,
                     acquisition_time: float, response_time: float = 0.0) -> "BrakingParams":
-        """From an `erg_drake.robot.PandaLimits` (q̇_max, q̈_max and jerk from the model)."""
+        """From an `erg_drake.model.robot.PandaLimits` (q̇_max, q̈_max and jerk from the model)."""
         return BrakingParams(
             human_speed=human_speed, control_period=control_period,
             acquisition_time=acquisition_time, qd_max=limits.qd_max, qdd_max=limits.qdd_max,

@@ -135,7 +135,7 @@ class TickResult(NamedTuple):
 class BrakingControllerCore:
     """Eqs. (4)–(10) and the trajectory's time scaling for one control tick.
 
-    limits: an `erg_drake.robot.PandaLimits` (joint range, q̇_max, q̈_max, jerk);
+    limits: an `erg_drake.model.robot.PandaLimits` (joint range, q̇_max, q̈_max, jerk);
     trajectory: a `CartesianTrajectory` in the base frame.
     """
 

@@ -12,7 +12,7 @@ Two ways to measure it:
   method) and `ellipse_circle_separation` implement it; `workspace_radius` bounds the reach
   from the model.
 - **Capsule mode (exact, 3D).** The minimum distance between the human primitives (spheres,
-  capsule-ended cylinders of `erg_drake.geometry.ObstacleSet`) and the robot's link capsules
+  capsule-ended cylinders of `erg_drake.obstacles.geometry.ObstacleSet`) and the robot's link capsules
   at its current configuration (`capsule_separation`), clipped at 0.
 
 `sample_surface_points` gives the point cloud a depth camera would return from the human

@@ -323,7 +323,7 @@ class SeparationDistanceSource(LeafSystem):
       default radius `erg_drake.braking.separation.workspace_radius` of `plant` plus
       `workspace_margin`). The `state` port exists but is not used.
     - "capsules": the exact distance between the primitives and the robot's link capsules
-      (`segments`, default `erg_drake.robot.default_segments()`) at the measured `state`
+      (`segments`, default `erg_drake.model.robot.default_segments()`) at the measured `state`
       [q; q̇], on `plant`'s kinematics. Less conservative than the workspace, but eq. (4)
       then only counts the human's speed: a robot moving towards the human closes the gap
       faster than v_h, which t_col = d_s/v_h does not see.

@@ -46,6 +46,7 @@ GOVERNOR_DIAGNOSTICS = (
 term norms, the predicted V(T) [J], ‖step‖ [rad], guard halvings, and the count of updates
 with non-finite inputs."""
 
+
 @dataclass(frozen=True)
 class GovernorParams:
     period: float
@@ -58,10 +59,12 @@ class GovernorParams:
     navigation: NavigationFieldParams
     margins: sm.SafetyMarginParams
 
+
 @dataclass
 class GovernorStep:
     q_v: np.ndarray
     diagnostics: np.ndarray
+
 
 class GovernorCore:
     """The governor's update on numpy arrays: rollout, DSM, NF, guarded step."""
@@ -137,6 +140,7 @@ class GovernorCore:
             [p.margins.e_term - raw[sm.TERMS.index("terminal_energy")],
              np.linalg.norm(step), halvings, 0.0]])
         return GovernorStep(q_v=q_v + step, diagnostics=diagnostics)
+
 
 def governor_params(erg_config, limits, radii) -> GovernorParams:
     """GovernorParams from a scenario's `erg:` block (erg_drake.scenario.ErgConfig)."""

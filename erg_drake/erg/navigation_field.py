@@ -2,7 +2,7 @@
 
 All functions take numpy arrays: q_v, q_r (n,), segment end points P (n+1, 3) and their
 translational Jacobians J (n+1, 3, n) at q_v, segment radii r (n,), and obstacle rows as
-in erg_drake.geometry.ObstacleSet. Link i is the segment P[i]–P[i+1] (a capsule of radius
+in erg_drake.obstacles.geometry.ObstacleSet. Link i is the segment P[i]–P[i+1] (a capsule of radius
 r[i]; r = 0 is the paper's model).
 """
 

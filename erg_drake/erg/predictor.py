@@ -54,6 +54,7 @@ class Prediction:
         """V at the end of the prediction (eq. 41) [J]."""
         return float(self.energy[-1])
 
+
 class DrakePredictor:
     """Reference rollout: one pydrake call per quantity per prediction step."""
 
@@ -104,6 +105,7 @@ class DrakePredictor:
             q = q + dt * v
         return Prediction(Q, V, TAU, P, EE, E)
 
+
 @njit(cache=True)
 def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee_body,
              ee_offset, kp, kd, q0, v0, q_v, dt, steps, Q, V, TAU, P, EE, E,
@@ -146,6 +148,7 @@ def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee
             v[i] += dt * qdd[i]
             q[i] += dt * v[i]
 
+
 class FastPredictor:
     """The same rollout as DrakePredictor on a ChainModel, compiled with numba."""
 
@@ -181,6 +184,7 @@ class FastPredictor:
                  float(dt), int(steps), Q, V, TAU, P, EE, E, self._mismatch,
                  self._controller.mass, self._controller.com, self._controller.I_com)
         return Prediction(Q, V, TAU, P, EE, E)
+
 
 def make_predictor(kind: str, **kwargs):
     """'fast' (compiled chain model) or 'drake' (reference)."""

@@ -1,7 +1,7 @@
 """Constraint metrics of a run log: the one function that judges a realised trajectory.
 
 Used by tests, the benchmark/report scripts and (later) the sweeps and `erg-drake check`.
-Limits come from the model (erg_drake.robot); torque is the *commanded* torque of the log.
+Limits come from the model (erg_drake.model.robot); torque is the *commanded* torque of the log.
 """
 
 from __future__ import annotations

@@ -107,9 +107,11 @@ class ChainModel:
             ee_body=int(ee_body), ee_offset=np.asarray(ee_offset, float),
             gravity=plant.gravity_field().gravity_vector().copy())
 
+
 @njit(cache=True, inline="always")
 def cross3(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
 
 @njit(cache=True)
 def chain_kinematics(R_pf, p_pf, q, R, o):
@@ -134,6 +136,7 @@ def chain_kinematics(R_pf, p_pf, q, R, o):
             R[k, i, 0] = f0 * c + f1 * s
             R[k, i, 1] = -f0 * s + f1 * c
             R[k, i, 2] = f2
+
 
 @njit(cache=True)
 def chain_dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic):
@@ -253,6 +256,7 @@ def chain_dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws
         h[k] = z[k, 0] * n0 + z[k, 1] * n1 + z[k, 2] * n2
         g[k] = z[k, 0] * ng0 + z[k, 1] * ng1 + z[k, 2] * ng2
 
+
 @njit(cache=True)
 def chain_gravity(mass, com, gravity, R, o, g):
     """g(q) alone (the τ that holds the chain still): for joint k, minus the moment about
@@ -277,12 +281,14 @@ def chain_gravity(mass, com, gravity, R, o, g):
         t2 = r0 * gravity[1] - r1 * gravity[0]
         g[k] = -(R[k, 0, 2] * t0 + R[k, 1, 2] * t1 + R[k, 2, 2] * t2)
 
+
 @njit(cache=True)
 def dynamics_workspace(n):
     """Arrays chain_kinematics and chain_dynamics write into, for n joints."""
     return (np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, n)), np.empty(n), np.empty(n),
             np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3)),
             np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty((n, 3)), np.empty((n, 3, 3)))
+
 
 @njit(cache=True)
 def solve_spd(M, b, L, x):
@@ -310,6 +316,7 @@ def solve_spd(M, b, L, x):
             acc -= L[k, i] * x[k]
         x[i] = acc / L[i, i]
 
+
 @njit(cache=True)
 def point_positions(R, o, point_body, point_offset, P):
     """Base-frame positions P (Np, 3) of points fixed in the joint bodies (-1: the base)."""
@@ -321,6 +328,7 @@ def point_positions(R, o, point_body, point_offset, P):
             else:
                 P[p, i] = (o[b, i] + R[b, i, 0] * point_offset[p, 0]
                            + R[b, i, 1] * point_offset[p, 1] + R[b, i, 2] * point_offset[p, 2])
+
 
 @njit(cache=True)
 def points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset, P, EE):
@@ -340,6 +348,7 @@ def points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset
     EE[0] = np.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
     EE[1] = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
 
+
 @njit(cache=True)
 def _trajectory_points(R_pf, p_pf, point_body, point_offset, ee_body, ee_offset, Q, V, P, EE):
     n = Q.shape[1]
@@ -353,6 +362,7 @@ def _trajectory_points(R_pf, p_pf, point_body, point_offset, ee_body, ee_offset,
                 z[j, i] = R[j, i, 2]
         points_and_ee_speed(R, o, z, V[k], point_body, point_offset, ee_body, ee_offset, P[k], EE[k])
 
+
 def trajectory_points(model: ChainModel, Q, V):
     """Segment end points (K, Np, 3) and EE [linear, angular] speeds (K, 2) along (Q, V)."""
     Q = np.ascontiguousarray(Q, dtype=float)
@@ -362,6 +372,7 @@ def trajectory_points(model: ChainModel, Q, V):
     _trajectory_points(model.R_pf, model.p_pf, model.point_body, model.point_offset,
                        model.ee_body, model.ee_offset, Q, V, P, EE)
     return P, EE
+
 
 @njit(cache=True)
 def _point_jacobians(R_pf, p_pf, point_body, point_offset, q, P, J):
@@ -379,6 +390,7 @@ def _point_jacobians(R_pf, p_pf, point_body, point_offset, q, P, J):
                                 P[p, 0] - o[j, 0], P[p, 1] - o[j, 1], P[p, 2] - o[j, 2])
             J[p, 0, j], J[p, 1, j], J[p, 2, j] = x0, x1, x2
 
+
 def point_jacobians(model: ChainModel, q):
     """Segment end points (Np, 3) and their translational Jacobians (Np, 3, n) at q."""
     n = len(q)
@@ -387,6 +399,7 @@ def point_jacobians(model: ChainModel, q):
     _point_jacobians(model.R_pf, model.p_pf, model.point_body, model.point_offset,
                      np.asarray(q, float), P, J)
     return P, J
+
 
 def drake_point_jacobians(plant: MultibodyPlant, context, frames, q):
     """The same as point_jacobians through pydrake (reference)."""
@@ -397,6 +410,7 @@ def drake_point_jacobians(plant: MultibodyPlant, context, frames, q):
         context, JacobianWrtVariable.kV, plant.GetFrameByName(f), np.zeros(3), world, world)
         for f in frames])
     return P, J
+
 
 @njit(cache=True)
 def _trajectory_kinetic_energy(R_pf, p_pf, mass, com, I_com, gravity, Q, V, E):
@@ -410,6 +424,7 @@ def _trajectory_kinetic_energy(R_pf, p_pf, mass, com, I_com, gravity, Q, V, E):
             for j in range(n):
                 energy += 0.5 * V[k, i] * M[i, j] * V[k, j]
         E[k] = energy
+
 
 def kinetic_energy(model: ChainModel, Q, V) -> np.ndarray:
     """½ q̇ᵀ M(q) q̇ along a trajectory (K,) [J]."""

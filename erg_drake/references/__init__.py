@@ -1,1 +1,3 @@
-"""references"""
+"""Reference sources: end-effector pose references (pose) and the IK that turns them into
+joint references (ik/).
+"""

@@ -400,7 +400,9 @@ def _plant_config() -> MultibodyPlantConfig:
 @dc.dataclass
 class Scenario:
     name: str = "scenario"
+    """The diagram's name, in logs and sweep tables."""
     description: str = ""
+    """One line for a reader (the paper experiment, the variant)."""
     duration: float = 5.0
     """Simulated time [s]."""
     robot: RobotConfig = dc.field(default_factory=RobotConfig)

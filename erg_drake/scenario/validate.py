@@ -29,9 +29,11 @@ def _vector(source, field, values, size=None, positive=False, nonnegative=False)
         raise InputError(source, field, f"values must be >= 0, got {list(values)}")
     return array
 
+
 def _positive(source, field, value):
     if not value > 0:
         raise InputError(source, field, f"must be > 0, got {value!r}")
+
 
 def validate(scenario: Scenario, source: str = "<scenario>") -> None:
     """Raises InputError on values a simulation cannot run with."""
@@ -150,6 +152,7 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
 
         make_motion(human, source=source, field=f"humans[{i}]")  # reads and checks its file
 
+
 def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:
     """Static obstacles must not already contain the initial configuration's links.
 
@@ -193,6 +196,7 @@ def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:
                                 f"is {values[j]:.3f} m from the robot at robot.initial_q, inside "
                                 f"erg.delta_{kind[0]} = {margin[kind]:g} (erg.dsm_static_margins is on)")
 
+
 def _validate_braking(b: BrakingConfig, source: str) -> None:
     for name in ("period", "human_speed", "sensor_period", "k_reg", "omega_reg", "headroom",
                  "range_horizon", "interface_bandwidth"):
@@ -218,6 +222,7 @@ def _validate_braking(b: BrakingConfig, source: str) -> None:
         _positive(source, f"braking.trajectory.{name}", getattr(t, name))
     if t.length == 0:
         raise InputError(source, "braking.trajectory.length", "must not be 0")
+
 
 def _validate_erg(e: ErgConfig, source: str) -> None:
     for name in ("period", "kappa_scale", "eta", "prediction_dt", "e_term", "kappa_tau",

@@ -26,10 +26,12 @@ from erg_drake.sweep.worker import error_summary
 
 ID_LENGTH = 12
 
+
 def _random_kinds():
 
     return {"static_obstacles": random_cases.random_static_case,
             "human_approach": random_cases.random_human_approach_case}
+
 
 @dc.dataclass
 class Case:
@@ -42,8 +44,10 @@ class Case:
     # Set when the case could not be resolved (it is recorded as failed, not run).
     error: typing.Optional[str] = None
 
+
 def run_id_of(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:ID_LENGTH]
+
 
 def portable_text(scenario: Scenario) -> str:
     """dump_scenario, with human motion and marker mapping files under diagrams/ relative

@@ -22,6 +22,7 @@ META = "sweep.json"
 
 RUNS = "runs"
 
+
 def _fsync_dir(folder: Path) -> None:
     with contextlib.suppress(OSError):
         fd = os.open(folder, os.O_RDONLY)
@@ -29,6 +30,7 @@ def _fsync_dir(folder: Path) -> None:
             os.fsync(fd)
         finally:
             os.close(fd)
+
 
 class Journal:
     """Append-only JSON lines, one row per finished run, fsync'ed per row.
@@ -86,16 +88,19 @@ class Journal:
         if new:
             _fsync_dir(self.path.parent)
 
+
 def read_results(out_dir) -> list[dict]:
     """The rows of a sweep folder, in case order."""
     rows = Journal(Path(out_dir) / JOURNAL).read()
     return sorted(rows, key=lambda r: (r.get("case", math.inf), r.get("id", "")))
+
 
 def column_names(rows: list[dict]) -> list[str]:
     names = {}
     for row in rows:
         names.update(dict.fromkeys(row))
     return list(names)
+
 
 def write_table(path, rows: list[dict]) -> None:
     """The rows as CSV (booleans as true/false, missing values empty)."""
@@ -113,6 +118,7 @@ def write_table(path, rows: list[dict]) -> None:
             writer.writerow([cell(row.get(c)) for c in columns])
 
     atomic_write(Path(path), text=True, write=write)
+
 
 def current_results(out_dir, rows: typing.Optional[list[dict]] = None) -> list[dict]:
     """read_results (or the given rows of it), without rows of cases that are not in the

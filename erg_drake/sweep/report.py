@@ -43,8 +43,8 @@ TABLE_METRICS = ("violation_depth", "torque_usage", "joint_speed_usage", "ee_lin
                  "sphere_clearance", "cylinder_clearance", "max_kinetic_energy", "realtime_factor")
 
 
-
 LOWER_IS_WORSE = ("_margin", "_clearance", "realtime_factor")
+
 
 def worst_first(rows: list[dict], by: typing.Optional[str] = None) -> list[dict]:
     """Finished rows, worst first: by `by`, else by violation depth then torque usage.
@@ -67,6 +67,7 @@ def worst_first(rows: list[dict], by: typing.Optional[str] = None) -> list[dict]
     keys = [by] if by else ["violation_depth", "torque_usage"]
     ok = [r for r in rows if r.get("status") == "ok"]
     return sorted(ok, key=lambda r: tuple(badness(r, k) for k in keys))
+
 
 def _number(value):
     if isinstance(value, bool) or not isinstance(value, (int, float)):

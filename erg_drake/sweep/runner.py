@@ -131,6 +131,7 @@ class _Progress:
         if self.bar is not None:
             self.bar.close()
 
+
 @contextlib.contextmanager
 def dask_client(workers: typing.Optional[int] = None, scheduler: typing.Optional[str] = None):
     """A Client of an existing scheduler, else of a local cluster of worker processes."""
@@ -152,8 +153,10 @@ def dask_client(workers: typing.Optional[int] = None, scheduler: typing.Optional
 
 # Row columns written by the runner (variant axes must not take these names).
 
+
 def _row(case: Case, result: dict) -> dict:
     return {"id": case.run_id, "case": case.index, "name": case.name, **case.params, **result}
+
 
 def _parse_save(save_logs_for):
     if save_logs_for is None:
@@ -162,6 +165,7 @@ def _parse_save(save_logs_for):
         return save_logs_for, None
     count, by = save_logs_for
     return int(count), by
+
 
 def run_sweep(spec_path, out_dir, *, workers: typing.Optional[int] = None,
               scheduler: typing.Optional[str] = None, limit: typing.Optional[int] = None,
@@ -265,6 +269,7 @@ def run_sweep(spec_path, out_dir, *, workers: typing.Optional[int] = None,
     write_table(out / TABLE, rows)
     return rows
 
+
 def _write_meta(out: Path, sweep: Sweep, limit, ids=None, warn: bool = True) -> None:
     meta = {"spec": str(sweep.path.resolve()),
             "spec_sha256": hashlib.sha256(sweep.text.encode()).hexdigest(),
@@ -283,6 +288,7 @@ def _write_meta(out: Path, sweep: Sweep, limit, ids=None, warn: bool = True) -> 
                       "started; rows of cases that changed stay in the journal (the table "
                       "and the report leave them out)", file=sys.stderr)
     atomic_write(path, text=True, write=lambda f: json.dump(meta, f, indent=2))
+
 
 def save_worst(client, out: Path, rows: list[dict], texts: dict[str, str], *,
                html: bool = True) -> list[Path]:
@@ -318,6 +324,7 @@ def save_worst(client, out: Path, rows: list[dict], texts: dict[str, str], *,
                       f"{again[key]!r} when re-run", file=sys.stderr)
     return written
 
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("spec", help="sweep YAML file, or a shipped sweep's name (diagrams/sweeps/)")
     parser.add_argument("--out", required=True, help="output folder (resumes a sweep found there)")
@@ -337,6 +344,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-html", action="store_true",
                         help="with --save-worst: no Meshcat recordings")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
 
 def run_from_args(args) -> int:
     for name in ("workers", "limit"):
@@ -363,6 +371,7 @@ def run_from_args(args) -> int:
     print(f"{len(rows)} runs in {args.out}: {len(rows) - failed} ok, {failed} failed, "
           f"{violating} violating a constraint; table: {Path(args.out) / TABLE}")
     return 0 if failed == 0 and violating == 0 else 1
+
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="erg-drake sweep", description=__doc__,

@@ -17,13 +17,15 @@ from erg_drake.scenario.typed_yaml import load_typed, parse_yaml, read_source
 
 GridValue = typing.Optional[typing.Union[float, int, bool, str]]
 
+
 @dc.dataclass
 class RandomCases:
-    """`count` cases of a generator in erg_drake.random_cases; case i uses seed + i."""
+    """`count` cases of a generator in erg_drake.sweep.random_cases; case i uses seed + i."""
 
     kind: str = "static_obstacles"
     count: int = 1
     seed: int = 0
+
 
 @dc.dataclass
 class SweepSpec:
@@ -39,6 +41,7 @@ class SweepSpec:
     variants: typing.Optional[dict[str, dict[str, dict[str, GridValue]]]] = None
     random: typing.Optional[RandomCases] = None
 
+
 RANDOM_KIND_NAMES = ("static_obstacles", "human_approach")
 
 ROW_KEYS = ("id", "case", "name", "status", "error")  # row columns a variant axis cannot be named
@@ -48,12 +51,14 @@ RANDOM_KEYS = tuple(f.name for f in dc.fields(RandomCases))
 
 _PART = re.compile(r"^([A-Za-z_]\w*)((?:\[\d+\])*)$")
 
+
 def unwrap_optional(schema):
     if typing.get_origin(schema) is typing.Union:
         options = [a for a in typing.get_args(schema) if a is not type(None)]
         if len(options) == 1:
             return options[0]
     return schema
+
 
 def _parse_path(path: str) -> list[tuple[str, list[int]]]:
     parts = []
@@ -64,6 +69,7 @@ def _parse_path(path: str) -> list[tuple[str, list[int]]]:
                              "obstacles.walls[0].offset)")
         parts.append((match.group(1), [int(i) for i in re.findall(r"\d+", match.group(2))]))
     return parts
+
 
 def field_schema(path: str, lists: bool = False):
     """The type of the Scenario field at a dotted path; ValueError if it is not a scalar
@@ -91,6 +97,7 @@ def field_schema(path: str, lists: bool = False):
         raise ValueError(f"not a scalar field ({getattr(schema, '__name__', schema)}); "
                          "sweep its items or fields instead, e.g. robot.initial_q[0]")
     return schema
+
 
 def _value_problem(value, schema) -> typing.Optional[str]:
     """Why `value` cannot be assigned to a field of type `schema`, or None."""
@@ -124,6 +131,7 @@ def _value_problem(value, schema) -> typing.Optional[str]:
         return f"expected a string, got {value!r}"
     return None
 
+
 def set_field(scenario: Scenario, path: str, value) -> None:
     """Assigns `value` to the field at `path` (ValueError if the path is not in scenario)."""
     parts = _parse_path(path)
@@ -155,6 +163,7 @@ def set_field(scenario: Scenario, path: str, value) -> None:
             target = target[i]
             where += f"[{i}]"
 
+
 def resolve_sweep_path(name) -> Path:
     """A sweep file as given, or the name of a shipped sweep in diagrams/sweeps/."""
     path = Path(name)
@@ -165,6 +174,7 @@ def resolve_sweep_path(name) -> Path:
         if candidate.exists():
             return candidate
     return path
+
 
 def _check_raw(raw, source: str) -> None:
     """Structure and value types of the raw YAML, with errors that name the field."""
@@ -223,7 +233,9 @@ def _check_raw(raw, source: str) -> None:
             if value < minimum:
                 raise InputError(source, f"random.{key}", f"must be >= {minimum}, got {value}")
 
+
 _AXIS_NAME = re.compile(r"^[A-Za-z_]\w*$")
+
 
 def _check_variants(variants, grid, source: str) -> None:
     if not isinstance(variants, dict) or not variants:
@@ -265,6 +277,7 @@ def _check_variants(variants, grid, source: str) -> None:
                 if other != axis:
                     raise InputError(source, f"variants.{axis}", f"sets {path}, which axis "
                                         f"{other!r} sets too (a case would depend on their order)")
+
 
 def load_sweep_spec_text(text: str, source: str = "<sweep>") -> SweepSpec:
     """Parses and checks sweep YAML text; raises InputError("file: field: problem")."""

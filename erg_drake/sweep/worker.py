@@ -23,6 +23,7 @@ from erg_drake.sim.runlog import run_scenario
 TIMING_COLUMNS = ("wall_time_s", "realtime_factor", "erg_compute_median_s",
                   "erg_compute_p99_s", "worker", "warm")
 
+
 def error_summary(error: BaseException) -> str:
     """One line: exception type, first line of its message, innermost frame."""
     message = str(error).strip().splitlines()
@@ -33,6 +34,7 @@ def error_summary(error: BaseException) -> str:
         text += f" (at {Path(frame.filename).name}:{frame.lineno} in {frame.name})"
     return text
 
+
 def violation_depth(metrics: dict) -> float:
     """The largest amount by which a usage ratio exceeds 1 or a margin/clearance is < 0.
 
@@ -42,6 +44,7 @@ def violation_depth(metrics: dict) -> float:
     excess += [-metrics[k] for k in metrics if k.endswith(("_margin", "_clearance"))]
     return max([0.0] + [float(x) for x in excess if math.isfinite(x)])
 
+
 def _constraint_of(column: str) -> str:
     """run_metrics column -> constraint name (torque_usage -> torque, wall_clearance -> wall)."""
     for suffix in ("_usage", "_margin", "_clearance"):
@@ -49,9 +52,9 @@ def _constraint_of(column: str) -> str:
             return column[: -len(suffix)]
     return ""
 
+
 def metrics_row(log: dict) -> dict:
     """run_metrics flattened into row columns, plus violation depth and ERG compute time."""
-
 
     metrics = run_metrics(log)
     violations = metrics.pop("violations")
@@ -75,11 +78,14 @@ def metrics_row(log: dict) -> dict:
     row["erg_compute_p99_s"] = float(np.percentile(compute, 99)) if compute.size else math.nan
     return row
 
+
 _RUNS_IN_PROCESS = [0]
+
 
 def _worker_name() -> str:
 
     return f"{socket.gethostname()}:{os.getpid()}"
+
 
 def run_case(text: str, run_id: str, timeout: typing.Optional[float] = None) -> dict:
     """Builds and runs one resolved scenario; never raises: failures (a wall-clock
@@ -99,6 +105,7 @@ def run_case(text: str, run_id: str, timeout: typing.Optional[float] = None) -> 
         measured, status, error = {}, "failed", error_summary(e)
     return {"status": status, "error": error, "wall_time_s": time.perf_counter() - start,
             **measured, "worker": _worker_name(), "warm": warm}
+
 
 def rerun_case(text: str, run_id: str, html: bool = True) -> dict:
     """Runs a case again with logging on: its log, metrics and HTML recording (bytes)."""

@@ -25,7 +25,7 @@ joint limit although the pose is reachable; `fallback_seeds` (a rest posture, sa
 then tried in turn.
 
 The forward kinematics and the 6×n Jacobian run on the serial-chain model of
-`erg_drake.erg.predictor` compiled with numba; `flange_pose_jacobian` exposes them and
+`erg_drake.model.chain` compiled with numba; `flange_pose_jacobian` exposes them and
 `drake_flange_pose_jacobian` is the pydrake reference they are tested against.
 `solve_ik_drake` is a reference solver on Drake's `InverseKinematics` for cross-checks.
 """
@@ -92,6 +92,7 @@ class FlangeKinematics:
             q_min=plant.GetPositionLowerLimits().copy(),
             q_max=plant.GetPositionUpperLimits().copy(), frame_name=frame)
 
+
 @njit(cache=True)
 def _flange_kinematics(R_pf, p_pf, body, R_bf, p_bf, q, R, o, Rf, pf, J):
     """Frame pose (Rf, pf) in the world and its Jacobian J (6, n) = [J_ω; J_v] at q.
@@ -114,6 +115,7 @@ def _flange_kinematics(R_pf, p_pf, body, R_bf, p_bf, q, R, o, Rf, pf, J):
         J[0, j], J[1, j], J[2, j] = z0, z1, z2
         J[3, j], J[4, j], J[5, j] = cross3(
             z0, z1, z2, pf[0] - o[j, 0], pf[1] - o[j, 1], pf[2] - o[j, 2])
+
 
 @njit(cache=True)
 def _rotation_vector_of_product(A, B, out):
@@ -153,6 +155,7 @@ def _rotation_vector_of_product(A, B, out):
         k = 2.0 * np.arctan2(sin_half, w) / sin_half
     out[0], out[1], out[2] = k * x, k * y, k * z
 
+
 @njit(cache=True)
 def _determinant(A, W):
     """det(A) of a square A by Gaussian elimination with partial pivoting; W is a workspace."""
@@ -179,6 +182,7 @@ def _determinant(A, W):
                 W[i, j] -= f * W[k, j]
     return det
 
+
 @njit(cache=True)
 def _null_vector(J, S, W, nv):
     """nv = the generalized cross product of the rows of J (r × (r+1)): J nv = 0.
@@ -195,6 +199,7 @@ def _null_vector(J, S, W, nv):
                     jj += 1
         d = _determinant(S, W)
         nv[skip] = -d if skip % 2 else d
+
 
 @njit(cache=True)
 def _dls_step(Jw, e, bias, free, damping2, null_gain, Jm, A, L, y, r, S, W, nv, dq):
@@ -250,6 +255,7 @@ def _dls_step(Jw, e, bias, free, damping2, null_gain, Jm, A, L, y, r, S, W, nv, 
         for i in range(6):
             acc += Jm[i, j] * y[i]
         dq[j] += acc
+
 
 @njit(cache=True)
 def _solve_ik(R_pf, p_pf, body, R_bf, p_bf, R_t, p_t, q_seed, q_rest, q_lo, q_hi, max_iterations,
@@ -339,9 +345,11 @@ def _solve_ik(R_pf, p_pf, body, R_bf, p_bf, R_t, p_t, q_seed, q_rest, q_lo, q_hi
     errors[2] = steps
     return converged
 
+
 def _array(x) -> np.ndarray:
     """A writable C-contiguous float copy: one compiled signature for every caller."""
     return np.array(x, dtype=float, order="C")
+
 
 def flange_pose_jacobian(model: FlangeKinematics, q):
     """World pose (R (3, 3), p (3,)) of the model's frame and its Jacobian (6, n) at q.
@@ -357,6 +365,7 @@ def flange_pose_jacobian(model: FlangeKinematics, q):
                        _array(q), R, o, Rf, pf, J)
     return Rf, pf, J
 
+
 def drake_flange_pose_jacobian(plant: MultibodyPlant, context, q, frame: str = FLANGE_FRAME):
     """The same as flange_pose_jacobian through pydrake (reference)."""
     plant.SetPositions(context, q)
@@ -367,11 +376,13 @@ def drake_flange_pose_jacobian(plant: MultibodyPlant, context, q, frame: str = F
         context, JacobianWrtVariable.kV, F, np.zeros(3), world, world)
     return X.rotation().matrix(), X.translation(), J
 
+
 def rotation_error(R_target, R) -> np.ndarray:
     """log(R_target Rᵀ): the world-frame rotation vector taking R to R_target [rad]."""
     out = np.empty(3)
     _rotation_vector_of_product(_array(R_target), _array(R), out)
     return out
+
 
 @dataclass(frozen=True)
 class IkResult:
@@ -396,6 +407,7 @@ class IkResult:
     reachable: bool
     seed_index: int = 0
 
+
 def _as_rotation_translation(target_pose):
     if isinstance(target_pose, RigidTransform):
         return target_pose.rotation().matrix(), target_pose.translation()
@@ -409,6 +421,7 @@ def _as_rotation_translation(target_pose):
         raise ValueError(
             f"target_pose must be a RigidTransform, (R, p) or a 4x4 matrix, got shape {X.shape}")
     return X[:3, :3], X[:3, 3]
+
 
 def solve_ik(
     model: FlangeKinematics | MultibodyPlant,
@@ -491,6 +504,7 @@ def solve_ik(
                             orientation_error=orientation_error, converged=converged,
                             iterations=0, reachable=reachable, seed_index=index)
     return dataclasses.replace(best, iterations=iterations)
+
 
 def solve_ik_drake(
     plant: MultibodyPlant,

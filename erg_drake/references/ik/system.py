@@ -16,6 +16,7 @@ IK_DIAGNOSTICS = (
     "position_error", "orientation_error", "converged", "iterations", "reachable",
     "seed_index", "nonfinite_inputs")
 
+
 class InverseKinematicsSystem(LeafSystem):
     """Periodic IK: the flange pose reference x_e,r → the joint reference q_r (seed 000 Fig. 2).
 
@@ -96,6 +97,7 @@ class InverseKinematicsSystem(LeafSystem):
                            float(result.reachable), float(result.seed_index))
         discrete_state.set_value(self._q_index, result.q)
         discrete_state.set_value(self._diagnostics_index, diagnostics)
+
 
 def diagnostics_dict(values) -> dict[str, float]:
     """The diagnostics vector of InverseKinematicsSystem by name."""
