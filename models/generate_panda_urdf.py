@@ -2,8 +2,9 @@
 
 The published figures (DH-equivalent joint origins, Gaz et al. 2019 inertias, Franka's
 limits) live only in panda_parameters.yaml; this script turns them into the URDF that
-Drake's Parser loads. Visual geometry is made of Drake primitives (no mesh files), so the
-model loads offline. Run it after editing the data file:
+Drake's Parser loads. The visuals are Franka's collision hulls (models/hulls/*.obj, made by
+models/fit_body.py), referenced as package://erg_drake_models/hulls/..., so the model still
+loads offline. Run it after editing the data file:
 
     python models/generate_panda_urdf.py
 
@@ -15,29 +16,23 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 HERE = Path(__file__).resolve().parent
 JOINTS = [f"joint{i}" for i in range(1, 8)]
+HULLS = "package://erg_drake_models/hulls"
 
-# Visual dimensions [m]: the Panda's housings are ~0.12 m wide.
-HOUSING_RADIUS = 0.06
-HOUSING_LENGTH = 0.12
-BODY_RADIUS = 0.05
+# Franka hand (franka_description): the hand frame is panda_link8 turned by -pi/4 about z;
+# the finger frames sit at z = 0.0584 m in the hand frame, the left one moved along +y and
+# the right one along -y by the opening d (0 ... 0.04 m; shown fully open), and the right
+# finger's mesh is turned by pi about z. models/fit_body.py uses the same figures.
+HAND_YAW = -math.pi / 4
+FINGER_Z = 0.0584
+FINGER_OPEN = 0.04
 
 
 def _fmt(values) -> str:
     return " ".join(f"{float(v):.10g}" for v in values)
-
-
-def _rpy_aligning_z_with(direction: np.ndarray) -> tuple[float, float, float]:
-    """Roll-pitch-yaw of a frame whose z axis points along `direction`."""
-    d = direction / np.linalg.norm(direction)
-    pitch = math.atan2(math.hypot(d[0], d[1]), d[2])
-    yaw = math.atan2(d[1], d[0])
-    # R = Rz(yaw) Ry(pitch) maps z to d; URDF rpy is R = Rz(y) Ry(p) Rx(r).
-    return 0.0, pitch, yaw
 
 
 def _visual(name, xyz, rpy, geometry, material) -> str:
@@ -62,28 +57,20 @@ def _inertial(mass, com, inertia) -> str:
     )
 
 
-def _link(index: int, params: dict, next_origin: np.ndarray | None) -> str:
+def _mesh(name: str) -> str:
+    return f'<mesh filename="{HULLS}/{name}.obj"/>'
+
+
+def _link(index: int, params: dict) -> str:
     name = f"panda_link{index}"
     body = f'  <link name="{name}">\n'
     link_params = params["links"].get(f"link{index}")
     if link_params is not None:
         body += _inertial(link_params["mass"], link_params["com"], link_params["inertia"])
     if index <= 7:
-        # Joint housing: a cylinder along this frame's z axis (the joint axis).
-        body += _visual(
-            f"{name}_housing", [0, 0, 0], [0, 0, 0],
-            f'<cylinder radius="{HOUSING_RADIUS}" length="{HOUSING_LENGTH}"/>',
-            "panda_white" if index % 2 else "panda_grey",
-        )
-    if next_origin is not None and np.linalg.norm(next_origin) > 1e-9:
-        # Link body: a cylinder from this joint to the next one.
-        length = float(np.linalg.norm(next_origin))
-        rpy = _rpy_aligning_z_with(next_origin)
-        body += _visual(
-            f"{name}_body", next_origin / 2, rpy,
-            f'<cylinder radius="{BODY_RADIUS}" length="{length:.10g}"/>',
-            "panda_white",
-        )
+        # Franka's collision hull of the link, in the link frame; alternate colours.
+        body += _visual(f"{name}_hull", [0, 0, 0], [0, 0, 0], _mesh(f"link{index}"),
+                        "panda_white" if index % 2 else "panda_grey")
     if index == 8:
         body += _visual(
             f"{name}_flange", [0, 0, -0.005], [0, 0, 0],
@@ -104,20 +91,9 @@ def panda_arm_urdf(params: dict) -> str:
         '  <material name="panda_white"><color rgba="0.95 0.95 0.95 1"/></material>\n',
         '  <material name="panda_grey"><color rgba="0.25 0.25 0.28 1"/></material>\n',
     ]
-    # link0: the base.
-    base = params["links"]["link0"]
-    out.append('  <link name="panda_link0">\n')
-    out.append(_inertial(base["mass"], base["com"], base["inertia"]))
-    out.append(_visual("panda_link0_base", [-0.04, 0, 0.05], [0, 0, 0],
-                       '<box size="0.22 0.16 0.1"/>', "panda_grey"))
-    out.append(_visual("panda_link0_column", [0, 0, 0.2], [0, 0, 0],
-                       f'<cylinder radius="{HOUSING_RADIUS}" length="0.2"/>', "panda_white"))
-    out.append("  </link>\n")
     names = JOINTS + ["flange"]
-    for index in range(1, 9):
-        next_key = names[index] if index < 8 else None
-        next_origin = np.array(origins[next_key]["xyz"], float) if next_key else None
-        out.append(_link(index, params, next_origin))
+    for index in range(9):
+        out.append(_link(index, params))
     for index, key in enumerate(names, start=1):
         o = origins[key]
         parent, child = f"panda_link{index - 1}", f"panda_link{index}"
@@ -161,7 +137,7 @@ def payload_urdf(name: str, payload: dict) -> str:
         ixx = mass * (3 * r * r + h * h) / 12
         inertia = {"ixx": ixx, "iyy": ixx, "izz": mass * r * r / 2, "ixy": 0, "ixz": 0, "iyz": 0}
     rpy = payload.get("rpy", [0, 0, 0])
-    geometry = payload["visual"]
+    visuals = payload.get("visuals") or [("visual", com, rpy, payload["visual"])]
     return (
         '<?xml version="1.0"?>\n'
         "<!-- Generated by models/generate_panda_urdf.py. Do not edit by hand. -->\n"
@@ -169,9 +145,25 @@ def payload_urdf(name: str, payload: dict) -> str:
         '  <material name="payload_grey"><color rgba="0.45 0.45 0.5 1"/></material>\n'
         f'  <link name="{name}">\n'
         + _inertial(mass, com, inertia).replace('rpy="0 0 0"', f'rpy="{_fmt(rpy)}"')
-        + _visual(f"{name}_visual", com, rpy, geometry, "payload_grey")
+        + "".join(_visual(f"{name}_{suffix}", xyz, v_rpy, geometry, "payload_grey")
+                  for suffix, xyz, v_rpy, geometry in visuals)
         + "  </link>\n</robot>\n"
     )
+
+
+def _hand_visuals() -> list:
+    """The hand hull and both fingers, fully open, placed in panda_link8 (the body frame)."""
+    c, s = math.cos(HAND_YAW), math.sin(HAND_YAW)
+
+    def in_flange(x, y, z):   # hand-frame point -> panda_link8
+        return [c * x - s * y, s * x + c * y, z]
+
+    return [
+        ("hand", [0, 0, 0], [0, 0, HAND_YAW], _mesh("hand")),
+        ("leftfinger", in_flange(0, FINGER_OPEN, FINGER_Z), [0, 0, HAND_YAW], _mesh("finger")),
+        ("rightfinger", in_flange(0, -FINGER_OPEN, FINGER_Z), [0, 0, HAND_YAW + math.pi],
+         _mesh("finger")),
+    ]
 
 
 # Payload variants welded to the flange. Seed 000 §V-A: "a mass of 2.5 kg ... attached with
@@ -182,11 +174,12 @@ PAYLOADS = {
         "mass": 2.5, "com": [0, 0, 0.03], "radius": 0.04, "length": 0.06,
         "visual": '<cylinder radius="0.04" length="0.06"/>',
     },
-    # The standard Franka hand (data file comment): frame rotated -45 deg about z.
+    # The standard Franka hand (data file comment): frame rotated -45 deg about z. Shown as
+    # Franka's hulls of the hand and the fingers (fully open).
     "franka_hand_0p7kg": {
         "mass": 0.73, "com": [-0.01, 0, 0.03], "rpy": [0, 0, -math.pi / 4],
         "inertia": {"ixx": 0.001, "iyy": 0.0025, "izz": 0.0017, "ixy": 0, "ixz": 0, "iyz": 0},
-        "visual": '<box size="0.06 0.2 0.07"/>',
+        "visuals": _hand_visuals(),
     },
 }
 

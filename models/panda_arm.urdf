@@ -9,15 +9,10 @@
       <mass value="0.629769"/>
       <inertia ixx="0.00315" ixy="8.2904e-07" ixz="0.00015" iyy="0.00388" iyz="8.2299e-06" izz="0.004285"/>
     </inertial>
-    <visual name="panda_link0_base">
-      <origin xyz="-0.04 0 0.05" rpy="0 0 0"/>
-      <geometry><box size="0.22 0.16 0.1"/></geometry>
+    <visual name="panda_link0_hull">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="package://erg_drake_models/hulls/link0.obj"/></geometry>
       <material name="panda_grey"/>
-    </visual>
-    <visual name="panda_link0_column">
-      <origin xyz="0 0 0.2" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.06" length="0.2"/></geometry>
-      <material name="panda_white"/>
     </visual>
   </link>
   <link name="panda_link1">
@@ -26,9 +21,9 @@
       <mass value="4.970684"/>
       <inertia ixx="0.70337" ixy="-0.000139" ixz="0.006772" iyy="0.70661" iyz="0.019169" izz="0.009117"/>
     </inertial>
-    <visual name="panda_link1_housing">
+    <visual name="panda_link1_hull">
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
+      <geometry><mesh filename="package://erg_drake_models/hulls/link1.obj"/></geometry>
       <material name="panda_white"/>
     </visual>
   </link>
@@ -38,15 +33,10 @@
       <mass value="0.646926"/>
       <inertia ixx="0.007962" ixy="-0.003925" ixz="0.010254" iyy="0.02811" iyz="0.000704" izz="0.025995"/>
     </inertial>
-    <visual name="panda_link2_housing">
+    <visual name="panda_link2_hull">
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
+      <geometry><mesh filename="package://erg_drake_models/hulls/link2.obj"/></geometry>
       <material name="panda_grey"/>
-    </visual>
-    <visual name="panda_link2_body">
-      <origin xyz="0 -0.158 0" rpy="0 1.570796327 -1.570796327"/>
-      <geometry><cylinder radius="0.05" length="0.316"/></geometry>
-      <material name="panda_white"/>
     </visual>
   </link>
   <link name="panda_link3">
@@ -55,14 +45,9 @@
       <mass value="3.228604"/>
       <inertia ixx="0.037242" ixy="-0.004761" ixz="-0.011396" iyy="0.036155" iyz="-0.012805" izz="0.01083"/>
     </inertial>
-    <visual name="panda_link3_housing">
+    <visual name="panda_link3_hull">
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
-      <material name="panda_white"/>
-    </visual>
-    <visual name="panda_link3_body">
-      <origin xyz="0.04125 0 0" rpy="0 1.570796327 0"/>
-      <geometry><cylinder radius="0.05" length="0.0825"/></geometry>
+      <geometry><mesh filename="package://erg_drake_models/hulls/link3.obj"/></geometry>
       <material name="panda_white"/>
     </visual>
   </link>
@@ -72,15 +57,10 @@
       <mass value="3.587895"/>
       <inertia ixx="0.025853" ixy="0.007796" ixz="-0.001332" iyy="0.019552" iyz="0.008641" izz="0.028323"/>
     </inertial>
-    <visual name="panda_link4_housing">
+    <visual name="panda_link4_hull">
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
+      <geometry><mesh filename="package://erg_drake_models/hulls/link4.obj"/></geometry>
       <material name="panda_grey"/>
-    </visual>
-    <visual name="panda_link4_body">
-      <origin xyz="-0.04125 0.192 0" rpy="0 1.570796327 1.782423136"/>
-      <geometry><cylinder radius="0.05" length="0.3927623327"/></geometry>
-      <material name="panda_white"/>
     </visual>
   </link>
   <link name="panda_link5">
@@ -89,9 +69,9 @@
       <mass value="1.225946"/>
       <inertia ixx="0.035549" ixy="-0.002117" ixz="-0.004037" iyy="0.029474" iyz="0.000229" izz="0.008627"/>
     </inertial>
-    <visual name="panda_link5_housing">
+    <visual name="panda_link5_hull">
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
+      <geometry><mesh filename="package://erg_drake_models/hulls/link5.obj"/></geometry>
       <material name="panda_white"/>
     </visual>
   </link>
@@ -101,15 +81,10 @@
       <mass value="1.666555"/>
       <inertia ixx="0.001964" ixy="0.000109" ixz="-0.001158" iyy="0.004354" iyz="0.000341" izz="0.005433"/>
     </inertial>
-    <visual name="panda_link6_housing">
+    <visual name="panda_link6_hull">
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
+      <geometry><mesh filename="package://erg_drake_models/hulls/link6.obj"/></geometry>
       <material name="panda_grey"/>
-    </visual>
-    <visual name="panda_link6_body">
-      <origin xyz="0.044 0 0" rpy="0 1.570796327 0"/>
-      <geometry><cylinder radius="0.05" length="0.088"/></geometry>
-      <material name="panda_white"/>
     </visual>
   </link>
   <link name="panda_link7">
@@ -118,14 +93,9 @@
       <mass value="0.735522"/>
       <inertia ixx="0.012516" ixy="-0.000428" ixz="-0.001196" iyy="0.010027" iyz="-0.000741" izz="0.004815"/>
     </inertial>
-    <visual name="panda_link7_housing">
+    <visual name="panda_link7_hull">
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
-      <material name="panda_white"/>
-    </visual>
-    <visual name="panda_link7_body">
-      <origin xyz="0 0 0.0535" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.107"/></geometry>
+      <geometry><mesh filename="package://erg_drake_models/hulls/link7.obj"/></geometry>
       <material name="panda_white"/>
     </visual>
   </link>

@@ -8,9 +8,19 @@
       <mass value="0.73"/>
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.0025" iyz="0" izz="0.0017"/>
     </inertial>
-    <visual name="franka_hand_0p7kg_visual">
-      <origin xyz="-0.01 0 0.03" rpy="0 0 -0.7853981634"/>
-      <geometry><box size="0.06 0.2 0.07"/></geometry>
+    <visual name="franka_hand_0p7kg_hand">
+      <origin xyz="0 0 0" rpy="0 0 -0.7853981634"/>
+      <geometry><mesh filename="package://erg_drake_models/hulls/hand.obj"/></geometry>
+      <material name="payload_grey"/>
+    </visual>
+    <visual name="franka_hand_0p7kg_leftfinger">
+      <origin xyz="0.02828427125 0.02828427125 0.0584" rpy="0 0 -0.7853981634"/>
+      <geometry><mesh filename="package://erg_drake_models/hulls/finger.obj"/></geometry>
+      <material name="payload_grey"/>
+    </visual>
+    <visual name="franka_hand_0p7kg_rightfinger">
+      <origin xyz="-0.02828427125 -0.02828427125 0.0584" rpy="0 0 2.35619449"/>
+      <geometry><mesh filename="package://erg_drake_models/hulls/finger.obj"/></geometry>
       <material name="payload_grey"/>
     </visual>
   </link>
