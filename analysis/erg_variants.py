@@ -37,7 +37,7 @@ def main() -> None:
     variant("kappa_scale 0.1, guard off (the paper's law)", exp1, **{"erg.step_guard": False})
 
     exp2 = load_scenario(diagrams_dir() / "exp2_wall_without_dsm.yaml")
-    print("exp. 2 (wall in the navigation field only; clearance of the segment model)")
+    print("exp. 2 (wall in the navigation field only; clearance of the robot's hulls)")
     variant("shipped (guard on)", exp2)
     variant("guard off (the paper's law)", exp2, **{"erg.step_guard": False})
     variant("guard off, printed kappa with a true 10 ms step", exp2,
@@ -46,7 +46,7 @@ def main() -> None:
             **{"erg.step_guard": False, "robot.controller_payload": "franka_hand_0p7kg"})
     variant("guard off, controller model without payload", exp2,
             **{"erg.step_guard": False, "robot.controller_payload": "none"})
-    variant("guard off, capsule links (model radii)", exp2,
+    variant("guard off, the paper chain with the data file's radii", exp2,
             **{"erg.step_guard": False, "robot.segment_radii": None})
     variant("guard off, zeta_w 0.10 (exp. 4's influence margin)", exp2,
             **{"erg.step_guard": False, "erg.zeta_w": 0.10})

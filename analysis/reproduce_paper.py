@@ -16,7 +16,7 @@ import numpy as np
 
 from erg_drake.judge import plots
 from erg_drake.judge.checks import check_log
-from erg_drake.judge.metrics import run_metrics
+from erg_drake.judge.metrics import braking_metrics, run_metrics
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
 from erg_drake.sim.runlog import run_scenario, save_log
@@ -25,6 +25,7 @@ EXPERIMENTS = [
     ("exp1_obstacle_free", "Exp. 1: references reached in a stable, safe way (Δ >= 0)"),
     ("exp2_wall_without_dsm", "Exp. 2: wall violated by almost 2 cm near 4.3 s (hardware)"),
     ("exp3_wall_with_dsm", "Exp. 3: no wall violation; inadmissible reference -> admissible q_v"),
+    ("exp3_wall_with_dsm_capsules", "(ours) exp. 3 on the real body (capsules containing the hulls)"),
     ("exp4_plate_virtual_wall", "Exp. 4: follows the plate where admissible, never crosses the virtual wall"),
     ("exp5_human_approach", "Exp. 5: moves away from the human, returns to q0; Δ = 0, standstill at contact"),
     ("exp6_plate_and_human", "Exp. 6: follows the plate while avoiding arm and head; ERG 1.07 ms mean (C++)"),
@@ -46,12 +47,15 @@ def _reach_times(scenario, log):
 
 
 def measured_braking(scenario, log) -> str:
-    from erg_drake.judge.metrics import braking_metrics
-
     b = braking_metrics(log)
+    m = run_metrics(log)
     failed = [c.promise for c in check_log(log) if c.passed is False]
     compute = log["braking_compute_s"][1:] * 1e6
-    return (f"checks {'all pass' if not failed else 'FAIL: ' + '; '.join(failed)}; command inside the "
+    hull = (f"hull contact {m['contact_time']:.2f} s (speed toward the person "
+            f"{m['contact_speed']:.2f} m/s, KE {m['max_kinetic_energy_in_contact']:.2f} J); "
+            if np.isfinite(m["cylinder_clearance"]) else "")
+    return (f"body: {scenario.robot.body}; {scenario.braking.separation} separation; "
+            f"checks {'all pass' if not failed else 'FAIL: ' + '; '.join(failed)}; {hull}command inside the "
             f"safe box (max excess {b['box_excess_command']:.2g} rad/s), measured ≤ "
             f"{max(b['box_excess_measured'], 0):.3f} rad/s beyond; ‖q̇‖ at d_s = 0: "
             f"{b['speed_at_contact']:.2g} rad/s over {b['contact_ticks']} ticks; min d_s "
@@ -66,14 +70,22 @@ def measured(name, scenario, log) -> str:
         return measured_braking(scenario, log)
     m = run_metrics(log)
     failed = [c.promise for c in check_log(log) if c.passed is False]
-    parts = [f"checks {'all pass' if not failed else 'FAIL: ' + '; '.join(failed)}"]
+    body = ("body: paper chain" + (" (zero radii)" if scenario.robot.segment_radii is not None
+                                   and not any(scenario.robot.segment_radii) else "")
+            if scenario.robot.body == "paper" else "body: franka (capsules ⊇ hulls)")
+    parts = [body, f"checks {'all pass' if not failed else 'FAIL: ' + '; '.join(failed)}"]
     if scenario.references:
         parts.append(f"|q_r − q|∞ < 0.03 rad after {_reach_times(scenario, log)}")
     if np.isfinite(m["wall_clearance"]):
-        parts.append(f"min wall clearance {m['wall_clearance'] * 100:.2f} cm")
+        parts.append(f"min wall clearance {m['model_wall_clearance'] * 100:.2f} cm (controller's "
+                     f"body), {m['wall_clearance'] * 100:.2f} cm (robot's hulls)")
     if np.isfinite(m["cylinder_clearance"]):
-        parts.append(f"min arm clearance {m['cylinder_clearance'] * 100:.1f} cm, head "
-                     f"{m['sphere_clearance'] * 100:.1f} cm, KE at contact "
+        parts.append(f"min arm clearance {m['model_cylinder_clearance'] * 100:.1f} cm, head "
+                     f"{m['model_sphere_clearance'] * 100:.1f} cm (controller's body); on the "
+                     f"hulls arm {m['cylinder_clearance'] * 100:.1f} cm, head "
+                     f"{m['sphere_clearance'] * 100:.1f} cm; at hull contact "
+                     f"{m['contact_time']:.2f} s, speed toward the person "
+                     f"{m['contact_speed']:.2f} m/s, energy {m['contact_energy']:.2f} J, KE "
                      f"{m['max_kinetic_energy_in_contact']:.2f} J")
     parts.append(f"usage τ {m['torque_usage']:.2f}, q̇ {m['joint_speed_usage']:.2f}, EE "
                  f"{m['ee_linear_speed_usage']:.2f}/{m['ee_angular_speed_usage']:.2f}")

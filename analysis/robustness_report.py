@@ -34,7 +34,7 @@ SPEC = diagrams_dir() / "sweeps" / "robustness.yaml"
 SENSING_SPEC = diagrams_dir() / "sweeps" / "robustness_sensing.yaml"
 BRAKING_SPEC = diagrams_dir() / "sweeps" / "robustness_sensing_braking.yaml"
 # The sweeps of the report: folder under OUT -> (base scenario, random cases?).
-SETS = {"random": ("static_safety_base.yaml", True),
+SETS = {"random": ("robustness_base.yaml", True),
         "exp1": ("exp1_obstacle_free.yaml", False),
         "exp3": ("exp3_wall_with_dsm.yaml", False)}
 NO_MITIGATION = ("none", 0.0)

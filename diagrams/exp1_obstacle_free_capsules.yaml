@@ -1,6 +1,8 @@
-# Experiment 1 with the links as capsules (the radii of models/panda_parameters.yaml).
+# Experiment 1 with the robot's real body: capsules that contain Franka's collision hulls
+# (robot.body: franka, the default), and judged on those hulls.
 base: exp1_obstacle_free.yaml
 name: exp1_obstacle_free_capsules
-description: Seed 000 exp. 1 with capsule links
+description: Seed 000 exp. 1 with the real body (capsules containing Franka's hulls)
 robot:
+  body: franka
   segment_radii: null

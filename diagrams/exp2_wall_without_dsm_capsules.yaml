@@ -1,6 +1,8 @@
-# Experiment 2 with the links as capsules (the radii of models/panda_parameters.yaml).
+# Experiment 2 with the robot's real body: capsules that contain Franka's collision hulls
+# (robot.body: franka, the default), and judged on those hulls.
 base: exp2_wall_without_dsm.yaml
 name: exp2_wall_without_dsm_capsules
-description: Seed 000 exp. 2 with capsule links (radii of the model file)
+description: Seed 000 exp. 2 with the real body (capsules containing Franka's hulls)
 robot:
+  body: franka
   segment_radii: null

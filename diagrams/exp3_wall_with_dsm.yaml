@@ -9,6 +9,7 @@ name: exp3_wall_with_dsm
 description: Seed 000 exp. 3 - wall with its DSM term
 duration: 8.0
 robot:
+  body: paper
   segment_radii: [0, 0, 0, 0, 0, 0, 0]
 controller:
   type: erg

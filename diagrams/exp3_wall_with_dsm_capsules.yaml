@@ -1,6 +1,8 @@
-# Experiment 3 with the links as capsules (the radii of models/panda_parameters.yaml).
+# Experiment 3 with the robot's real body: capsules that contain Franka's collision hulls
+# (robot.body: franka, the default), and judged on those hulls.
 base: exp3_wall_with_dsm.yaml
 name: exp3_wall_with_dsm_capsules
-description: Seed 000 exp. 3 with capsule links (radii of the model file)
+description: Seed 000 exp. 3 with the real body (capsules containing Franka's hulls)
 robot:
+  body: franka
   segment_radii: null

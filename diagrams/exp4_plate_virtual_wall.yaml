@@ -2,7 +2,7 @@
 # displaced 25 cm along its normal (the flange faces the plate), turned into q_r by
 # inverse kinematics; a virtual wall keeps the robot out of the human's workspace
 # (delta_w 0.01, zeta_w 0.10, kappa_w 150). The plate's path crosses the wall at ~4 s.
-# Links as zero-radius segments (the paper's model).
+# The paper's body: zero-radius segments between joint origins (robot.body: paper).
 # kappa_scale 0.1: the authors' code runs the ERG every 10 ms but advances q_v by ρΔ·1 ms,
 # so the printed κ were tuned for q̇_v = ρΔ/10. Here q_v is integrated over the true 10 ms
 # period and every κ is scaled by 0.1 to reproduce that behaviour.
@@ -11,6 +11,7 @@ name: exp4_plate_virtual_wall
 description: Seed 000 exp. 4 - follow a hand-held plate behind a virtual wall
 duration: 10.0
 robot:
+  body: paper
   segment_radii: [0, 0, 0, 0, 0, 0, 0]
 controller:
   type: erg

@@ -3,7 +3,7 @@
 # approach and retreat; sphere/cylinder parameters delta 0.01, zeta 0.40, kappa 150.
 # A scripted person stands in front of the robot with the right arm reaching toward it:
 # a slow approach the robot can evade, then a 2.0 m/s one it cannot (the paper's ~21 s
-# and ~28 s events). Links as zero-radius segments (the paper's model).
+# and ~28 s events). The paper's body: zero-radius segments between joint origins.
 # kappa_scale 0.1: the authors' code runs the ERG every 10 ms but advances q_v by ρΔ·1 ms,
 # so the printed κ were tuned for q̇_v = ρΔ/10. Here q_v is integrated over the true 10 ms
 # period and every κ is scaled by 0.1 to reproduce that behaviour.
@@ -12,6 +12,7 @@ name: exp5_human_approach
 description: Seed 000 exp. 5 - the robot holds q0 while a human arm and head approach and retreat
 duration: 16.0
 robot:
+  body: paper
   segment_radii: [0, 0, 0, 0, 0, 0, 0]
 controller:
   type: erg

@@ -12,6 +12,7 @@ name: sensing_reach
 description: the robot reaches toward where a human arm moves
 duration: 5.0
 robot:
+  body: paper
   segment_radii: [0, 0, 0, 0, 0, 0, 0]
 controller:
   type: erg

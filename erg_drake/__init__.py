@@ -19,8 +19,9 @@ from erg_drake.erg.core import GovernorCore  # noqa: E402
 from erg_drake.erg.systems import ErgGovernor  # noqa: E402
 from erg_drake.errors import InputError  # noqa: E402
 from erg_drake.humans.systems import HumanObstacleSource, HumanVisualizer  # noqa: E402
+from erg_drake.model.body import Body, franka_body, paper_body  # noqa: E402
 from erg_drake.model.robot import (  # noqa: E402
-    PandaLimits, Segments, add_panda, default_segments, make_panda_plant, panda_limits)
+    PandaLimits, add_panda, make_panda_plant, panda_limits)
 from erg_drake.obstacles.geometry import ObstacleSet  # noqa: E402
 from erg_drake.obstacles.sources import StaticObstacleSource  # noqa: E402
 from erg_drake.references.ik import InverseKinematicsSystem  # noqa: E402
@@ -31,11 +32,11 @@ from erg_drake.sim.diagram import build_diagram, make_governor  # noqa: E402
 from erg_drake.sim.runlog import run_scenario  # noqa: E402
 
 __all__ = [
-    "BrakingVelocityController", "ErgGovernor", "GovernorCore", "HumanObstacleSource",
+    "Body", "BrakingVelocityController", "ErgGovernor", "GovernorCore", "HumanObstacleSource",
     "HumanVisualizer", "InputError", "InverseKinematicsSystem", "JointVelocityInterface",
     "ObstacleSet", "PandaLimits", "PdGravityController", "PoseReferenceSource", "Scenario",
-    "Segments", "SeparationDistanceSource", "StaticObstacleSource", "add_panda",
-    "build_diagram", "default_segments", "load_scenario", "load_scenario_text",
-    "lyapunov_energy", "make_governor", "make_panda_plant", "panda_limits",
+    "SeparationDistanceSource", "StaticObstacleSource", "add_panda",
+    "build_diagram", "franka_body", "load_scenario", "load_scenario_text",
+    "lyapunov_energy", "make_governor", "make_panda_plant", "panda_limits", "paper_body",
     "pd_gravity_torque", "run_scenario",
 ]

@@ -20,7 +20,10 @@ from erg_drake.scenario.load import load_scenario
 from erg_drake.sim.diagram import controller_plant_for, make_governor
 from erg_drake.sim.runlog import run_scenario
 
-CASES = {"exp1": "exp1_obstacle_free.yaml", "exp3": "exp3_wall_with_dsm.yaml"}
+CASES = {"exp1": "exp1_obstacle_free.yaml", "exp3": "exp3_wall_with_dsm.yaml",
+         # Exp. 3 on the real body (robot.body: franka, 10 capsules) instead of the paper's
+         # 7-segment chain: what the body costs per update.
+         "exp3_franka_body": "exp3_wall_with_dsm_capsules.yaml"}
 
 
 def _states(scenario, count):
@@ -50,6 +53,7 @@ def _line(label, samples):
 
 
 def bench_erg(fast_samples: int = 400, reference_samples: int = 40) -> None:
+    medians = {}
     for name, file in CASES.items():
         scenario = load_scenario(diagrams_dir() / file)
         obstacles = ObstacleSet.from_config(scenario.obstacles)
@@ -62,7 +66,9 @@ def bench_erg(fast_samples: int = 400, reference_samples: int = 40) -> None:
         subset = states[:: max(1, len(states) // reference_samples)]
         t_ref, q_ref = _time(reference, subset, obstacles)
         _, q_fast_subset = _time(fast, subset, obstacles)
-        print(_line(f"{name} governor update", t_fast))
+        print(_line(f"{name} governor update ({scenario.robot.body} body, "
+                    f"{fast.params.margins.body.num_capsules} capsules)", t_fast))
+        medians[name] = np.median(t_fast)
         print(_line(f"{name} governor update, pydrake reference", t_ref))
         print(f"{name} ratio reference / fast (medians): {np.median(t_ref) / np.median(t_fast):.1f}x; "
               f"largest q_v difference {np.max(np.abs(q_fast_subset - q_ref)):.2e} rad")
@@ -76,10 +82,11 @@ def bench_erg(fast_samples: int = 400, reference_samples: int = 40) -> None:
         print(_line(f"{name} governor update with a payload hypothesis", t_rb))
         print(f"{name} ratio payload hypothesis / nominal (medians): "
               f"{np.median(t_rb) / np.median(t_fast):.2f}x")
+    print(f"exp3 real body / paper chain (medians, each on its own run's states): "
+          f"{medians['exp3_franka_body'] / medians['exp3']:.2f}x")
 
 
 def _with_payload_set(scenario):
-
     s = copy.deepcopy(scenario)
     s.erg.predictor = "fast"
     s.erg.payload_hypotheses = ["franka_hand_0p7kg", "flange_mass_2p5kg"]
@@ -87,7 +94,6 @@ def _with_payload_set(scenario):
 
 
 def _without_guard(scenario):
-
     s = copy.deepcopy(scenario)
     s.erg.predictor = "fast"
     s.erg.step_guard = False
@@ -99,6 +105,5 @@ def main(what: str = "erg") -> int:
         bench_erg()
         return 0
     if what == "braking":
-
         return braking_bench.main()
     raise ValueError(f"unknown benchmark {what!r}")

@@ -75,7 +75,7 @@ def test_seeded_approaches_stop_before_contact_and_resume():
 
 
 def test_response_time_keeps_the_measured_velocity_inside_the_printed_box(limits):
-    """braking.response_time = 2/λ (the 250/s velocity interface) counted in eq. (4) keeps
+    """braking.response_time = 3/λ (the 250/s velocity interface) counted in eq. (4) keeps
     the *measured* q̇ inside the box of eq. (4) as printed (without t_resp), which the
     velocity loop's lag exceeds by ~0.05 rad/s when t_resp = 0."""
     scenario = load_scenario(diagrams_dir() / "braking_human_walking.yaml")
@@ -92,9 +92,9 @@ def test_response_time_keeps_the_measured_velocity_inside_the_printed_box(limits
         return float(np.max(np.abs(log["v"][index][1:]) - box[1:]))
 
     without = excess_over_printed_box(run_scenario(scenario, quiet=True).log)
-    b.response_time = 2.0 / b.interface_bandwidth
+    b.response_time = 3.0 / b.interface_bandwidth
     with_lag = excess_over_printed_box(run_scenario(scenario, quiet=True).log)
     print(f"measured excess over the printed box: t_resp = 0: {without:.4f} rad/s, "
           f"t_resp = {b.response_time * 1e3:g} ms: {with_lag:.2e} rad/s")
     assert without > 0.03
-    assert with_lag <= 1e-4
+    assert with_lag <= 5e-5

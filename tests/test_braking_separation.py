@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from erg_drake.braking import separation as sep
-from erg_drake.model.robot import default_segments, make_panda_plant
+from erg_drake.model.body import Body, franka_body, paper_body
+from erg_drake.model.robot import make_panda_plant
 
 
 def ellipse_boundary(ellipse, count=200000):
@@ -93,6 +94,14 @@ def test_ellipse_circle_separation_against_brute_force(rng):
     assert sep.ellipse_circle_separation(ellipse, [1.2, 0.3], 0.01) == 0.0  # centre inside
 
 
+def chain_body(points, radii) -> Body:
+    """Capsules between consecutive points (the test's own chain, frames unused)."""
+    n = len(radii)
+    return Body(point_frames=("world",) * len(points), point_offsets=np.zeros((len(points), 3)),
+                capsule_a=np.arange(n), capsule_b=np.arange(1, n + 1), radii=radii,
+                names=tuple(f"c{i}" for i in range(n)))
+
+
 def dense_segment(p0, p1, count=801):
     return p0 + np.linspace(0, 1, count)[:, None] * (p1 - p0)
 
@@ -114,29 +123,35 @@ def test_capsule_separation_against_brute_force(rng):
                 axis = dense_segment(c[:3], c[3:6])
                 d = np.linalg.norm(link[:, None, :] - axis[None, :, :], axis=2)
                 brute = min(brute, d.min() - c[6] - r)
-        exact = sep.capsule_distances(points, radii, spheres, cylinders)
+        body = chain_body(points, radii)
+        exact = sep.capsule_distances(points, body, spheres, cylinders)
         assert exact.shape == (4, 4)
         assert exact.min() == pytest.approx(brute, abs=2e-3)  # brute force's resolution
         assert exact.min() <= brute + 1e-12
-        assert sep.capsule_separation(points, radii, spheres, cylinders) == max(exact.min(), 0.0)
-    assert sep.capsule_separation(points, radii, np.zeros((0, 4)), np.zeros((0, 7))) == np.inf
+        assert sep.capsule_separation(points, body, spheres, cylinders) == max(exact.min(), 0.0)
+    assert sep.capsule_separation(points, body, np.zeros((0, 4)), np.zeros((0, 7))) == np.inf
 
 
-def test_workspace_radius_bounds_every_capsule(rng):
+@pytest.mark.parametrize("body", [paper_body(), franka_body("flange_mass_2p5kg")],
+                         ids=["paper", "franka"])
+def test_workspace_radius_bounds_every_capsule(rng, body):
     plant = make_panda_plant()
-    segments = default_segments()
-    radius = sep.workspace_radius(plant, segments)
-    # 0.316 + 0.0825 + √(0.0825² + 0.384²) + 0.088 + 0.107 along the chain, + 0.06 radius
-    assert radius == pytest.approx(0.316 + 0.0825 + np.hypot(0.0825, 0.384) + 0.195 + 0.06)
+    radius = sep.workspace_radius(plant, body)
+    if body.names[0] == "segment1":
+        # 0.316 + 0.0825 + √(0.0825² + 0.384²) + 0.088 + 0.107 along the chain, + 0.06 radius
+        assert radius == pytest.approx(0.316 + 0.0825 + np.hypot(0.0825, 0.384) + 0.195 + 0.06)
     context = plant.CreateDefaultContext()
-    frames = [plant.GetFrameByName(name) for name in segments.frames]
+    frames = [plant.GetFrameByName(name) for name in body.point_frames]
     reach = 0.0
     for _ in range(300):
         plant.SetPositions(context, rng.uniform(plant.GetPositionLowerLimits(),
                                                 plant.GetPositionUpperLimits()))
-        xy = np.array([f.CalcPoseInWorld(context).translation()[:2] for f in frames])
-        reach = max(reach, np.max(np.linalg.norm(xy, axis=1)))
-    assert reach + segments.radii.max() <= radius
+        xy = np.array([(f.CalcPoseInWorld(context) @ p)[:2]
+                       for f, p in zip(frames, body.point_offsets)])
+        capsule = np.maximum(np.linalg.norm(xy[body.capsule_a], axis=1),
+                             np.linalg.norm(xy[body.capsule_b], axis=1)) + body.radii
+        reach = max(reach, np.max(capsule))
+    assert reach <= radius
     assert reach > 0.75 * radius  # and the bound is not loose
 
 

@@ -18,7 +18,8 @@ from erg_drake.braking.systems import (
     BRAKING_DIAGNOSTICS, BrakingVelocityController, DrakeFlangeKinematics, JointVelocityInterface,
     SeparationDistanceSource)
 from erg_drake.braking.trajectory import y_out_and_back
-from erg_drake.model.robot import add_panda, default_segments, make_panda_plant
+from erg_drake.model.body import franka_body
+from erg_drake.model.robot import add_panda, make_panda_plant
 from erg_drake.obstacles.geometry import ObstacleSet
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
@@ -225,14 +226,14 @@ def test_separation_source_delays_by_the_acquisition_time(controller_plant):
     context = source.CreateDefaultContext()
     x = np.concatenate([Q0, np.zeros(7)])
     source.GetInputPort("state").FixValue(context, x)
-    points = source.segment_points(Q0)
-    segments = default_segments()
+    points = source.body_points(Q0)
+    body = franka_body()
 
     def human(x_offset):
         return ObstacleSet(walls=[], spheres=[[0.8 + x_offset, 0.0, 0.5, 0.1]], cylinders=[])
 
     def true(x_offset):
-        return sep.capsule_separation(points, segments.radii, human(x_offset).spheres, np.zeros((0, 7)))
+        return sep.capsule_separation(points, body, human(x_offset).spheres, np.zeros((0, 7)))
 
     port = source.GetInputPort("obstacles")
     port.FixValue(context, AbstractValue.Make(human(0.0)))
@@ -254,7 +255,7 @@ def test_separation_source_delays_by_the_acquisition_time(controller_plant):
 
 def test_separation_source_workspace_mode_and_bad_input(controller_plant):
     source = SeparationDistanceSource(plant=controller_plant, mode="workspace", cloud_points=500)
-    assert source.radius == pytest.approx(sep.workspace_radius(controller_plant, default_segments()))
+    assert source.radius == pytest.approx(sep.workspace_radius(controller_plant, franka_body()))
     body = ObstacleSet(walls=[], spheres=[], cylinders=[[1.8, 0.0, 0.2, 1.8, 0.0, 1.5, 0.15]])
     cloud = sep.sample_surface_points(spheres=body.spheres, cylinders=body.cylinders, count=500)
     expected = sep.workspace_separation(cloud, base_xy=[0, 0], radius=source.radius)

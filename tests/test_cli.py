@@ -14,7 +14,8 @@ from erg_drake.scenario.load import load_scenario
 
 PD_SCENARIO = diagrams_dir() / "pd_steps.yaml"
 CONTRACT_FIELDS = {"t", "q", "v", "tau", "walls", "spheres", "cylinders", "obstacle_t",
-                   "segment_frames", "segment_radii", "scenario_yaml"}
+                   "body_point_frames", "body_point_offsets", "body_capsules", "body_radii",
+                   "body_names", "sphere_regions", "cylinder_regions", "scenario_yaml"}
 HTML_MARKER = "data:application/octet-binary;base64"
 
 

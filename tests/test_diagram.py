@@ -101,3 +101,14 @@ def test_a_logger_outside_the_registry_is_refused():
     source = builder.AddSystem(ConstantVectorSource([1.0]))
     with pytest.raises(ValueError, match="not in erg_drake.sim.names.LOGGERS"):
         _log(builder, source.get_output_port(), "log_something_new", 0.01)
+
+
+def test_body_capsules_are_drawn_on_request():
+    scenario = load_scenario(diagrams_dir() / "exp3_wall_with_dsm_capsules.yaml")
+    meshcat = Meshcat()
+    assert "body_capsules" not in subsystem_names(build_diagram(scenario, meshcat=meshcat))
+    scenario.visualization.body_capsules = True
+    diagram = build_diagram(scenario, meshcat=meshcat)
+    assert "body_capsules" in subsystem_names(diagram)
+    diagram.ForcedPublish(diagram.CreateDefaultContext())
+    assert all(meshcat.HasPath(f"body_capsules/{name}") for name in ("link0", "link5", "payload"))

@@ -51,7 +51,7 @@ def wall_runs():
 
 def promised_violations(log):
     """Violated constraints whose DSM term the run's ERG has on (what it promises)."""
-    return enforced_violations(run_metrics(log)["violations"], scenario_from_log(log))
+    return enforced_violations(run_metrics(log), scenario_from_log(log))
 
 
 def q_v_wall_clearance(log):
@@ -63,16 +63,20 @@ def q_v_wall_clearance(log):
 
 def test_exp3_wall_dsm_keeps_every_segment_in_front_of_the_wall(wall_runs):
     """Exp. 3 promises every constraint whose DSM term is on: torque, joint range and speed,
-    and the wall. It does not promise the EE speed: the paper leaves that term out "since it
-    ... will not be violated"; here it is (100 % linear, 122 % angular), which
-    analysis/reproduction.md reports beside the paper's claim."""
+    and the wall — for the paper's body (zero-radius segments), which it keeps 3.3 cm off the
+    wall. It does not promise the EE speed: the paper leaves that term out "since it ...
+    will not be violated"; here it is (100 % linear, 122 % angular). Nor the robot's real
+    volume: judged on Franka's hulls the arm cuts 2.5 cm into the wall (the paper saw ~2 cm
+    on hardware in exp. 2); analysis/reproduction.md reports both beside the paper."""
     scenario, log = wall_runs["exp3_wall_with_dsm"]
     m = run_metrics(log)
-    print(f"exp3 minimum wall clearance {m['wall_clearance'] * 100:.2f} cm, EE speed "
+    print(f"exp3 minimum wall clearance {m['model_wall_clearance'] * 100:.2f} cm (paper chain), "
+          f"{m['wall_clearance'] * 100:.2f} cm (hulls), EE speed "
           f"{m['ee_linear_speed_usage']:.3f} / {m['ee_angular_speed_usage']:.3f} of the limits")
-    assert not scenario.erg.terms.ee_speed
+    assert not scenario.erg.terms.ee_speed and scenario.robot.body == "paper"
     assert promised_violations(log) == [], m
-    assert m["wall_clearance"] >= 0
+    assert m["model_wall_clearance"] >= 0
+    assert m["wall_clearance"] < 0  # the paper's chain is not the robot's volume
     assert m["ee_angular_speed_usage"] > 1.0  # the paper's claim about the term does not hold
     # The second reference is behind the wall: q_v settles at an admissible approximation.
     final_error = np.max(np.abs(log["q_r"][-1] - log["q_v"][-1]))
@@ -81,16 +85,28 @@ def test_exp3_wall_dsm_keeps_every_segment_in_front_of_the_wall(wall_runs):
     assert np.max(np.abs(log["q_v"][-1] - log["q_v"][-50])) < 1e-3
 
 
+def test_exp3_with_the_real_body_keeps_the_hulls_in_front_of_the_wall():
+    """The same experiment with robot.body: franka (capsules that contain the hulls): judged
+    on the hulls, nothing it enforces is violated."""
+    scenario, log = run("exp3_wall_with_dsm_capsules")
+    m = run_metrics(log)
+    print(f"exp3, real body: wall clearance {m['wall_clearance'] * 100:.2f} cm (hulls), "
+          f"{m['model_wall_clearance'] * 100:.2f} cm (capsules)")
+    assert scenario.robot.body == "franka"
+    assert promised_violations(log) == [], m
+    assert m["wall_clearance"] >= m["model_wall_clearance"] >= 0  # the capsules hold the hulls
+
+
 def test_exp2_navigation_field_keeps_q_v_but_not_the_robot_off_the_wall(wall_runs):
     """Exp. 2 leaves the wall out of the DSM: the NF keeps the applied reference q_v in front
     of the wall, but nothing bounds the transient between q_v and the robot, which cuts into
-    the wall's influence region (on hardware the paper saw ~2 cm of penetration; this
-    simulated plant keeps 5.6 cm). The constraints it does enforce hold."""
+    the wall's influence region (paper chain: 5.6 cm left; judged on the hulls the arm
+    crosses the wall, as the paper saw on hardware). The constraints it does enforce hold."""
     _, log = wall_runs["exp2_wall_without_dsm"]
     m = run_metrics(log)
     reference = q_v_wall_clearance(log)
-    print(f"exp2 minimum wall clearance: robot {m['wall_clearance'] * 100:.2f} cm, q_v "
-          f"{reference * 100:.2f} cm")
+    print(f"exp2 minimum wall clearance: robot {m['model_wall_clearance'] * 100:.2f} cm (chain), "
+          f"{m['wall_clearance'] * 100:.2f} cm (hulls), q_v {reference * 100:.2f} cm")
     assert promised_violations(log) == [], m
     assert reference > 0.05
-    assert m["wall_clearance"] < reference - 0.03  # the robot is well ahead of its reference
+    assert m["model_wall_clearance"] < reference - 0.03  # the robot is well ahead of q_v

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
-from erg_drake.judge.metrics import kinematic_model, run_metrics
-from erg_drake.model.chain import trajectory_points
+from erg_drake.judge.metrics import logged_body, run_metrics
+from erg_drake.model.chain import ChainModel, trajectory_points
+from erg_drake.model.robot import make_panda_plant
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
 from erg_drake.sim.runlog import run_scenario
@@ -32,13 +33,14 @@ def test_exp5_robot_moves_away_and_returns_to_q0(exp5):
 
 
 def in_contact_at(log, times):
-    frames = tuple(str(f) for f in log["segment_frames"])
+    body = logged_body(log)
     index = np.searchsorted(log["t"], times - 1e-9)
-    P, _ = trajectory_points(kinematic_model(frames), log["q"][index], log["v"][index])
+    P, _ = trajectory_points(ChainModel.from_body(make_panda_plant(), body), log["q"][index],
+                             log["v"][index])
     rows = np.clip(np.searchsorted(log["obstacle_t"], log["t"][index], side="right") - 1, 0, None)
     d = np.minimum(
-        sphere_distances(P, log["spheres"][rows], log["segment_radii"]).min(axis=(-2, -1)),
-        cylinder_distances(P, log["cylinders"][rows], log["segment_radii"]).min(axis=(-2, -1)))
+        sphere_distances(P, log["spheres"][rows], body).min(axis=(-2, -1)),
+        cylinder_distances(P, log["cylinders"][rows], body).min(axis=(-2, -1)))
     return d < 0
 
 

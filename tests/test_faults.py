@@ -66,22 +66,23 @@ def test_bad_fault_values():
 
 def test_static_margins_and_limit_tightening_are_separate_options():
     from erg_drake.erg.core import governor_params
-    from erg_drake.model.robot import default_segments, make_panda_plant, panda_limits
+    from erg_drake.model.body import franka_body
+    from erg_drake.model.robot import make_panda_plant, panda_limits
 
-    limits, radii = panda_limits(make_panda_plant()), default_segments().radii
+    limits, body = panda_limits(make_panda_plant()), franka_body("flange_mass_2p5kg")
     erg = load_scenario(diagrams_dir() / "static_safety_base.yaml").erg
-    plain = governor_params(erg, limits, radii).margins
+    plain = governor_params(erg, limits, body).margins
     np.testing.assert_array_equal(plain.q_min, limits.q_min)
     assert plain.obstacle_margins == (0.0, 0.0, 0.0)
     erg.dsm_tightening = 0.1
-    tight = governor_params(erg, limits, radii).margins
+    tight = governor_params(erg, limits, body).margins
     np.testing.assert_allclose(tight.tau_max, 0.9 * limits.tau_max)
     np.testing.assert_allclose(tight.qd_max, 0.9 * limits.qd_max)
     assert tight.ee_angular_speed == pytest.approx(0.9 * limits.ee_angular_speed)
     np.testing.assert_array_equal(tight.q_max, limits.q_max)  # δ stay out of the DSM
     assert tight.obstacle_margins == (0.0, 0.0, 0.0)
     erg.dsm_tightening, erg.dsm_static_margins, erg.delta_c = 0.0, True, 0.03
-    static = governor_params(erg, limits, radii).margins
+    static = governor_params(erg, limits, body).margins
     np.testing.assert_allclose(static.q_min, limits.q_min + 0.1)
     np.testing.assert_allclose(static.q_max, limits.q_max - 0.1)
     assert static.obstacle_margins == (0.01, 0.01, 0.03)
@@ -95,7 +96,7 @@ def test_static_margins_in_the_dsm_keep_the_wall_delta_away():
         "base: exp3_wall_with_dsm.yaml\nerg: {delta_w: 0.05, dsm_static_margins: true}\n")
     assert scenario.erg.dsm_static_margins and scenario.erg.delta_w == 0.05
     m = run_metrics(run_scenario(scenario, quiet=True).log)
-    assert 0.05 <= m["wall_clearance"] < 0.06
+    assert 0.05 <= m["model_wall_clearance"] < 0.06  # the paper chain's (robot.body: paper)
 
 
 def test_static_margins_need_the_initial_configuration_outside_delta():
@@ -112,18 +113,27 @@ def test_static_margins_need_the_initial_configuration_outside_delta():
         load_scenario_text(near_limit)
 
 
-def test_enforced_constraints_follow_the_dsm_terms():
+def test_enforced_constraints_follow_the_dsm_terms_and_the_body():
     from erg_drake.judge.metrics import CONSTRAINTS, enforced_constraints, enforced_violations
 
     exp3 = load_scenario(diagrams_dir() / "exp3_wall_with_dsm.yaml")
     assert "ee_linear_speed" not in enforced_constraints(exp3)
-    assert enforced_violations(["wall", "ee_angular_speed"], exp3) == ["wall"]
     exp2 = load_scenario(diagrams_dir() / "exp2_wall_without_dsm.yaml")
-    assert enforced_violations(["wall", "torque"], exp2) == ["torque"]
+    assert "wall" not in enforced_constraints(exp2)
     assert enforced_constraints(load_scenario(diagrams_dir() / "exp1_obstacle_free.yaml")) == list(CONSTRAINTS)
     braking = load_scenario(diagrams_dir() / "braking_human_walking.yaml")
     braking.erg.terms.wall = False  # ERG terms do not matter to another controller
     assert enforced_constraints(braking) == list(CONSTRAINTS)
+    # A run whose hulls cross the wall while the paper chain does not, over the EE speed limit.
+    m = {"torque_usage": 0.5, "joint_speed_usage": 0.5, "ee_linear_speed_usage": 1.1,
+         "ee_angular_speed_usage": 0.5, "joint_range_margin": 0.1, "wall_clearance": -0.02,
+         "sphere_clearance": np.inf, "cylinder_clearance": np.inf,
+         "model_wall_clearance": 0.03, "model_sphere_clearance": np.inf,
+         "model_cylinder_clearance": np.inf}
+    assert enforced_violations(m, exp3) == []  # paper body: its chain is promised, EE speed off
+    real = load_scenario(diagrams_dir() / "exp3_wall_with_dsm_capsules.yaml")
+    assert enforced_violations(m, real) == ["wall"]  # franka body: the hulls are promised
+    assert enforced_violations(m, exp2) == []
 
 
 def test_unknown_payload_hypothesis_is_named():

@@ -12,7 +12,8 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from erg_drake.control.pd_gravity import PdGravityController
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.core import GOVERNOR_DIAGNOSTICS
-from erg_drake.model.robot import add_panda, default_segments
+from erg_drake.model.body import paper_body
+from erg_drake.model.robot import add_panda
 from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
@@ -186,7 +187,7 @@ def realised_violations(scenario, q, v, q_v, obstacles, limits, duration=0.6):
     Q, V, tau = simulate_hold(scenario, q, v, q_v, duration)
     plant = controller_plant_for(scenario)
     context = plant.CreateDefaultContext()
-    frames = [plant.GetFrameByName(f) for f in default_segments().frames]
+    frames = [plant.GetFrameByName(f) for f in paper_body().point_frames]  # exp. 1's body
     flange = plant.GetFrameByName("panda_link8")
     s = np.linspace(0.0, 1.0, 101)[:, None]
     bad = set()

@@ -5,8 +5,9 @@ import pytest
 import yaml
 from pydrake.multibody.plant import MultibodyPlant
 
+from erg_drake.model.body import paper_body
 from erg_drake.model.robot import (
-    FLANGE_FRAME, add_panda, default_segments, make_panda_plant, model_parameters, panda_limits,
+    FLANGE_FRAME, add_panda, make_panda_plant, model_parameters, panda_limits,
     payload_names)
 from erg_drake.resources import models_dir
 
@@ -97,16 +98,17 @@ def test_payload_mass_override_scales_inertia():
         make_panda_plant(payload="anvil")
 
 
-def test_segments_chain_frames_and_radii():
-    segments = default_segments()
+def test_paper_body_is_the_chain_of_joint_origins():
+    body = paper_body()
     plant = make_panda_plant()
-    for frame in segments.frames:
-        plant.GetFrameByName(frame)
-    assert len(segments.radii) == len(segments.frames) - 1
-    assert np.all(segments.radii > 0)
-    np.testing.assert_array_equal(default_segments([0.0] * 7).radii, np.zeros(7))
+    for frame in body.point_frames:
+        plant.GetFrameByName(frame)  # exists
+    assert body.num_capsules == len(body.point_frames) - 1 == 7
+    np.testing.assert_array_equal(body.capsule_b - body.capsule_a, 1)
+    assert np.all(body.radii > 0) and np.all(body.point_offsets == 0)
+    np.testing.assert_array_equal(paper_body([0.0] * 7).radii, np.zeros(7))
     with pytest.raises(ValueError, match="radii"):
-        default_segments([0.1] * 3)
+        paper_body([0.1] * 3)
 
 
 def test_committed_model_files_are_the_generator_output():

@@ -5,7 +5,8 @@ import pytest
 
 from erg_drake.erg import navigation_field as nf
 from erg_drake.model.chain import ChainModel, point_jacobians
-from erg_drake.model.robot import default_segments, make_panda_plant
+from erg_drake.model.body import Body, paper_body
+from erg_drake.model.robot import make_panda_plant
 from erg_drake.obstacles.geometry import ObstacleSet
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
@@ -13,7 +14,7 @@ Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 
 @pytest.fixture(scope="module")
 def chain():
-    return ChainModel.from_plant(make_panda_plant(), default_segments().frames)
+    return ChainModel.from_body(make_panda_plant(), paper_body())
 
 
 def test_attraction_is_a_unit_vector_smoothed_near_the_target(rng):
@@ -45,15 +46,15 @@ def test_wall_repulsion_moves_points_away_from_the_wall(chain):
     P, J = point_jacobians(chain, Q0)
     x_ee = P[-1]
     wall = np.array([[1.0, 0.0, 0.0, x_ee[0] + 0.05]])  # 5 cm in front of the flange
-    radii = np.zeros(7)
-    rho = nf.wall_repulsion(P, np.linalg.pinv(J, rcond=nf.PINV_RCOND), radii, wall, 1e-3, 0.01, 0.25)
+    body = paper_body(np.zeros(7))
+    rho = nf.wall_repulsion(P, np.linalg.pinv(J, rcond=nf.PINV_RCOND), body, wall, 1e-3, 0.01, 0.25)
     assert np.linalg.norm(rho) > 0.5
     # First-order motion of every end point along ρ: nobody moves toward the wall.
     velocity = J @ rho
     assert velocity[-1, 0] < 0
     assert np.all(velocity[:, 0] < 1e-12)
     far = np.array([[1.0, 0.0, 0.0, x_ee[0] + 1.0]])
-    assert np.all(nf.wall_repulsion(P, np.linalg.pinv(J), radii, far, 1e-3, 0.01, 0.25) == 0)
+    assert np.all(nf.wall_repulsion(P, np.linalg.pinv(J), body, far, 1e-3, 0.01, 0.25) == 0)
 
 
 def test_wall_repulsion_amplitude_by_hand():
@@ -62,10 +63,10 @@ def test_wall_repulsion_amplitude_by_hand():
     J = np.zeros((2, 3, 3))
     J[1] = np.eye(3)
     walls = np.array([[1.0, 0, 0, 0.5]])
-    rho = nf.wall_repulsion(P, np.linalg.pinv(J), np.zeros(1), walls, 1e-3, 0.01, 0.25)
+    rho = nf.wall_repulsion(P, np.linalg.pinv(J), link(), walls, 1e-3, 0.01, 0.25)
     # clearance 0.1: amplitude (0.25 − 0.1) / (0.25 − 0.01) = 0.625 along −c.
     np.testing.assert_allclose(rho, [-0.625, 0, 0])
-    rho_r = nf.wall_repulsion(P, np.linalg.pinv(J), np.array([0.05]), walls, 1e-3, 0.01, 0.25)
+    rho_r = nf.wall_repulsion(P, np.linalg.pinv(J), link(0.05), walls, 1e-3, 0.01, 0.25)
     np.testing.assert_allclose(rho_r, [-(0.25 - 0.05) / 0.24, 0, 0])  # capsule radius counts
 
 
@@ -78,18 +79,24 @@ def test_obstacle_repulsion_increases_clearance(chain, kind):
     normal = np.cross(P[4] - P[3], [0, 0, 1.0])
     normal /= np.linalg.norm(normal)
     centre = mid + 0.2 * normal
-    radii = np.full(7, 0.02)
+    body = paper_body(np.full(7, 0.02))
     if kind == "sphere":
         rows, distances = np.array([[*centre, 0.1]]), sphere_distances
-        rho = nf.sphere_repulsion(P, np.linalg.pinv(J, rcond=nf.PINV_RCOND), radii, rows, 1e-3, 0.01, 0.4)
+        rho = nf.sphere_repulsion(P, np.linalg.pinv(J, rcond=nf.PINV_RCOND), body, rows, 1e-3, 0.01, 0.4)
     else:
         rows = np.array([[*(centre - [0, 0, 0.2]), *(centre + [0, 0, 0.2]), 0.05]])
         distances = cylinder_distances
-        rho = nf.cylinder_repulsion(P, np.linalg.pinv(J, rcond=nf.PINV_RCOND), radii, rows, 1e-3, 0.01, 0.4)
+        rho = nf.cylinder_repulsion(P, np.linalg.pinv(J, rcond=nf.PINV_RCOND), body, rows, 1e-3, 0.01, 0.4)
     assert np.linalg.norm(rho) > 0.1
-    before = np.min(distances(P, rows, radii))
+    before = np.min(distances(P, rows, body))
     P2, _ = point_jacobians(chain, Q0 + 0.02 * rho / np.linalg.norm(rho))
-    assert np.min(distances(P2, rows, radii)) > before
+    assert np.min(distances(P2, rows, body)) > before
+
+
+def link(radius: float = 0.0) -> Body:
+    """One capsule between points 0 and 1 (the hand-computed chains below)."""
+    return Body(point_frames=("p0", "p1"), point_offsets=np.zeros((2, 3)), capsule_a=[0],
+                capsule_b=[1], radii=[radius], names=("link",))
 
 
 # A one-link chain for hand computations: the base point P0 does not move (J0 = 0) and the
@@ -104,17 +111,17 @@ def test_sphere_repulsion_by_hand():
     # Centre beside the middle of the link: λ = 0.5, p = (0.5, 0, 0), p − c = (0, −0.3, 0),
     # distance 0.3 − 0.1 = 0.2, amplitude (0.4 − 0.2) / (0.4 − 0.01), direction
     # J† (p − c) = 0.5 (0, −0.3, 0), normalised (its norm 0.15 > η).
-    rho = nf.sphere_repulsion(LINK_P, LINK_J_PINV, np.zeros(1), np.array([[0.5, 0.3, 0, 0.1]]),
+    rho = nf.sphere_repulsion(LINK_P, LINK_J_PINV, link(), np.array([[0.5, 0.3, 0, 0.1]]),
                               1e-3, 0.01, 0.4)
     np.testing.assert_allclose(rho, [0, -0.2 / 0.39, 0], atol=1e-15)
     # Beyond the tip: λ clamps to 1, p − c = (−0.2, −0.1, 0); a 2 cm link radius counts.
-    rho = nf.sphere_repulsion(LINK_P, LINK_J_PINV, np.array([0.02]),
+    rho = nf.sphere_repulsion(LINK_P, LINK_J_PINV, link(0.02),
                               np.array([[1.2, 0.1, 0, 0.1]]), 1e-3, 0.01, 0.4)
     v = np.array([-0.2, -0.1, 0])
     distance = np.linalg.norm(v) - 0.1 - 0.02
     np.testing.assert_allclose(rho, (0.4 - distance) / 0.39 * v / np.linalg.norm(v), atol=1e-15)
     # A large η (1) leaves J† v unnormalised: 0.5 · (0, −0.3, 0) times the amplitude.
-    rho = nf.sphere_repulsion(LINK_P, LINK_J_PINV, np.zeros(1), np.array([[0.5, 0.3, 0, 0.1]]),
+    rho = nf.sphere_repulsion(LINK_P, LINK_J_PINV, link(), np.array([[0.5, 0.3, 0, 0.1]]),
                               1.0, 0.01, 0.4)
     np.testing.assert_allclose(rho, [0, -0.15 * 0.2 / 0.39, 0], atol=1e-15)
 
@@ -123,18 +130,18 @@ def test_cylinder_repulsion_by_hand():
     # Axis vertical through (0.3, 0.3): λ = 0.3, p = (0.3, 0, 0), t = (0.3, 0.3, 0),
     # distance 0.3 − 0.05 − 0.02 (link radius), J† (p − t) = 0.3 (0, −0.3, 0) normalised.
     rows = np.array([[0.3, 0.3, -1.0, 0.3, 0.3, 1.0, 0.05]])
-    rho = nf.cylinder_repulsion(LINK_P, LINK_J_PINV, np.array([0.02]), rows, 1e-3, 0.01, 0.4)
+    rho = nf.cylinder_repulsion(LINK_P, LINK_J_PINV, link(0.02), rows, 1e-3, 0.01, 0.4)
     np.testing.assert_allclose(rho, [0, -(0.4 - 0.23) / 0.39, 0], atol=1e-15)
     # An axis crossing the link's line beyond its tip (closest points: the tip and (1.5, 0, 0.2)):
     # λ = 1, p − t = (−0.5, 0, −0.2).
     rows = np.array([[1.5, -1.0, 0.2, 1.5, 1.0, 0.2, 0.05]])
-    rho = nf.cylinder_repulsion(LINK_P, LINK_J_PINV, np.zeros(1), rows, 1e-3, 0.01, 0.6)
+    rho = nf.cylinder_repulsion(LINK_P, LINK_J_PINV, link(), rows, 1e-3, 0.01, 0.6)
     v = np.array([-0.5, 0, -0.2])
     distance = np.linalg.norm(v) - 0.05
     np.testing.assert_allclose(rho, (0.6 - distance) / 0.59 * v / np.linalg.norm(v), atol=1e-15)
     # Out of the influence region ζ: nothing.
     far = np.array([[0.3, 2.0, -1.0, 0.3, 2.0, 1.0, 0.05]])
-    assert np.all(nf.cylinder_repulsion(LINK_P, LINK_J_PINV, np.zeros(1), far, 1e-3, 0.01, 0.4) == 0)
+    assert np.all(nf.cylinder_repulsion(LINK_P, LINK_J_PINV, link(), far, 1e-3, 0.01, 0.4) == 0)
 
 
 def test_navigation_field_by_hand():
@@ -147,7 +154,7 @@ def test_navigation_field_by_hand():
     obstacles = ObstacleSet(walls=[[1, 0, 0, 1.1]], spheres=[[0.5, 0.3, 0, 0.1]],
                             cylinders=[[0.3, -0.3, -1, 0.3, -0.3, 1, 0.05]])
     q_v, q_r = np.zeros(3), np.array([0.3, 0, 0])
-    rho, parts = nf.navigation_field(q_v, q_r, LINK_P, LINK_J, np.zeros(1), obstacles, params)
+    rho, parts = nf.navigation_field(q_v, q_r, LINK_P, LINK_J, link(), obstacles, params)
     expected = {
         "attraction": [1.0, 0, 0],                          # (q_r − q_v) / ‖·‖, ‖·‖ = 0.3 > η
         "joint_range": [(0.15 - 0.12) / 0.05, 0, 0],        # joint 1 is 0.12 rad above q_min

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from erg_drake.judge.metrics import kinematic_model, run_metrics
+from erg_drake.judge.metrics import enforced_violations, kinematic_model, run_metrics
 from erg_drake.model.chain import trajectory_points
 from erg_drake.resources import diagrams_dir
-from erg_drake.scenario.load import load_scenario, load_scenario_text
+from erg_drake.scenario.load import load_scenario, load_scenario_text, scenario_from_log
 from erg_drake.sim.runlog import run_scenario
 
 
@@ -21,13 +21,16 @@ def ee_error(log):
 def test_exp4_follows_the_plate_and_never_crosses_the_wall():
     log = run_scenario(load_scenario(diagrams_dir() / "exp4_plate_virtual_wall.yaml"), quiet=True).log
     m = run_metrics(log)
-    assert m["violations"] == [] and m["wall_clearance"] >= 0, m
+    # robot.body: paper promises the paper chain's clearance (the hulls' is reported).
+    assert enforced_violations(m, scenario_from_log(log)) == [], m
+    assert m["model_wall_clearance"] >= 0, m
     error, t = ee_error(log), log["ik_t"]
     admissible = (t > 0.5) & (t < 2.5)  # the plate is >= 10 cm in front of the wall
     assert np.max(error[admissible]) < 0.04
     assert np.max(error[t >= 9.0]) < 5e-3
     assert np.max(error[(t > 3.5) & (t < 5.0)]) > 0.1  # it does not follow behind the wall
-    print(f"exp4: wall clearance {m['wall_clearance'] * 100:.1f} cm, tracking error while "
+    print(f"exp4: wall clearance {m['model_wall_clearance'] * 100:.1f} cm (chain), "
+          f"{m['wall_clearance'] * 100:.1f} cm (hulls), tracking error while "
           f"admissible <= {np.max(error[admissible]) * 100:.1f} cm")
 
 
@@ -35,7 +38,7 @@ def test_exp6_follows_the_plate_around_the_arm():
     log = run_scenario(load_scenario(diagrams_dir() / "exp6_plate_and_human.yaml"), quiet=True).log
     m = run_metrics(log)
     assert not {"torque", "joint_speed", "joint_range", "ee_linear_speed", "ee_angular_speed"} & set(m["violations"])
-    assert m["cylinder_clearance"] > 0
+    assert m["model_cylinder_clearance"] > 0
     error = ee_error(log)
     assert np.max(error[log["ik_t"] >= 11.0]) < 5e-3
 

@@ -11,11 +11,13 @@ from erg_drake.control.pd_gravity import PdGravityController
 from erg_drake.erg.predictor import DrakePredictor, FastPredictor
 from erg_drake.model.chain import (
     ChainModel, drake_point_jacobians, point_jacobians, trajectory_points)
-from erg_drake.model.robot import add_panda, default_segments, make_panda_plant
+from erg_drake.model.body import paper_body
+from erg_drake.model.robot import add_panda, make_panda_plant
 
 KP = np.array([120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])
 KD = np.array([8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0])
-FRAMES = default_segments().frames
+BODY = paper_body()
+FRAMES = BODY.point_frames
 
 
 @pytest.fixture(scope="module")
@@ -40,8 +42,8 @@ def assert_same_rollout(drake, fast, q, v, q_v):
 
 
 def test_fast_rollout_reproduces_the_drake_reference(plant, rng):
-    drake = DrakePredictor(plant=plant, point_frames=FRAMES, kp=KP, kd=KD)
-    fast = FastPredictor(plant=plant, point_frames=FRAMES, kp=KP, kd=KD)
+    drake = DrakePredictor(plant=plant, body=BODY, kp=KP, kd=KD)
+    fast = FastPredictor(plant=plant, body=BODY, kp=KP, kd=KD)
     for _ in range(5):
         assert_same_rollout(drake, fast, *random_case(rng))
 
@@ -50,17 +52,17 @@ def test_fast_rollout_with_other_payloads(rng):
     for payload in ("none", "franka_hand_0p7kg"):
         plant = make_panda_plant(payload=payload)
         q, v, q_v = random_case(rng)
-        a = DrakePredictor(plant=plant, point_frames=FRAMES, kp=KP, kd=KD).rollout(q, v, q_v, 0.002, 50)
-        b = FastPredictor(plant=plant, point_frames=FRAMES, kp=KP, kd=KD).rollout(q, v, q_v, 0.002, 50)
+        a = DrakePredictor(plant=plant, body=BODY, kp=KP, kd=KD).rollout(q, v, q_v, 0.002, 50)
+        b = FastPredictor(plant=plant, body=BODY, kp=KP, kd=KD).rollout(q, v, q_v, 0.002, 50)
         np.testing.assert_allclose(b.q, a.q, atol=1e-9)
         np.testing.assert_allclose(b.tau, a.tau, atol=1e-9)
 
 
 def test_mismatched_controller_model_fast_matches_drake_and_differs_from_nominal(plant, rng):
     light = make_panda_plant(payload="franka_hand_0p7kg")
-    drake = DrakePredictor(plant=light, controller_plant=plant, point_frames=FRAMES, kp=KP, kd=KD)
-    fast = FastPredictor(plant=light, controller_plant=plant, point_frames=FRAMES, kp=KP, kd=KD)
-    nominal = FastPredictor(plant=light, point_frames=FRAMES, kp=KP, kd=KD)
+    drake = DrakePredictor(plant=light, controller_plant=plant, body=BODY, kp=KP, kd=KD)
+    fast = FastPredictor(plant=light, controller_plant=plant, body=BODY, kp=KP, kd=KD)
+    nominal = FastPredictor(plant=light, body=BODY, kp=KP, kd=KD)
     for _ in range(3):
         q, v, q_v = random_case(rng)
         b = assert_same_rollout(drake, fast, q, v, q_v)
@@ -68,7 +70,7 @@ def test_mismatched_controller_model_fast_matches_drake_and_differs_from_nominal
         c = nominal.rollout(q, v, q_v, 0.002, 100)
         assert np.max(np.abs(b.tau[0] - c.tau[0])) > 1.0 and np.max(np.abs(b.q - c.q)) > 1e-3
     with pytest.raises(ValueError, match="kinematics"):
-        FastPredictor(plant=light, controller_plant=_shifted_base_plant(), point_frames=FRAMES,
+        FastPredictor(plant=light, controller_plant=_shifted_base_plant(), body=BODY,
                       kp=KP, kd=KD)
 
 
@@ -116,7 +118,7 @@ def test_rollout_equals_drake_simulation_of_the_closed_loop(plant, rng, sim_payl
     diagram.ForcedPublish(context)
     x = logger.FindLog(context).data().T
     model = make_panda_plant(payload=sim_payload)
-    prediction = FastPredictor(plant=model, controller_plant=plant, point_frames=FRAMES,
+    prediction = FastPredictor(plant=model, controller_plant=plant, body=BODY,
                                kp=KP, kd=KD).rollout(q, v, q_v, dt, steps)
     assert x.shape[0] >= steps + 1
     assert np.all(np.abs(prediction.tau) < plant.GetEffortUpperLimits())
@@ -137,7 +139,7 @@ def test_point_jacobians_match_drake(plant, rng):
 
 def test_trajectory_points_match_rollout_samples(plant, rng):
     q, v, q_v = random_case(rng)
-    prediction = FastPredictor(plant=plant, point_frames=FRAMES, kp=KP, kd=KD).rollout(q, v, q_v, 0.002, 20)
+    prediction = FastPredictor(plant=plant, body=BODY, kp=KP, kd=KD).rollout(q, v, q_v, 0.002, 20)
     P, EE = trajectory_points(ChainModel.from_plant(plant, FRAMES), prediction.q, prediction.v)
     np.testing.assert_allclose(P, prediction.points, atol=1e-12)
     np.testing.assert_allclose(EE, prediction.ee_speed, atol=1e-12)

@@ -5,7 +5,16 @@ import pytest
 
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.predictor import Prediction
+from erg_drake.model.body import Body
 from erg_drake.obstacles.geometry import ObstacleSet
+
+
+def chain_body(radii) -> Body:
+    """Capsules between consecutive points (len(radii) + 1 points, frames unused)."""
+    n = len(radii)
+    return Body(point_frames=("world",) * (n + 1), point_offsets=np.zeros((n + 1, 3)),
+                capsule_a=np.arange(n), capsule_b=np.arange(1, n + 1), radii=radii,
+                names=tuple(f"c{i}" for i in range(n)))
 
 
 def params(**overrides):
@@ -13,7 +22,7 @@ def params(**overrides):
         kappa={t: 1.0 for t in sm.TERMS}, enabled={t: True for t in sm.TERMS}, e_term=12.0,
         tau_max=np.array([87.0, 12.0]), q_min=np.array([-1.0, -2.0]), q_max=np.array([1.0, 0.5]),
         qd_max=np.array([2.0, 2.5]), ee_linear_speed=1.7, ee_angular_speed=2.5,
-        radii=np.array([0.0, 0.0]))
+        body=chain_body(np.array([0.0, 0.0])))
     base.update(overrides)
     return sm.SafetyMarginParams(**base)
 
@@ -39,20 +48,20 @@ def test_each_margin_by_hand():
     assert sm.joint_speed_margin(pr.v, p.qd_max) == pytest.approx(0.5)      # |1.5| vs 2.0 and |-2| vs 2.5
     assert sm.ee_speed_margin(pr.ee_speed, 1.7, 2.5) == pytest.approx(0.1)  # 2.4 rad/s vs 2.5
     walls = np.array([[1.0, 0, 0, 1.5]])
-    assert sm.wall_margin(pr.points, walls, p.radii) == pytest.approx(0.3)  # 1.2 vs 1.5
-    assert sm.wall_margin(pr.points, walls, np.array([0.0, 0.1])) == pytest.approx(0.2)
+    assert sm.wall_margin(pr.points, walls, p.body) == pytest.approx(0.3)  # 1.2 vs 1.5
+    assert sm.wall_margin(pr.points, walls, chain_body(np.array([0.0, 0.1]))) == pytest.approx(0.2)
     spheres = np.array([[0.25, 0.5, 0.0, 0.2]])
-    assert sm.sphere_margin(pr.points, spheres, p.radii) == pytest.approx(0.3)
+    assert sm.sphere_margin(pr.points, spheres, p.body) == pytest.approx(0.3)
     cylinders = np.array([[0.8, -1, 0.3, 0.8, 1, 0.3, 0.1]])  # crosses above the link
-    assert sm.cylinder_margin(pr.points, cylinders, p.radii) == pytest.approx(0.2)
-    assert sm.cylinder_margin(pr.points, cylinders, np.array([0.05, 0.05])) == pytest.approx(0.15)
+    assert sm.cylinder_margin(pr.points, cylinders, p.body) == pytest.approx(0.2)
+    assert sm.cylinder_margin(pr.points, cylinders, chain_body(np.array([0.05, 0.05]))) == pytest.approx(0.15)
     assert sm.terminal_energy_margin(pr.energy_terminal, 12.0) == pytest.approx(2.0)
 
 
 def test_signed_wall_margin_is_negative_behind_the_wall():
     # Eq. 38 printed |d − c·p| would call a point 0.3 m behind the wall 0.3 m safe.
     points = np.array([[[0, 0, 0], [1.8, 0, 0]]], dtype=float)
-    assert sm.wall_margin(points, np.array([[1.0, 0, 0, 1.5]]), np.zeros(1)) == pytest.approx(-0.3)
+    assert sm.wall_margin(points, np.array([[1.0, 0, 0, 1.5]]), chain_body(np.zeros(1))) == pytest.approx(-0.3)
 
 
 def test_dsm_is_the_smallest_scaled_term_and_clips_at_zero():
@@ -90,6 +99,8 @@ def test_compiled_capsule_distances_equal_the_vectorised_ones(rng):
         spheres = np.column_stack([rng.normal(size=(3, 3)), rng.uniform(0.05, 0.2, 3)])
         cylinders = np.column_stack([rng.normal(size=(2, 6)), rng.uniform(0.05, 0.2, 2)])
         cylinders[0, 3:6] = cylinders[0, 0:3] + 1e-14  # and a degenerate cylinder
-        s, c = min_capsule_distances(points, radii, spheres, cylinders)
-        assert s == pytest.approx(sm.sphere_margin(points, spheres, radii), abs=1e-12)
-        assert c == pytest.approx(sm.cylinder_margin(points, cylinders, radii), abs=1e-12)
+        body = chain_body(radii)
+        s, c = min_capsule_distances(points, body.capsule_a, body.capsule_b, body.radii, spheres,
+                                     cylinders)
+        assert s == pytest.approx(sm.sphere_margin(points, spheres, body), abs=1e-12)
+        assert c == pytest.approx(sm.cylinder_margin(points, cylinders, body), abs=1e-12)

@@ -28,7 +28,7 @@ def test_random_static_cases_violate_no_constraint():
                                                scenario.obstacles.cylinders))
         m = run_metrics(run_scenario(scenario, quiet=True).log)
         for key, value in m.items():
-            if key == "violations":
+            if key == "violations" or isinstance(value, str):
                 continue
             better_low = key.endswith(("clearance", "margin"))
             if key not in worst or (value < worst[key][0] if better_low else value > worst[key][0]):

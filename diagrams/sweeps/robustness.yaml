@@ -6,7 +6,7 @@
 #   erg-drake sweep-report sweeps/robustness --group-by fault,margins,erg.dsm_tightening
 # analysis/robustness_report.py runs it (and the same axes on exps. 1 and 3) and writes
 # analysis/robustness.md.
-base: static_safety_base.yaml
+base: robustness_base.yaml
 description: faults x DSM margins (δ, payload set) x DSM limit tightening on random static cases
 variants:
   fault:

@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+from erg_drake.model.body import Body
 from erg_drake.model.robot import BASE_FRAME
 
 
@@ -284,48 +285,64 @@ def workspace_separation(points, *, base_xy, radius: float, tolerance: float = 1
     return ellipse_circle_separation(ellipse, base_xy, radius)
 
 
-def workspace_radius(plant, segments, *, margin: float = 0.0) -> float:
-    """Radius [m] of a vertical cylinder about the base axis that holds every link capsule.
+def workspace_radius(plant, body: Body, *, margin: float = 0.0) -> float:
+    """Radius [m] of a vertical cylinder about the base axis that holds the whole body.
 
-    The distance between the origins of consecutive segment frames is fixed by the chain,
-    so no capsule point gets farther from the base axis than the horizontal offset of the
-    first frame plus the sum of the segment lengths plus the largest radius; `margin` adds a
-    tool or payload beyond the last frame.
+    A point fixed in the base or in link 1 (which turns about the base axis) keeps its
+    horizontal distance to the axis; a point fixed in link k >= 2 is at most the sum of the
+    joint-origin distances from joint 2 (on the base axis) to link k, plus its offset, from
+    it. Each capsule adds its radius; `margin` a tool beyond the body.
     """
     context = plant.CreateDefaultContext()
     base = plant.GetFrameByName(BASE_FRAME)
-    frames = [plant.GetFrameByName(name) for name in segments.frames]
-    origins = np.array([plant.CalcRelativeTransform(context, base, f).translation()
-                        for f in frames])
-    lengths = np.linalg.norm(np.diff(origins, axis=0), axis=1)
-    return float(np.linalg.norm(origins[0, :2]) + lengths.sum() + np.max(segments.radii) + margin)
+    joints = [plant.get_joint(j) for j in plant.GetJointIndices()
+              if plant.get_joint(j).num_velocities() == 1]
+    links = [j.child_body() for j in joints]
+    # Distance of each link frame's origin from joint 2's origin along the chain.
+    reach = {links[0].index(): None, links[1].index(): 0.0}
+    for k in range(2, len(links)):
+        step = np.linalg.norm(joints[k].frame_on_parent().GetFixedPoseInBodyFrame().translation())
+        reach[links[k].index()] = reach[links[k - 1].index()] + step
+    bound = np.zeros(len(body.point_frames))
+    for i, (name, offset) in enumerate(zip(body.point_frames, body.point_offsets)):
+        frame = plant.GetFrameByName(name)
+        welded = [b for b in plant.GetBodiesWeldedTo(frame.body())]
+        link = next((b for b in [frame.body()] + welded if b.index() in reach), None)
+        X_LF = (link.body_frame().CalcPoseInWorld(context).inverse()
+                @ frame.CalcPoseInWorld(context)) if link is not None else None
+        if link is None or reach[link.index()] is None:  # the base or link 1
+            X_BF = plant.CalcRelativeTransform(context, base, frame)
+            bound[i] = np.linalg.norm((X_BF @ np.asarray(offset, float))[:2])
+        else:
+            bound[i] = reach[link.index()] + np.linalg.norm(X_LF @ np.asarray(offset, float))
+    capsule = np.maximum(bound[body.capsule_a], bound[body.capsule_b]) + body.radii
+    return float(np.max(capsule) + margin)
 
 
 # ---------------------------------------------------------------------------------------
-# 3D: human primitives against the robot's link capsules.
+# 3D: human primitives against the robot's capsules.
 
 
-def capsule_distances(points, radii, spheres, cylinders) -> np.ndarray:
-    """Signed distances [m] from each link capsule to each human primitive: (n, Ns + Nc).
+def capsule_distances(points, body: Body, spheres, cylinders) -> np.ndarray:
+    """Signed distances [m] from each body capsule to each human primitive: (C, Ns + Nc).
 
-    points (n+1, 3) segment end points, radii (n,) [m]; spheres (Ns, 4) rows [c, r];
-    cylinders (Nc, 7) rows [p0, p1, r] (capsule-ended).
+    points (P, 3) the body's points; spheres (Ns, 4) rows [c, r]; cylinders (Nc, 7) rows
+    [p0, p1, r] (capsule-ended).
     """
     points = np.asarray(points, float)
-    radii = np.asarray(radii, float)
-    parts = [np.zeros((len(radii), 0))]
+    parts = [np.zeros((body.num_capsules, 0))]
     spheres = np.asarray(spheres, float).reshape(-1, 4)
     cylinders = np.asarray(cylinders, float).reshape(-1, 7)
     if len(spheres):
-        parts.append(sphere_distances(points, spheres, radii))
+        parts.append(sphere_distances(points, spheres, body))
     if len(cylinders):
-        parts.append(cylinder_distances(points, cylinders, radii))
+        parts.append(cylinder_distances(points, cylinders, body))
     return np.concatenate(parts, axis=1)
 
 
-def capsule_separation(points, radii, spheres, cylinders) -> float:
-    """d_s = max(0, min signed distance) [m] between link capsules and primitives; +inf if none."""
-    distances = capsule_distances(points, radii, spheres, cylinders)
+def capsule_separation(points, body: Body, spheres, cylinders) -> float:
+    """d_s = max(0, min signed distance) [m] between body capsules and primitives; +inf if none."""
+    distances = capsule_distances(points, body, spheres, cylinders)
     if distances.size == 0:
         return np.inf
     return max(float(np.min(distances)), 0.0)

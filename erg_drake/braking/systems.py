@@ -23,7 +23,8 @@ from erg_drake.braking import separation
 from erg_drake.braking.controller import BrakingControllerCore, BrakingControllerParams
 from erg_drake.braking.task import twist_rows_from_drake
 from erg_drake.braking.trajectory import CartesianTrajectory
-from erg_drake.model.robot import FLANGE_FRAME, NUM_JOINTS, default_segments, panda_limits
+from erg_drake.model.body import Body, franka_body
+from erg_drake.model.robot import FLANGE_FRAME, NUM_JOINTS, panda_limits
 from erg_drake.obstacles.geometry import ObstacleSet
 
 
@@ -322,8 +323,8 @@ class SeparationDistanceSource(LeafSystem):
       minimum-area ellipse, the distance to the disk (`workspace_center`, `workspace_radius`;
       default radius `erg_drake.braking.separation.workspace_radius` of `plant` plus
       `workspace_margin`). The `state` port exists but is not used.
-    - "capsules": the exact distance between the primitives and the robot's link capsules
-      (`segments`, default `erg_drake.model.robot.default_segments()`) at the measured `state`
+    - "capsules": the exact distance between the primitives and the robot's capsules
+      (`body`, default `erg_drake.model.body.franka_body()`) at the measured `state`
       [q; q̇], on `plant`'s kinematics. Less conservative than the workspace, but eq. (4)
       then only counts the human's speed: a robot moving towards the human closes the gap
       faster than v_h, which t_col = d_s/v_h does not see.
@@ -340,7 +341,7 @@ class SeparationDistanceSource(LeafSystem):
     """
 
     def __init__(self, *, plant: MultibodyPlant, mode: str = "workspace", period: float = 1e-3,
-                 delay: float = 0.03, segments=None, workspace_center=(0.0, 0.0),
+                 delay: float = 0.03, body: Body | None = None, workspace_center=(0.0, 0.0),
                  workspace_radius: float | None = None, workspace_margin: float = 0.0,
                  cloud_points: int = 400, cloud_seed: int = 0, camera=None,
                  no_human_distance: float = 1e3):
@@ -356,13 +357,13 @@ class SeparationDistanceSource(LeafSystem):
                 f"period={period!r}")
         self._mode = mode
         self._samples = samples
-        self._segments = default_segments() if segments is None else segments
+        self._body = franka_body() if body is None else body
         self._plant = plant
         self._plant_context = plant.CreateDefaultContext()  # scratch
-        self._frames = [plant.GetFrameByName(name) for name in self._segments.frames]
+        self._frames = [plant.GetFrameByName(name) for name in self._body.point_frames]
         self._center = np.asarray(workspace_center, float)
         self._radius = (workspace_radius if workspace_radius is not None
-                        else separation.workspace_radius(plant, self._segments,
+                        else separation.workspace_radius(plant, self._body,
                                                          margin=workspace_margin))
         self._cloud_points = int(cloud_points)
         self._cloud_seed = int(cloud_seed)
@@ -405,11 +406,12 @@ class SeparationDistanceSource(LeafSystem):
     def _buffer(self, context):
         return context.get_discrete_state(self._buffer_index).get_value()
 
-    def segment_points(self, q) -> np.ndarray:
-        """Segment end points (P, 3) [m] at q, in the world frame."""
+    def body_points(self, q) -> np.ndarray:
+        """The body's points (P, 3) [m] at q, in the world frame."""
         self._plant.SetPositions(self._plant_context, q)
         context = self._plant_context
-        return np.array([f.CalcPoseInWorld(context).translation() for f in self._frames])
+        return np.array([f.CalcPoseInWorld(context) @ offset
+                         for f, offset in zip(self._frames, self._body.point_offsets)])
 
     def measure(self, obstacles: ObstacleSet, x) -> float:
         """The undelayed d_s [m] for an obstacle set and the robot state [q; q̇]."""
@@ -420,8 +422,8 @@ class SeparationDistanceSource(LeafSystem):
         if self._mode == "capsules":
             if not np.all(np.isfinite(x)):
                 return 0.0
-            points = self.segment_points(x[: self._plant.num_positions()])
-            return separation.capsule_separation(points, self._segments.radii,
+            points = self.body_points(x[: self._plant.num_positions()])
+            return separation.capsule_separation(points, self._body,
                                                  obstacles.spheres, obstacles.cylinders)
         cloud = separation.sample_surface_points(
             spheres=obstacles.spheres, cylinders=obstacles.cylinders, count=self._cloud_points,

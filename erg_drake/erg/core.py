@@ -30,6 +30,7 @@ import numpy as np
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.navigation_field import NavigationFieldParams, navigation_field
 from erg_drake.erg.predictor import Prediction, make_predictor
+from erg_drake.model.body import Body
 from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.obstacles.geometry import ObstacleSet
 
@@ -69,15 +70,15 @@ class GovernorStep:
 class GovernorCore:
     """The governor's update on numpy arrays: rollout, DSM, NF, guarded step."""
 
-    def __init__(self, *, plant, point_frames, kp, kd, params: GovernorParams, predictor: str = "fast",
+    def __init__(self, *, plant, body: Body, kp, kd, params: GovernorParams, predictor: str = "fast",
                  hypothesis_plants=()):
         self.params = params
-        self._predictors = [make_predictor(predictor, plant=plant, point_frames=point_frames,
+        self._predictors = [make_predictor(predictor, plant=plant, body=body,
                                            kp=kp, kd=kd)]
         self._predictors += [make_predictor(predictor, plant=other, controller_plant=plant,
-                                            point_frames=point_frames, kp=kp, kd=kd)
+                                            body=body, kp=kp, kd=kd)
                              for other in hypothesis_plants]
-        self._chain = ChainModel.from_plant(plant, point_frames)
+        self._chain = ChainModel.from_body(plant, body)
 
     @property
     def hypotheses(self) -> int:
@@ -122,7 +123,7 @@ class GovernorCore:
         p = self.params
         delta, scaled, raw = self.margins(q, v, q_v, obstacles)
         P, J = point_jacobians(self._chain, q_v)
-        rho, parts = navigation_field(q_v, q_r, P, J, p.margins.radii, obstacles, p.navigation)
+        rho, parts = navigation_field(q_v, q_r, P, J, p.margins.body, obstacles, p.navigation)
         step = p.period * delta * rho
         halvings = 0
         if p.step_guard and np.any(step != 0):
@@ -142,8 +143,9 @@ class GovernorCore:
         return GovernorStep(q_v=q_v + step, diagnostics=diagnostics)
 
 
-def governor_params(erg_config, limits, radii) -> GovernorParams:
-    """GovernorParams from a scenario's `erg:` block (erg_drake.scenario.ErgConfig)."""
+def governor_params(erg_config, limits, body: Body) -> GovernorParams:
+    """GovernorParams from a scenario's `erg:` block (erg_drake.scenario.schema.ErgConfig),
+    the arm's limits and the body the ERG keeps off obstacles."""
     e = erg_config
     g = e.guard_margins
     tight = e.dsm_tightening
@@ -173,6 +175,6 @@ def governor_params(erg_config, limits, radii) -> GovernorParams:
             qd_max=limits.qd_max * (1 - tight),
             ee_linear_speed=limits.ee_linear_speed * (1 - tight),
             ee_angular_speed=limits.ee_angular_speed * (1 - tight),
-            radii=np.asarray(radii, float),
+            body=body,
             obstacle_margins=(e.delta_w, e.delta_s, e.delta_c) if static else (0.0, 0.0, 0.0)),
     )

@@ -1,9 +1,12 @@
 """Navigation field ρ(q_v, q_r) of the trajectory-based ERG (seed 000 eqs. 13–30).
 
-All functions take numpy arrays: q_v, q_r (n,), segment end points P (n+1, 3) and their
-translational Jacobians J (n+1, 3, n) at q_v, segment radii r (n,), and obstacle rows as
-in erg_drake.obstacles.geometry.ObstacleSet. Link i is the segment P[i]–P[i+1] (a capsule of radius
-r[i]; r = 0 is the paper's model).
+All functions take numpy arrays: q_v, q_r (n,), the body's points P (P, 3) and their
+translational Jacobians J (P, 3, n) at q_v, the robot's `Body` (capsules between points,
+erg_drake.model.body), and obstacle rows as in erg_drake.obstacles.geometry.ObstacleSet.
+Seed 000's link i is the segment between joint origins i and i + 1; a body's capsule k joins
+points a[k] and b[k] with radius r[k] (the paper's chain is the body whose capsules are
+those segments, radius 0). Footnotes 2–3 interpolate the end points' pseudo-inverses along
+the capsule, (1 − λ) J_a† + λ J_b†.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from erg_drake.model.body import Body
 from erg_drake.obstacles.geometry import closest_point_on_segment, closest_points_segments
 
 # Singular values below this (relative) are treated as zero in J†: the joint-1 and
@@ -26,15 +30,15 @@ class NavigationFieldParams:
     zeta_q: float
     q_min: np.ndarray
     q_max: np.ndarray
-    eta_w: float = 1e-3
-    delta_w: float = 0.01
-    zeta_w: float = 0.25
-    eta_s: float = 1e-3
-    delta_s: float = 0.01
-    zeta_s: float = 0.40
-    eta_c: float = 1e-3
-    delta_c: float = 0.01
-    zeta_c: float = 0.40
+    eta_w: float
+    delta_w: float
+    zeta_w: float
+    eta_s: float
+    delta_s: float
+    zeta_s: float
+    eta_c: float
+    delta_c: float
+    zeta_c: float
 
 
 def attraction(q_v, q_r, eta):
@@ -61,68 +65,63 @@ def _amplitude(distance, delta, zeta):
     return np.maximum((zeta - distance) / (zeta - delta), 0.0)
 
 
-def point_radii(radii):
-    """Radius at each segment end point: the larger of its adjacent segments'."""
-    r = np.asarray(radii, float)
-    return np.maximum(np.concatenate([r, r[-1:]]), np.concatenate([r[:1], r]))
-
-
-def wall_repulsion(P, J_pinv, radii, walls, eta_w, delta_w, zeta_w):
-    """ρ_w (eqs. 19–22), over the end points P[1:] (the base joint is left out, eq. 22).
-
-    The clearance of an end point is d − c·p − r (its capsule radius r).
-    """
+def wall_repulsion(P, J_pinv, body: Body, walls, eta_w, delta_w, zeta_w):
+    """ρ_w (eqs. 19–22) over the body's points; the clearance of a point is d − c·p − r (r
+    the largest radius of its capsules). A point fixed to the base (the paper's first joint
+    origin, eq. 22) has J = 0 and adds nothing."""
     if len(walls) == 0:
         return np.zeros(J_pinv.shape[1])
     c, d = walls[:, :3], walls[:, 3]
-    clearance = d[None, :] - P[1:] @ c.T - point_radii(radii)[1:, None]       # (n, Nw)
-    v = np.broadcast_to(-c[None, :, :], (P.shape[0] - 1, len(walls), 3))
-    unit = _unit_in_joint_space(J_pinv[1:, None], v, eta_w)                   # (n, Nw, n)
+    clearance = d[None, :] - P @ c.T - body.point_radii[:, None]              # (P, Nw)
+    v = np.broadcast_to(-c[None, :, :], (P.shape[0], len(walls), 3))
+    unit = _unit_in_joint_space(J_pinv[:, None], v, eta_w)                    # (P, Nw, n)
     return np.einsum("iw,iwk->k", _amplitude(clearance, delta_w, zeta_w), unit)
 
 
-def _interpolated_pinv(J_pinv, lam):
-    """(1 − λ) J_i† + λ J_i+1† for link i (footnotes 2–3): lam (n, N) -> (n, N, n, 3)."""
-    return ((1 - lam)[..., None, None] * J_pinv[:-1, None]
-            + lam[..., None, None] * J_pinv[1:, None])
+def _interpolated_pinv(J_pinv, body: Body, lam):
+    """(1 − λ) J_a† + λ J_b† for capsule k (footnotes 2–3): lam (C, N) -> (C, N, n, 3)."""
+    return ((1 - lam)[..., None, None] * J_pinv[body.capsule_a][:, None]
+            + lam[..., None, None] * J_pinv[body.capsule_b][:, None])
 
 
-def sphere_repulsion(P, J_pinv, radii, spheres, eta_s, delta_s, zeta_s):
+def sphere_repulsion(P, J_pinv, body: Body, spheres, eta_s, delta_s, zeta_s):
     """ρ_s (eqs. 23–26) with the closest points of Appendix A."""
     if len(spheres) == 0:
         return np.zeros(J_pinv.shape[1])
+    A, B = body.capsule_ends(P)
     centers, r_obs = spheres[:, :3], spheres[:, 3]
-    lam, p = closest_point_on_segment(P[:-1, None], P[1:, None], centers[None])  # (n, Ns)
+    lam, p = closest_point_on_segment(A[:, None], B[:, None], centers[None])   # (C, Ns)
     v = p - centers[None]
-    distance = np.linalg.norm(v, axis=-1) - r_obs[None] - np.asarray(radii)[:, None]
-    unit = _unit_in_joint_space(_interpolated_pinv(J_pinv, lam), v, eta_s)
+    distance = np.linalg.norm(v, axis=-1) - r_obs[None] - body.radii[:, None]
+    unit = _unit_in_joint_space(_interpolated_pinv(J_pinv, body, lam), v, eta_s)
     return np.einsum("ij,ijk->k", _amplitude(distance, delta_s, zeta_s), unit)
 
 
-def cylinder_repulsion(P, J_pinv, radii, cylinders, eta_c, delta_c, zeta_c):
+def cylinder_repulsion(P, J_pinv, body: Body, cylinders, eta_c, delta_c, zeta_c):
     """ρ_c (eqs. 27–30) with the closest points of Appendix B."""
     if len(cylinders) == 0:
         return np.zeros(J_pinv.shape[1])
+    A, B = body.capsule_ends(P)
     lam, _, p, t = closest_points_segments(
-        P[:-1, None], P[1:, None], cylinders[None, :, 0:3], cylinders[None, :, 3:6])
+        A[:, None], B[:, None], cylinders[None, :, 0:3], cylinders[None, :, 3:6])
     v = p - t
-    distance = np.linalg.norm(v, axis=-1) - cylinders[None, :, 6] - np.asarray(radii)[:, None]
-    unit = _unit_in_joint_space(_interpolated_pinv(J_pinv, lam), v, eta_c)
+    distance = np.linalg.norm(v, axis=-1) - cylinders[None, :, 6] - body.radii[:, None]
+    unit = _unit_in_joint_space(_interpolated_pinv(J_pinv, body, lam), v, eta_c)
     return np.einsum("ij,ijk->k", _amplitude(distance, delta_c, zeta_c), unit)
 
 
-def navigation_field(q_v, q_r, P, J, radii, obstacles, params: NavigationFieldParams):
+def navigation_field(q_v, q_r, P, J, body: Body, obstacles, params: NavigationFieldParams):
     """ρ = ρ_att + ρ_q + ρ_w + ρ_s + ρ_c (eqs. 13, 15) and its parts, by name."""
-    J_pinv = np.linalg.pinv(J, rcond=PINV_RCOND)  # (n+1, n, 3)
+    J_pinv = np.linalg.pinv(J, rcond=PINV_RCOND)  # (P, n, 3)
     parts = {
         "attraction": attraction(q_v, q_r, params.eta),
         "joint_range": joint_range_repulsion(q_v, params.q_min, params.q_max,
                                              params.delta_q, params.zeta_q),
-        "wall": wall_repulsion(P, J_pinv, radii, obstacles.walls,
+        "wall": wall_repulsion(P, J_pinv, body, obstacles.walls,
                                params.eta_w, params.delta_w, params.zeta_w),
-        "sphere": sphere_repulsion(P, J_pinv, radii, obstacles.spheres,
+        "sphere": sphere_repulsion(P, J_pinv, body, obstacles.spheres,
                                    params.eta_s, params.delta_s, params.zeta_s),
-        "cylinder": cylinder_repulsion(P, J_pinv, radii, obstacles.cylinders,
+        "cylinder": cylinder_repulsion(P, J_pinv, body, obstacles.cylinders,
                                        params.eta_c, params.delta_c, params.zeta_c),
     }
     return sum(parts.values()), parts

@@ -30,6 +30,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from erg_drake.model.chain import (
     ChainModel, chain_dynamics, chain_gravity, chain_kinematics, dynamics_workspace,
     points_and_ee_speed, solve_spd)
+from erg_drake.model.body import Body
 from erg_drake.model.robot import FLANGE_FRAME
 
 
@@ -58,14 +59,15 @@ class Prediction:
 class DrakePredictor:
     """Reference rollout: one pydrake call per quantity per prediction step."""
 
-    def __init__(self, *, plant: MultibodyPlant, point_frames, kp, kd, ee_frame: str = FLANGE_FRAME,
+    def __init__(self, *, plant: MultibodyPlant, body: Body, kp, kd, ee_frame: str = FLANGE_FRAME,
                  controller_plant: MultibodyPlant | None = None):
         self._plant = plant
         self._context = plant.CreateDefaultContext()  # scratch, overwritten on every call
         self._controller = controller_plant
         if controller_plant is not None:
             self._controller_context = controller_plant.CreateDefaultContext()
-        self._frames = [plant.GetFrameByName(name) for name in point_frames]
+        self._frames = [plant.GetFrameByName(name) for name in body.point_frames]
+        self._offsets = body.point_offsets
         self._ee = plant.GetFrameByName(ee_frame)
         self._kp = np.asarray(kp, float)
         self._kd = np.asarray(kd, float)
@@ -90,8 +92,8 @@ class DrakePredictor:
                 g_controller = -self._controller.CalcGravityGeneralizedForces(self._controller_context)
             tau = self._kp * (q_v - q) - self._kd * v + g_controller
             Q[k], V[k], TAU[k] = q, v, tau
-            for i, frame in enumerate(self._frames):
-                P[k, i] = frame.CalcPoseInWorld(context).translation()
+            for i, (frame, offset) in enumerate(zip(self._frames, self._offsets)):
+                P[k, i] = frame.CalcPoseInWorld(context) @ offset
             twist = self._ee.CalcSpatialVelocityInWorld(context)
             EE[k] = np.linalg.norm(twist.translational()), np.linalg.norm(twist.rotational())
             M = plant.CalcMassMatrix(context)
@@ -152,14 +154,14 @@ def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee
 class FastPredictor:
     """The same rollout as DrakePredictor on a ChainModel, compiled with numba."""
 
-    def __init__(self, *, plant: MultibodyPlant, point_frames, kp, kd, ee_frame: str = FLANGE_FRAME,
+    def __init__(self, *, plant: MultibodyPlant, body: Body, kp, kd, ee_frame: str = FLANGE_FRAME,
                  controller_plant: MultibodyPlant | None = None):
-        self._model = ChainModel.from_plant(plant, point_frames, ee_frame)
+        self._model = ChainModel.from_body(plant, body, ee_frame)
         self._kp = np.asarray(kp, float)
         self._kd = np.asarray(kd, float)
         self._controller = self._model
         if controller_plant is not None:
-            self._controller = ChainModel.from_plant(controller_plant, point_frames, ee_frame)
+            self._controller = ChainModel.from_body(controller_plant, body, ee_frame)
             if not (np.allclose(self._controller.R_pf, self._model.R_pf, atol=1e-12)
                     and np.allclose(self._controller.p_pf, self._model.p_pf, atol=1e-12)):
                 raise ValueError("controller_plant must have the plant's kinematics")

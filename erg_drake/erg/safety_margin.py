@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from erg_drake.erg.navigation_field import point_radii
+from erg_drake.model.body import Body
 from erg_drake.obstacles.geometry import (
     closest_point_on_segment, closest_points_segments, min_capsule_distances, wall_clearance)
 
@@ -33,7 +33,7 @@ class SafetyMarginParams:
     qd_max: np.ndarray     # [rad/s], q̇_min = −q̇_max
     ee_linear_speed: float   # [m/s]
     ee_angular_speed: float  # [rad/s]
-    radii: np.ndarray      # segment capsule radii [m]
+    body: Body             # the robot's capsules (erg_drake.model.body)
     # Subtracted from the wall, sphere and cylinder clearances [m] (robustness margins).
     obstacle_margins: tuple = (0.0, 0.0, 0.0)
 
@@ -58,50 +58,52 @@ def ee_speed_margin(ee_speed, linear_max, angular_max):
     return float(min(np.min(linear_max - ee_speed[:, 0]), np.min(angular_max - ee_speed[:, 1])))
 
 
-def wall_margin(points, walls, radii):
+def wall_margin(points, walls, body: Body):
     """Δ^w (eq. 38) with the signed clearance d − c·p − r (the print has |d − c·p|).
 
     The farthest point of a capsule beyond a plane is at one of its end points.
     """
     if len(walls) == 0:
         return np.inf
-    return float(np.min(wall_clearance(points, walls, point_radii(radii))))
+    return float(np.min(wall_clearance(points, walls, body.point_radii)))
 
 
-def sphere_margin(points, spheres, radii):
-    """Δ^s (eq. 39): ‖p_ij − c_j‖ − r_j − r_i over samples, links, spheres."""
+def sphere_margin(points, spheres, body: Body):
+    """Δ^s (eq. 39): ‖p_ij − c_j‖ − r_j − r_i over samples, capsules, spheres."""
     if len(spheres) == 0:
         return np.inf
-    return float(np.min(sphere_distances(points, spheres, radii)))
+    return float(np.min(sphere_distances(points, spheres, body)))
 
 
-def sphere_distances(points, spheres, radii):
-    """Signed distances (..., n, Ns) between link capsules and spheres.
+def sphere_distances(points, spheres, body: Body):
+    """Signed distances (..., C, Ns) between the body's capsules and spheres.
 
-    points (..., n+1, 3); spheres (Ns, 4), or (..., Ns, 4) with one row set per sample.
+    points (..., P, 3); spheres (Ns, 4), or (..., Ns, 4) with one row set per sample.
     """
+    A, B = body.capsule_ends(points)
     centers = spheres[..., None, :, :3]
-    _, p = closest_point_on_segment(points[..., :-1, None, :], points[..., 1:, None, :], centers)
+    _, p = closest_point_on_segment(A[..., :, None, :], B[..., :, None, :], centers)
     return (np.linalg.norm(p - centers, axis=-1) - spheres[..., None, :, 3]
-            - np.asarray(radii)[:, None])
+            - body.radii[:, None])
 
 
-def cylinder_margin(points, cylinders, radii):
-    """Δ^c (eq. 40): ‖p_ij − t_ij‖ − r_j − r_i over samples, links, cylinders."""
+def cylinder_margin(points, cylinders, body: Body):
+    """Δ^c (eq. 40): ‖p_ij − t_ij‖ − r_j − r_i over samples, capsules, cylinders."""
     if len(cylinders) == 0:
         return np.inf
-    return float(np.min(cylinder_distances(points, cylinders, radii)))
+    return float(np.min(cylinder_distances(points, cylinders, body)))
 
 
-def cylinder_distances(points, cylinders, radii):
-    """Signed distances (..., n, Nc) between link capsules and cylinders (capsules).
+def cylinder_distances(points, cylinders, body: Body):
+    """Signed distances (..., C, Nc) between the body's capsules and cylinders (capsules).
 
     cylinders (Nc, 7), or (..., Nc, 7) with one row set per sample.
     """
+    A, B = body.capsule_ends(points)
     rows = cylinders[..., None, :, :]
     _, _, p, t = closest_points_segments(
-        points[..., :-1, None, :], points[..., 1:, None, :], rows[..., 0:3], rows[..., 3:6])
-    return (np.linalg.norm(p - t, axis=-1) - rows[..., 6] - np.asarray(radii)[:, None])
+        A[..., :, None, :], B[..., :, None, :], rows[..., 0:3], rows[..., 3:6])
+    return (np.linalg.norm(p - t, axis=-1) - rows[..., 6] - body.radii[:, None])
 
 
 def terminal_energy_margin(energy_terminal, e_term):
@@ -114,17 +116,17 @@ def raw_margins(prediction, obstacles, params: SafetyMarginParams, terminal_inde
 
     The terminal energy is taken at sample `terminal_index` (the horizon T, eq. 41).
     """
-    r = params.radii
+    body = params.body
     # Eqs. 39-40 through the compiled kernel (same minimisers as sphere_/cylinder_margin).
-    sphere, cylinder = min_capsule_distances(prediction.points, r, obstacles.spheres,
-                                             obstacles.cylinders)
+    sphere, cylinder = min_capsule_distances(prediction.points, body.capsule_a, body.capsule_b,
+                                             body.radii, obstacles.spheres, obstacles.cylinders)
     d_w, d_s, d_c = params.obstacle_margins
     return np.array([
         torque_margin(prediction.tau, params.tau_max),
         joint_range_margin(prediction.q, params.q_min, params.q_max),
         joint_speed_margin(prediction.v, params.qd_max),
         ee_speed_margin(prediction.ee_speed, params.ee_linear_speed, params.ee_angular_speed),
-        wall_margin(prediction.points, obstacles.walls, r) - d_w,
+        wall_margin(prediction.points, obstacles.walls, body) - d_w,
         sphere - d_s,
         cylinder - d_c,
         terminal_energy_margin(prediction.energy[terminal_index], params.e_term),

@@ -114,6 +114,13 @@ class HumanObstacleSource(LeafSystem):
         return self._layout.counts
 
     @property
+    def obstacle_regions(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """What each sphere and cylinder row is: "static", or the human's body region
+        (head, hand, upper_arm, lower_arm, torso)."""
+        _, ns, nc = self._static.counts
+        return (("static",) * ns + self._layout.spheres, ("static",) * nc + self._layout.cylinders)
+
+    @property
     def obstacle_counts(self) -> tuple[int, int, int]:
         """(walls, spheres, cylinders) of the `obstacles` output: static and human rows."""
         nw, ns, nc = self._static.counts

@@ -3,9 +3,11 @@
 `erg-drake check LOG.npz` prints one row per promise and exits 0 when all hold.
 For the ERG (seed 000 §IV-B3): Δ >= 0; q_v moved only when every enabled predicted
 margin was >= 0 and the predicted V(T) <= E_term (eqs. 41, 43); and the realised
-trajectory violates none of the constraints whose DSM term is on. Collision avoidance is
-not promised for moving obstacles (the paper's own statement); those rows are reported
-as information.
+trajectory violates none of the constraints whose DSM term is on — clearances judged on
+the robot's real hulls (erg_drake.judge.hulls) when the controller's body contains them
+(robot.body: franka), on the paper chain it models otherwise (the hulls then reported).
+Collision avoidance is not promised for moving obstacles (the paper's own statement);
+those rows are reported as information.
 """
 
 from __future__ import annotations
@@ -53,27 +55,50 @@ def erg_checks(log) -> list[Check]:
                                 f"max V(T) = {v_t.max():.4g} J", bool(v_t.max() <= e_term + TOLERANCE)))
     m = run_metrics(log)
     moving = bool(scenario.humans)
-    rows = [("torque", "torque_usage", "|τ| / τ_max <= 1 (commanded)", 1.0, "usage"),
-            ("joint_range", "joint_range_margin", "joint range margin >= 0 [rad]", 0.0, "margin"),
-            ("joint_speed", "joint_speed_usage", "|q̇| / q̇_max <= 1", 1.0, "usage"),
-            ("ee_speed", "ee_linear_speed_usage", "EE linear speed / 1.7 m/s <= 1", 1.0, "usage"),
-            ("ee_speed", "ee_angular_speed_usage", "EE angular speed / 2.5 rad/s <= 1", 1.0, "usage"),
-            ("wall", "wall_clearance", "wall clearance >= 0 [m]", 0.0, "margin"),
-            ("sphere", "sphere_clearance", "sphere clearance >= 0 [m]", 0.0, "margin"),
-            ("cylinder", "cylinder_clearance", "cylinder clearance >= 0 [m]", 0.0, "margin")]
-    for term, key, text, bound, kind in rows:
+    limits = [("torque", "torque_usage", "|τ| / τ_max <= 1 (commanded)", 1.0),
+              ("joint_range", "joint_range_margin", "joint range margin >= 0 [rad]", 0.0),
+              ("joint_speed", "joint_speed_usage", "|q̇| / q̇_max <= 1", 1.0),
+              ("ee_speed", "ee_linear_speed_usage", "EE linear speed / 1.7 m/s <= 1", 1.0),
+              ("ee_speed", "ee_angular_speed_usage", "EE angular speed / 2.5 rad/s <= 1", 1.0)]
+    for term, key, text, bound in limits:
         value = m[key]
-        if not np.isfinite(value):
-            continue
-        ok = value <= bound + TOLERANCE if kind == "usage" else value >= bound - TOLERANCE
-        promised = terms.get(term, True) and not (moving and term in ("sphere", "cylinder"))
-        note = "" if promised else (" (moving obstacle: not promised)" if moving and term in
-                                    ("sphere", "cylinder") else " (DSM term off: not promised)")
+        ok = value <= bound + TOLERANCE if key.endswith("_usage") else value >= bound - TOLERANCE
+        promised = terms.get(term, True)
+        note = "" if promised else " (DSM term off: not promised)"
         checks.append(Check(f"realised {text}{note}", f"{value:.4g}", bool(ok) if promised else None))
+    checks += obstacle_checks(m, scenario, terms, moving)
     if moving:
-        checks.append(Check("kinetic energy while a human primitive penetrates a link (reported)",
-                            f"max {m['max_kinetic_energy_in_contact']:.4g} J over "
-                            f"{m['contact_time']:.3f} s of contact", None))
+        checks.append(Check("at contact (a human primitive holds a hull vertex, reported)",
+                            f"{m['contact_time']:.3f} s; speed toward the person "
+                            f"{m['contact_speed']:.3g} m/s; energy {m['contact_energy']:.3g} J "
+                            f"({m['contact_human_region'] or '-'}); kinetic energy "
+                            f"{m['max_kinetic_energy_in_contact']:.3g} J", None))
+    return checks
+
+
+def obstacle_checks(m, scenario, terms, moving) -> list[Check]:
+    """Clearance rows. With robot.body: franka the ERG keeps capsules that contain the real
+    hulls off obstacles, so it promises the hulls' clearance; with robot.body: paper it
+    promises only the paper chain's (its model), and the hulls' clearance is reported."""
+    checks = []
+    paper = scenario.robot.body == "paper"
+    for term in ("wall", "sphere", "cylinder"):
+        hull, model = m[f"{term}_clearance"], m[f"model_{term}_clearance"]
+        if not np.isfinite(hull):
+            continue
+        promised = terms.get(term, True) and not (moving and term in ("sphere", "cylinder"))
+        reason = ("DSM term off" if not terms.get(term, True) else "moving obstacle") \
+            if not promised else ""
+        if paper:
+            checks.append(Check(f"realised {term} clearance of the paper chain >= 0 [m]"
+                                + (f" ({reason}: not promised)" if reason else ""),
+                                f"{model:.4g}", bool(model >= -TOLERANCE) if promised else None))
+            checks.append(Check(f"realised {term} clearance of the robot's hulls [m] (robot.body: "
+                                "paper does not contain them: reported)", f"{hull:.4g}", None))
+        else:
+            checks.append(Check(f"realised {term} clearance of the robot's hulls >= 0 [m]"
+                                + (f" ({reason}: not promised)" if reason else ""),
+                                f"{hull:.4g}", bool(hull >= -TOLERANCE) if promised else None))
     return checks
 
 
@@ -93,6 +118,10 @@ def braking_checks(log) -> list[Check]:
         Check("QP fallbacks (reported)", f"{b['fallbacks']:.0f}", None),
         Check("final tracking error (reported)", f"{b['final_tracking_error'] * 1e3:.3g} mm", None),
         Check("realised limits (reported)", ", ".join(m["violations"]) or "none violated", None),
+        Check("at contact with the robot's hulls (a human primitive holds a vertex, reported)",
+              f"{m['contact_time']:.3f} s; speed toward the person {m['contact_speed']:.3g} m/s; "
+              f"energy {m['contact_energy']:.3g} J; kinetic energy "
+              f"{m['max_kinetic_energy_in_contact']:.3g} J", None),
     ]
 
 

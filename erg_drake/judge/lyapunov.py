@@ -27,7 +27,8 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from erg_drake.control.pd_gravity import PdGravityController, lyapunov_energy
 from erg_drake.model.chain import ChainModel, trajectory_points
-from erg_drake.model.robot import add_panda, default_segments, make_panda_plant, panda_limits
+from erg_drake.model.body import paper_body
+from erg_drake.model.robot import add_panda, make_panda_plant, panda_limits
 
 
 class DissipationIntegrator(LeafSystem):
@@ -172,8 +173,7 @@ def terminal_set_monte_carlo(*, kp, kd, e_term, num_samples=100, seed=0, duratio
     model = make_panda_plant(payload=payload)
     limits = panda_limits(model)
     model_context = model.CreateDefaultContext()
-    frames = default_segments().frames
-    chain = ChainModel.from_plant(model, frames)
+    chain = ChainModel.from_body(model, paper_body())  # its last point is the flange
     names = ("torque", "joint_range", "joint_speed", "ee_speed")
 
     def make_simulator(generator):

@@ -1,7 +1,11 @@
 """Constraint metrics of a run log: the one function that judges a realised trajectory.
 
-Used by tests, the benchmark/report scripts and (later) the sweeps and `erg-drake check`.
-Limits come from the model (erg_drake.model.robot); torque is the *commanded* torque of the log.
+Used by tests, `erg-drake check`, the sweeps and the studies. Limits come from the model
+(erg_drake.model.robot); torque is the *commanded* torque of the log. Clearances and
+contacts are judged on the robot's real volume — Franka's collision hulls and the payload's
+volume at pydrake's kinematics (erg_drake.judge.hulls) — independently of the body the
+controller keeps off obstacles; that body's own clearances are reported beside them
+(`model_*_clearance`).
 """
 
 from __future__ import annotations
@@ -10,13 +14,16 @@ import functools
 
 import numpy as np
 
-from erg_drake.erg.navigation_field import point_radii
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+from erg_drake.judge.hulls import HullKinematics, effective_mass, face_miss_bound, robot_hulls
+from erg_drake.model.body import Body, paper_body
 from erg_drake.model.chain import ChainModel, kinetic_energy, trajectory_points
 from erg_drake.model.robot import make_panda_plant, panda_limits
 from erg_drake.obstacles.geometry import wall_clearance
 from erg_drake.scenario.load import scenario_from_log
 from erg_drake.scenario.schema import Scenario
+
+CHUNK = 256  # plant samples per block of hull-vertex distances (memory: CHUNK × V × N)
 
 
 @functools.cache
@@ -35,17 +42,139 @@ def hardware_limits():
     return panda_limits(make_panda_plant())
 
 
+@functools.cache
+def _hull_kinematics(payload: str, payload_kg) -> HullKinematics:
+    return HullKinematics(make_panda_plant(payload=payload, payload_kg=payload_kg),
+                          robot_hulls(payload))
+
+
+def logged_body(log) -> Body:
+    """The body the run's controller kept off obstacles, as the log records it."""
+    return Body(point_frames=tuple(str(f) for f in log["body_point_frames"]),
+                point_offsets=log["body_point_offsets"],
+                capsule_a=log["body_capsules"][:, 0], capsule_b=log["body_capsules"][:, 1],
+                radii=log["body_radii"], names=tuple(str(n) for n in log["body_names"]))
+
+
+def _regions(log, kind: str, count: int) -> list[str]:
+    key = f"{kind}_regions"
+    return [str(r) for r in log[key]] if key in log else ["unknown"] * count
+
+
+def _point_segment(points, a, b):
+    """Closest points on segments [a, b] (..., N, 3) to points (..., V, 3): (..., V, N, 3)."""
+    ab = b[..., None, :, :] - a[..., None, :, :]
+    ap = points[..., :, None, :] - a[..., None, :, :]
+    lam = np.clip(np.sum(ap * ab, axis=-1) / np.maximum(np.sum(ab * ab, axis=-1), 1e-18), 0, 1)
+    return a[..., None, :, :] + lam[..., None] * ab
+
+
+def hull_metrics(log, scenario: Scenario) -> dict:
+    """Clearances of the hull vertices to every obstacle, and what happens at contact.
+
+    Returns wall/sphere/cylinder_clearance [m] (+inf without that kind), and, where a
+    sphere or cylinder contains a hull vertex: contact_time [s], contact_speed (the largest
+    speed of a contained vertex toward the primitive's core, i.e. toward the person) [m/s],
+    contact_energy (the largest ½ m_eff v_n² there, m_eff = (nᵀ J M⁻¹ Jᵀ n)⁻¹) [J] with
+    its contact_human_region and contact_robot_region, contact_energy_by_region {human
+    region: J}, the in_contact sample mask and `series` {kind: per-sample clearance (K,)}.
+    face_miss_bound [m]: how deep a primitive of the run could cut into a hull face between
+    vertices unseen (erg_drake.judge.hulls).
+    """
+    robot = scenario.robot
+    kin = _hull_kinematics(robot.payload, robot.payload_kg)
+    hulls = kin.hulls
+    q, v, t = log["q"], log["v"], log["t"]
+    walls = np.asarray(log["walls"], float).reshape(-1, 4)
+    spheres, cylinders = log["spheres"], log["cylinders"]
+    ns, nc = spheres.shape[1], cylinders.shape[1]
+    sphere_regions, cylinder_regions = _regions(log, "sphere", ns), _regions(log, "cylinder", nc)
+    index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
+    series = {kind: np.full(len(t), np.inf) for kind in ("wall", "sphere", "cylinder")}
+    in_contact = np.zeros(len(t), dtype=bool)
+    contacts = []  # (sample, vertex, primitive kind, primitive index, unit normal toward the person)
+    for start in range(0, len(t), CHUNK):
+        rows = slice(start, min(start + CHUNK, len(t)))
+        V = kin.trajectory_positions(q[rows])                      # (c, V, 3)
+        if len(walls):
+            series["wall"][rows] = np.min(walls[:, 3] - V @ walls[:, :3].T, axis=(1, 2))
+        for kind, obstacles, count in (("sphere", spheres, ns), ("cylinder", cylinders, nc)):
+            if count == 0:
+                continue
+            o = obstacles[index[rows]]                              # (c, N, 4 or 7)
+            if kind == "sphere":
+                core = np.broadcast_to(o[:, None, :, :3], V.shape[:2] + (count, 3))
+                radius = o[:, None, :, 3]
+            else:
+                core = _point_segment(V, o[:, :, 0:3], o[:, :, 3:6])
+                radius = o[:, None, :, 6]
+            gap = core - V[:, :, None, :]                           # vertex → core (c, V, N, 3)
+            distance = np.linalg.norm(gap, axis=-1)
+            clearance = distance - radius
+            series[kind][rows] = np.min(clearance, axis=(1, 2))
+            for k, i, j in zip(*np.nonzero(clearance < 0)):
+                normal = gap[k, i, j] / max(distance[k, i, j], 1e-12)
+                contacts.append((start + k, i, kind, j, normal))
+                in_contact[start + k] = True
+    out = {f"{kind}_clearance": float(np.min(values, initial=np.inf))
+           for kind, values in series.items()}
+    out["series"] = series
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    out.update({"contact_time": float(np.sum(in_contact) * dt), "contact_speed": 0.0,
+                "contact_energy": 0.0, "contact_human_region": "", "contact_robot_region": "",
+                "contact_energy_by_region": {}, "in_contact": in_contact})
+    smallest = [r for r in np.concatenate([spheres[..., 3].ravel(), cylinders[..., 6].ravel()])
+                if r > 0] if ns + nc else []
+    out["face_miss_bound"] = face_miss_bound(hulls, min(smallest)) if smallest else 0.0
+    by_sample = {}
+    for contact in contacts:
+        by_sample.setdefault(contact[0], []).append(contact)
+    for k, items in by_sample.items():
+        velocities, jacobians = kin.velocities_and_jacobians(q[k], v[k])
+        M_inv = np.linalg.inv(kin.mass_matrix(q[k]))
+        for _, i, kind, j, normal in items:
+            v_n = float(velocities[i] @ normal)  # > 0: the robot moves into the person
+            m_eff = float(effective_mass(jacobians[i], M_inv, normal))
+            energy = 0.5 * m_eff * max(v_n, 0.0) ** 2 if np.isfinite(m_eff) else 0.0
+            region = (sphere_regions if kind == "sphere" else cylinder_regions)[j]
+            by_region = out["contact_energy_by_region"]
+            by_region[region] = max(by_region.get(region, 0.0), energy)
+            out["contact_speed"] = max(out["contact_speed"], v_n)
+            if energy >= out["contact_energy"]:
+                out["contact_energy"] = energy
+                out["contact_human_region"] = region
+                out["contact_robot_region"] = hulls.regions[hulls.region_of_vertex[i]]
+    return out
+
+
+def model_clearances(log, points) -> dict[str, float]:
+    """Clearances [m] of the controller's own body (the log's body_*) to every obstacle."""
+    body = logged_body(log)
+    t = log["t"]
+    walls = np.asarray(log["walls"], float).reshape(-1, 4)
+    out = {"model_wall_clearance": (float(np.min(wall_clearance(points, walls, body.point_radii)))
+                                    if len(walls) else np.inf)}
+    index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
+    for kind, distances in (("sphere", sphere_distances), ("cylinder", cylinder_distances)):
+        rows = log[f"{kind}s"]
+        out[f"model_{kind}_clearance"] = (float(np.min(distances(points, rows[index], body)))
+                                          if rows.shape[1] else np.inf)
+    return out
+
+
 def run_metrics(log) -> dict[str, float]:
     """Worst usage ratios, margins and clearances over the whole run (plant rate).
 
-    Ratios > 1 and margins/clearances < 0 are violations. Clearances are +inf when the
-    run has no obstacle of that kind.
+    Ratios > 1 and margins/clearances < 0 are violations; clearances are the real hulls'
+    (+inf when the run has no obstacle of that kind). Contact figures: `hull_metrics`.
     """
     limits = hardware_limits()
+    scenario = scenario_from_log(log)
     q, v, tau, t = log["q"], log["v"], log["tau"], log["t"]
-    frames = tuple(str(f) for f in log["segment_frames"])
-    radii = np.asarray(log["segment_radii"], float)
-    points, ee = trajectory_points(kinematic_model(frames), q, v)
+    frames = paper_body().point_frames  # its last point is the flange
+    _, ee = trajectory_points(kinematic_model(frames), q, v)
+    body = logged_body(log)
+    points, _ = trajectory_points(ChainModel.from_body(make_panda_plant(), body), q, v)
     out = {
         "torque_usage": float(np.max(np.abs(tau) / limits.tau_max)),
         "joint_speed_usage": float(np.max(np.abs(v) / limits.qd_max)),
@@ -54,34 +183,19 @@ def run_metrics(log) -> dict[str, float]:
         "joint_range_margin": float(np.min(np.minimum(q - limits.q_min, limits.q_max - q))),
         "max_ee_speed": float(np.max(ee[:, 0])),
     }
-    walls = log["walls"]
-    out["wall_clearance"] = (float(np.min(wall_clearance(points, walls, point_radii(radii))))
-                             if len(walls) else np.inf)
-    # Each plant sample against the obstacle sample in force (zero-order hold).
-    index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
-    in_contact = np.zeros(len(t), dtype=bool)
-    for kind, distances in (("sphere", sphere_distances), ("cylinder", cylinder_distances)):
-        rows = log[f"{kind}s"]
-        if rows.shape[1] == 0:
-            out[f"{kind}_clearance"] = np.inf
-            continue
-        d = distances(points, rows[index], radii)
-        out[f"{kind}_clearance"] = float(np.min(d))
-        in_contact |= np.min(d, axis=(-2, -1)) < 0
-    robot = scenario_from_log(log).robot  # the simulated plant's payload
+    hull = hull_metrics(log, scenario)
+    in_contact = hull.pop("in_contact")
+    hull.pop("series")
+    by_region = hull.pop("contact_energy_by_region")
+    out.update(hull)
+    out.update({f"contact_energy_{region}": energy for region, energy in by_region.items()})
+    out.update(model_clearances(log, points))
+    robot = scenario.robot  # the simulated plant's payload
     energy = kinetic_energy(dynamic_model(robot.payload, robot.payload_kg, frames), q, v)
     out["max_kinetic_energy"] = float(np.max(energy))
     # Seed 000's claim for moving obstacles: at contact the robot is (nearly) at rest.
-    out["contact_time"] = float(np.sum(in_contact) * (t[1] - t[0])) if len(t) > 1 else 0.0
     out["max_kinetic_energy_in_contact"] = float(np.max(energy[in_contact], initial=0.0))
-    violations = {
-        "torque": out["torque_usage"] - 1, "joint_speed": out["joint_speed_usage"] - 1,
-        "ee_linear_speed": out["ee_linear_speed_usage"] - 1,
-        "ee_angular_speed": out["ee_angular_speed_usage"] - 1,
-        "joint_range": -out["joint_range_margin"], "wall": -out["wall_clearance"],
-        "sphere": -out["sphere_clearance"], "cylinder": -out["cylinder_clearance"],
-    }
-    out["violations"] = [name for name, depth in violations.items() if depth > 0]
+    out["violations"] = [name for name, depth in _depths(out, "").items() if depth > 0]
     return out
 
 
@@ -106,10 +220,31 @@ def enforced_constraints(scenario: Scenario) -> list[str]:
     return [c for c in CONSTRAINTS if getattr(terms, _ENFORCING_TERM[c])]
 
 
-def enforced_violations(violations, scenario: Scenario) -> list[str]:
-    """The violations of constraints the run's controller enforces."""
+OBSTACLE_CONSTRAINTS = ("wall", "sphere", "cylinder")
+
+
+def _depths(m: dict, clearance_prefix: str) -> dict[str, float]:
+    return {
+        "torque": m["torque_usage"] - 1, "joint_speed": m["joint_speed_usage"] - 1,
+        "ee_linear_speed": m["ee_linear_speed_usage"] - 1,
+        "ee_angular_speed": m["ee_angular_speed_usage"] - 1,
+        "joint_range": -m["joint_range_margin"],
+        **{o: -m[f"{clearance_prefix}{o}_clearance"] for o in OBSTACLE_CONSTRAINTS}}
+
+
+def promised_depths(m: dict, scenario: Scenario) -> dict[str, float]:
+    """For each constraint the run's controller promises, by how much it was exceeded
+    (> 0: violated; units as in run_metrics). Obstacle clearances are the real hulls' when
+    the controller's body contains them (robot.body: franka) and the paper chain's (what
+    that controller models) with robot.body: paper."""
+    prefix = "model_" if scenario.robot.body == "paper" else ""
     enforced = enforced_constraints(scenario)
-    return [v for v in violations if v in enforced]
+    return {c: d for c, d in _depths(m, prefix).items() if c in enforced}
+
+
+def enforced_violations(m: dict, scenario: Scenario) -> list[str]:
+    """The violated constraints the run's controller promises (`promised_depths` > 0)."""
+    return [c for c, depth in promised_depths(m, scenario).items() if depth > 0]
 
 
 def _braking_columns(log):

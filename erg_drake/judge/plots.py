@@ -14,11 +14,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from erg_drake.erg.navigation_field import point_radii  # noqa: E402
 from erg_drake.model.chain import trajectory_points  # noqa: E402
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances  # noqa: E402
 from erg_drake.obstacles.geometry import wall_clearance  # noqa: E402
-from erg_drake.judge.metrics import hardware_limits, kinematic_model  # noqa: E402
+from erg_drake.judge.metrics import (  # noqa: E402
+    hardware_limits, hull_metrics, kinematic_model, logged_body)
+from erg_drake.model.chain import ChainModel  # noqa: E402
+from erg_drake.model.robot import make_panda_plant  # noqa: E402
+from erg_drake.scenario.load import scenario_from_log  # noqa: E402
 from erg_drake.sim.runlog import load_log  # noqa: E402
 
 
@@ -90,30 +93,34 @@ def plot_usage(log, out: Path) -> Path:
 
 
 def plot_clearance(log, out: Path) -> Path | None:
-    """Minimum clearance per obstacle type over time (Figs. 7, 9)."""
-    frames = tuple(str(f) for f in log["segment_frames"])
-    radii = np.asarray(log["segment_radii"], float)
-    points, _ = trajectory_points(kinematic_model(frames), log["q"], log["v"])
+    """Minimum clearance per obstacle type over time (Figs. 7, 9): the robot's real hulls
+    (solid) and the body the controller keeps off obstacles (dashed)."""
+    scenario = scenario_from_log(log)
+    body = logged_body(log)
+    points, _ = trajectory_points(ChainModel.from_body(make_panda_plant(), body), log["q"], log["v"])
+    hull = hull_metrics(log, scenario)["series"]
     t = log["t"]
     index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
     fig, ax = plt.subplots(figsize=(8, 4))
     drawn = False
+    model = {}
     if len(log["walls"]):
-        ax.plot(t, np.min(wall_clearance(points, log["walls"], point_radii(radii)), axis=(-2, -1)),
-                label="wall (eq. 6)")
-        drawn = True
-    for kind, f, eq in (("sphere", sphere_distances, 7), ("cylinder", cylinder_distances, 8)):
+        model["wall"] = np.min(wall_clearance(points, log["walls"], body.point_radii), axis=(-2, -1))
+    for kind, f in (("sphere", sphere_distances), ("cylinder", cylinder_distances)):
         rows = log[f"{kind}s"]
         if rows.shape[1]:
-            ax.plot(t, np.min(f(points, rows[index], radii), axis=(-2, -1)), label=f"{kind} (eq. {eq})")
-            drawn = True
+            model[kind] = np.min(f(points, rows[index], body), axis=(-2, -1))
+    for (kind, values), eq, color in zip(model.items(), (6, 7, 8), ("C0", "C1", "C2")):
+        ax.plot(t, hull[kind], color=color, label=f"{kind}, robot hulls (eq. {eq})")
+        ax.plot(t, values, color=color, ls="--", lw=0.8, label=f"{kind}, controller's body")
+        drawn = True
     if not drawn:
         plt.close(fig)
         return None
     ax.axhspan(-0.1, 0, color="red", alpha=0.15)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("minimum clearance [m]")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
     return _save(fig, out, "clearance")
 
 

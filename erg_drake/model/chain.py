@@ -50,7 +50,15 @@ class ChainModel:
     gravity: np.ndarray    # (3,)
 
     @staticmethod
-    def from_plant(plant: MultibodyPlant, point_frames, ee_frame: str = FLANGE_FRAME) -> "ChainModel":
+    def from_body(plant: MultibodyPlant, body, ee_frame: str = FLANGE_FRAME) -> "ChainModel":
+        """The chain of `plant` with the points of an erg_drake.model.body.Body."""
+        return ChainModel.from_plant(plant, body.point_frames, ee_frame, body.point_offsets)
+
+    @staticmethod
+    def from_plant(plant: MultibodyPlant, point_frames, ee_frame: str = FLANGE_FRAME,
+                   point_offsets=None) -> "ChainModel":
+        """The chain of `plant`; points at `point_offsets` [m] (default: the origins) in
+        their `point_frames`."""
         context = plant.CreateDefaultContext()
         joints = [plant.get_joint(j) for j in plant.GetJointIndices()
                   if plant.get_joint(j).num_velocities() == 1]
@@ -88,17 +96,19 @@ class ChainModel:
             for b in welded:
                 body_index.setdefault(b, k)
 
-        def locate(frame):
+        def locate(frame, offset=np.zeros(3)):
             body = frame.body()
             k = body_index.get(body.index(), -1)
             X_WF0 = frame.CalcPoseInWorld(context)  # at q = 0 (default context)
             if k < 0:
-                return -1, X_WF0.translation()
+                return -1, X_WF0 @ np.asarray(offset, float)
             X_WB0 = bodies[k].body_frame().CalcPoseInWorld(context)
-            return k, (X_WB0.inverse() @ X_WF0).translation()
+            return k, (X_WB0.inverse() @ X_WF0) @ np.asarray(offset, float)
 
         plant.SetPositions(context, np.zeros(n))
-        located = [locate(plant.GetFrameByName(name)) for name in point_frames]
+        offsets = np.zeros((len(point_frames), 3)) if point_offsets is None else point_offsets
+        located = [locate(plant.GetFrameByName(name), offset)
+                   for name, offset in zip(point_frames, offsets)]
         ee_body, ee_offset = locate(plant.GetFrameByName(ee_frame))
         return ChainModel(
             R_pf=R_pf, p_pf=p_pf, mass=mass, com=com, I_com=I_com,

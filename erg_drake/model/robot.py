@@ -1,8 +1,8 @@
-"""The Panda model: plant loading, limits read from the model files, link segments.
+"""The Panda model: plant loading and limits read from the model files.
 
 Joint position, velocity and effort limits come from the URDF (via the plant); acceleration,
-jerk and Cartesian limits and the link segments come from models/panda_parameters.yaml.
-No other module repeats these numbers.
+jerk and Cartesian limits come from models/panda_parameters.yaml, as do the bodies of
+erg_drake.model.body. No other module repeats these numbers.
 """
 
 from __future__ import annotations
@@ -72,31 +72,6 @@ def panda_limits(plant: MultibodyPlant, model: ModelInstanceIndex | None = None)
         ee_linear_speed=float(data["cartesian"]["velocity"][0]),
         ee_angular_speed=float(data["cartesian"]["velocity"][1]),
     )
-
-
-@dataclass(frozen=True)
-class Segments:
-    """Robot links as capsules between frame origins (seed 000 models them with radius 0).
-
-    `frames[i]` and `frames[i + 1]` are the end points of segment i; `radii[i]` its radius [m].
-    """
-
-    frames: tuple[str, ...]
-    radii: np.ndarray
-
-    def __post_init__(self):
-        if len(self.radii) != len(self.frames) - 1:
-            raise ValueError(
-                f"{len(self.frames)} segment frames need {len(self.frames) - 1} radii, "
-                f"got {len(self.radii)}")
-        self.radii.setflags(write=False)
-
-
-def default_segments(radii=None) -> Segments:
-    """The segment chain of the data file, with its radii or the given ones."""
-    data = model_parameters()["segments"]
-    radii = data["radii"] if radii is None else radii
-    return Segments(frames=tuple(data["frames"]), radii=np.array(radii, float))
 
 
 def _payload_urdf_text(payload: str, payload_kg: float | None) -> str:

@@ -172,19 +172,19 @@ def segment_segment_distance(p0, p1, q0, q1):
 
 
 @njit(cache=True)
-def min_capsule_distances(points, radii, spheres, cylinders):
-    """Smallest signed distance between link capsules and spheres / cylinders.
+def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinders):
+    """Smallest signed distance between the body's capsules and spheres / cylinders.
 
-    points (S, n+1, 3) over S samples, radii (n,), spheres (Ns, 4), cylinders (Nc, 7).
-    Returns (min over spheres, min over cylinders), +inf where there are none.
+    points (S, P, 3) over S samples; capsule k joins points capsule_a[k] and capsule_b[k]
+    with radius radii[k]; spheres (Ns, 4), cylinders (Nc, 7). Returns (min over spheres,
+    min over cylinders), +inf where there are none.
     """
     best_s = np.inf
     best_c = np.inf
-    n = radii.shape[0]
     for k in range(points.shape[0]):
-        for i in range(n):
-            a = points[k, i]
-            b = points[k, i + 1]
+        for i in range(radii.shape[0]):
+            a = points[k, capsule_a[i]]
+            b = points[k, capsule_b[i]]
             for j in range(spheres.shape[0]):
                 c = spheres[j, :3]
                 d = segment_segment_distance(a, b, c, c) - spheres[j, 3] - radii[i]

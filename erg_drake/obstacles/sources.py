@@ -47,5 +47,11 @@ class StaticObstacleSource(LeafSystem):
         """(walls, spheres, cylinders) of the `obstacles` output."""
         return self._obstacles.counts
 
+    @property
+    def obstacle_regions(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """What each sphere and cylinder row is: "static" (for the log and the judge)."""
+        _, ns, nc = self._obstacles.counts
+        return ("static",) * ns, ("static",) * nc
+
     def _calc_obstacles(self, context, output):
         output.set_value(self._obstacles)

@@ -37,8 +37,13 @@ class RobotConfig:
     """The controller model's payload mass [kg]; null: the variant's (or payload_kg)."""
     initial_q: list[float] = dc.field(default_factory=lambda: list(PAPER_Q0))
     """Initial joint configuration [rad] (seed 000's q0)."""
+    body: str = "franka"
+    """The body the controller keeps off obstacles: "franka" (capsules that contain every
+    vertex of Franka's collision hulls and of the payload) or "paper" (seed 000's chain of
+    segments between joint origins, with segment_radii)."""
     segment_radii: typing.Optional[list[float]] = None
-    """Capsule radius per link segment [m]; null: the model file's radii; zeros: the paper."""
+    """With body "paper": the radius of each of its 7 segments [m]; null: the data file's
+    radii; zeros: the paper's experiments."""
     position_limits: bool = False
     """Joint position limits in the simulated plant: off, so that a violation shows in the
     log instead of hiding behind a hard stop (SAP) or a spring (TAMSI)."""
@@ -191,8 +196,8 @@ class BrakingConfig:
     """t_acq [s]; also the separation sensor's delay."""
     response_time: float = 0.0
     """t_resp [s]: one more delay in eq. (4), for the lag of the joint-velocity interface
-    behind a decelerating command (0: eq. 4 as printed; 2/interface_bandwidth keeps the
-    measured velocity inside the printed box)."""
+    behind a decelerating command (0: eq. 4 as printed; 3/interface_bandwidth keeps the
+    measured velocity within 1e-5 rad/s of the printed box)."""
     sensor_period: float = 0.01
     """[s] (100 Hz, a motion-capture rate; a depth camera: 0.03)."""
     kp: list[float] = dc.field(default_factory=lambda: [20.0, 20.0, 20.0, 40.0, 40.0, 40.0])
@@ -391,6 +396,9 @@ class VisualizationConfig:
     """Publish period of the Meshcat recording [s]."""
     ghost: bool = True
     """Draw the applied reference q_v as a translucent robot."""
+    body_capsules: bool = False
+    """Also draw the capsules the controller keeps off obstacles (robot.body) on the robot,
+    whose visual is Franka's collision hulls."""
 
 
 def _plant_config() -> MultibodyPlantConfig:

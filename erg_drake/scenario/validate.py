@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 
-from erg_drake.erg.navigation_field import point_radii
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
 from erg_drake.errors import InputError
 from erg_drake.humans.config import make_motion
+from erg_drake.model.body import BODIES, paper_body, robot_body
 from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.model.robot import (
-    NO_PAYLOAD, NUM_JOINTS, default_segments, make_panda_plant, panda_limits, payload_names)
+    NO_PAYLOAD, NUM_JOINTS, make_panda_plant, panda_limits, payload_names)
 from erg_drake.obstacles.geometry import ObstacleSet, wall_clearance
 from erg_drake.scenario.schema import BrakingConfig, CONTROLLER_TYPES, ErgConfig, Scenario
 
@@ -54,9 +54,13 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
             if name == NO_PAYLOAD:
                 raise InputError(source, field, "set, but the payload is 'none'")
     q0 = _vector(source, "robot.initial_q", r.initial_q, NUM_JOINTS)
-    segments = default_segments()
+    if r.body not in BODIES:
+        raise InputError(source, "robot.body", f"unknown body {r.body!r} (known: {', '.join(BODIES)})")
     if r.segment_radii is not None:
-        _vector(source, "robot.segment_radii", r.segment_radii, len(segments.radii),
+        if r.body != "paper":
+            raise InputError(source, "robot.segment_radii",
+                             "applies to robot.body: paper (the franka body has fitted capsules)")
+        _vector(source, "robot.segment_radii", r.segment_radii, paper_body().num_capsules,
                 nonnegative=True)
 
     c = s.controller
@@ -174,13 +178,13 @@ def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:
     obstacles = ObstacleSet.from_config(s.obstacles)
     if not any(obstacles.counts):
         return
-    segments = default_segments(s.robot.segment_radii)
-    P, _ = point_jacobians(ChainModel.from_plant(make_panda_plant(), segments.frames),
+    body = robot_body(s.robot)
+    P, _ = point_jacobians(ChainModel.from_body(make_panda_plant(), body),
                            np.asarray(s.robot.initial_q, float))
     checks = (
-        ("walls", obstacles.walls, lambda rows: wall_clearance(P, rows, point_radii(segments.radii)).min(axis=0)),
-        ("spheres", obstacles.spheres, lambda rows: sphere_distances(P, rows, segments.radii).min(axis=0)),
-        ("cylinders", obstacles.cylinders, lambda rows: cylinder_distances(P, rows, segments.radii).min(axis=0)),
+        ("walls", obstacles.walls, lambda rows: wall_clearance(P, rows, body.point_radii).min(axis=0)),
+        ("spheres", obstacles.spheres, lambda rows: sphere_distances(P, rows, body).min(axis=0)),
+        ("cylinders", obstacles.cylinders, lambda rows: cylinder_distances(P, rows, body).min(axis=0)),
     )
     for kind, rows, clearance in checks:
         if len(rows) == 0:
@@ -190,7 +194,7 @@ def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:
         if values[j] < 0:
             raise InputError(source, f"obstacles.{kind}[{j}]",
                                 f"already intersects the robot at robot.initial_q "
-                                f"(clearance {values[j]:.3f} m with the link radii)")
+                                f"(clearance {values[j]:.3f} m to the robot's body, robot.body: {s.robot.body})")
         if values[j] < margin[kind]:
             raise InputError(source, f"obstacles.{kind}[{j}]",
                                 f"is {values[j]:.3f} m from the robot at robot.initial_q, inside "

@@ -30,7 +30,8 @@ from erg_drake.erg.core import GovernorCore, governor_params
 from erg_drake.erg.systems import ErgGovernor
 from erg_drake.humans.config import human_model, make_motion
 from erg_drake.humans.systems import HumanObstacleSource, HumanVisualizer
-from erg_drake.model.robot import add_panda, default_segments, make_panda_plant, panda_limits
+from erg_drake.model.body import Body, robot_body
+from erg_drake.model.robot import add_panda, make_panda_plant, panda_limits
 from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.obstacles.sensing import AgedObstacles, ObstacleSensor
 from erg_drake.obstacles.sources import StaticObstacleSource
@@ -138,18 +139,19 @@ def controller_plant_for(scenario: Scenario) -> MultibodyPlant:
     return make_panda_plant(payload=controller_payload_for(scenario), payload_kg=payload_kg)
 
 
-def segments_for(scenario: Scenario):
-    return default_segments(scenario.robot.segment_radii)
+def body_for(scenario: Scenario) -> Body:
+    """The body the scenario's controller keeps off obstacles (robot.body)."""
+    return robot_body(scenario.robot)
 
 
 def make_governor(scenario: Scenario, controller_plant: MultibodyPlant) -> ErgGovernor:
     """The ERG of the scenario's `erg:` block on the controller's model."""
-    segments = segments_for(scenario)
-    params = governor_params(scenario.erg, panda_limits(controller_plant), segments.radii)
+    body = body_for(scenario)
+    params = governor_params(scenario.erg, panda_limits(controller_plant), body)
     hypotheses = [make_panda_plant(payload=name)
                   for name in dict.fromkeys(scenario.erg.payload_hypotheses)
                   if name != controller_payload_for(scenario)]  # the model is always rolled out
-    core = GovernorCore(plant=controller_plant, point_frames=segments.frames,
+    core = GovernorCore(plant=controller_plant, body=body,
                         kp=scenario.controller.kp, kd=scenario.controller.kd, params=params,
                         predictor=scenario.erg.predictor, hypothesis_plants=hypotheses)
     return ErgGovernor(core=core)
@@ -236,7 +238,7 @@ def _add_braking(w: _Wiring) -> ControllerPorts:
         sensor = builder.AddNamedSystem(name, SeparationDistanceSource(
             plant=w.controller_plant, mode=b.separation, period=b.sensor_period,
             delay=b.acquisition_time if b.acquisition_time > 0 else b.sensor_period,
-            segments=segments_for(scenario), cloud_points=200))
+            body=body_for(scenario), cloud_points=200))
         builder.Connect(port, sensor.GetInputPort("obstacles"))
         if sensor.HasInputPort("state"):
             builder.Connect(w.state, sensor.GetInputPort("state"))
@@ -403,10 +405,14 @@ def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, stati
     visualizer.set_name(names.VISUALIZER)
     visualization.draw_obstacles(meshcat, static)
     visualization.set_default_camera(meshcat)
+    if scenario.visualization.body_capsules:
+        capsules = builder.AddNamedSystem("body_capsules", visualization.BodyCapsuleVisualizer(
+            meshcat=meshcat, body=body_for(scenario), publish_period=period))
+        builder.Connect(state_port, capsules.GetInputPort("state"))
     counts = obstacle_source.obstacle_counts
     if any(counts):
         lines = builder.AddNamedSystem("clearance_lines", visualization.ClearanceVisualizer(
-            meshcat=meshcat, segments=segments_for(scenario), obstacle_counts=counts,
+            meshcat=meshcat, body=body_for(scenario), obstacle_counts=counts,
             publish_period=period))
         builder.Connect(state_port, lines.GetInputPort("state"))
         builder.Connect(obstacle_source.GetOutputPort("obstacles"), lines.GetInputPort("obstacles"))

@@ -3,7 +3,11 @@
 Run log fields (DESIGN.md contract): t, q, v, tau (plant rate; tau is the torque the
 controller commanded, before the plant clamps it), q_applied; erg_t, q_v, q_r, dsm,
 dsm_terms, dsm_names, erg_compute_s (when the ERG runs); walls [Nw,4], spheres [K,Ns,4],
-cylinders [K,Nc,7] sampled at obstacle_t; segment_frames, segment_radii; scenario_yaml.
+cylinders [K,Nc,7] sampled at obstacle_t, sphere_regions [Ns], cylinder_regions [Nc]
+("static" or the human's head, upper_arm, ...); the controller's body: body_point_frames
+[P], body_point_offsets [P,3], body_capsules [C,2] (point indices), body_radii [C],
+body_names [C] (and, for robot.body: paper, segment_frames and segment_radii: the chain's
+frames, whose origins are the segment end points); scenario_yaml.
 """
 
 from __future__ import annotations
@@ -28,7 +32,8 @@ from erg_drake.erg.safety_margin import TERMS
 from erg_drake.errors import InputError
 from erg_drake.files import atomic_write
 from erg_drake.model.chain import ChainModel, trajectory_points
-from erg_drake.model.robot import NUM_JOINTS, default_segments, make_panda_plant, panda_limits
+from erg_drake.model.body import paper_body, robot_body
+from erg_drake.model.robot import NUM_JOINTS, make_panda_plant, panda_limits
 from erg_drake.references.ik import IK_DIAGNOSTICS
 from erg_drake.scenario.load import dump_scenario, load_scenario_text
 from erg_drake.scenario.schema import Scenario
@@ -50,7 +55,7 @@ class WallTimeout(RuntimeError):
 def _reflex_monitor(diagram, scenario, trips: list):
     """A Simulator monitor that ends the run at the first limit a Franka would refuse."""
     limits = panda_limits(make_panda_plant())
-    chain = ChainModel.from_plant(make_panda_plant(), default_segments().frames)
+    chain = ChainModel.from_body(make_panda_plant(), paper_body())  # its last point: the flange
     state_port = diagram.GetOutputPort(names.STATE_PORT)
     actuation_port = diagram.GetOutputPort(names.ACTUATION_PORT)
 
@@ -131,13 +136,19 @@ def collect_log(diagram, context, scenario: Scenario, sinks=None) -> dict[str, n
     t, x = sinks[names.LOG_STATE]
     _, tau = sinks[names.LOG_ACTUATION]
     n = NUM_JOINTS
-    segments = default_segments(scenario.robot.segment_radii)
+    body = robot_body(scenario.robot)
     out = {
         "t": t, "q": x[:, :n], "v": x[:, n:], "tau": tau,
-        "segment_frames": np.array(segments.frames),
-        "segment_radii": np.array(segments.radii),
+        "body_point_frames": np.array(body.point_frames),
+        "body_point_offsets": body.point_offsets.copy(),
+        "body_capsules": np.column_stack([body.capsule_a, body.capsule_b]),
+        "body_radii": body.radii.copy(),
+        "body_names": np.array(body.names),
         "scenario_yaml": np.array(dump_scenario(scenario)),
     }
+    if scenario.robot.body == "paper":  # the paper chain's segments, as the contract names them
+        out["segment_frames"] = np.array(body.point_frames)
+        out["segment_radii"] = body.radii.copy()
     if names.LOG_Q_APPLIED in sinks:
         out["q_applied"] = sinks[names.LOG_Q_APPLIED][1]
     out.update(_obstacle_log(diagram, sinks))
@@ -200,7 +211,10 @@ def _obstacle_log(diagram, sinks):
     walls = flat[:, : 4 * nw].reshape(k, nw, 4)
     spheres = flat[:, 4 * nw: 4 * (nw + ns)].reshape(k, ns, 4)
     cylinders = flat[:, 4 * (nw + ns):].reshape(k, nc, 7)
-    return {"obstacle_t": obstacle_t, "walls": walls[0], "spheres": spheres, "cylinders": cylinders}
+    sphere_regions, cylinder_regions = diagram.GetSubsystemByName(names.OBSTACLES).obstacle_regions
+    return {"obstacle_t": obstacle_t, "walls": walls[0], "spheres": spheres, "cylinders": cylinders,
+            "sphere_regions": np.array(sphere_regions, dtype=str),
+            "cylinder_regions": np.array(cylinder_regions, dtype=str)}
 
 
 def reference_warnings(scenario: Scenario, log) -> list[str]:
@@ -254,7 +268,8 @@ def _read_parts(parts: Path) -> list:
 
 
 # Fields every run log has (DESIGN.md's run-log contract); a file without them is not one.
-REQUIRED_FIELDS = ("t", "q", "v", "tau", "segment_frames", "segment_radii", "scenario_yaml")
+REQUIRED_FIELDS = ("t", "q", "v", "tau", "body_point_frames", "body_capsules", "body_radii",
+                   "scenario_yaml")
 
 
 def _read_npz(path: Path) -> dict[str, np.ndarray]:

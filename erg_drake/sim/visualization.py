@@ -8,7 +8,7 @@ from pydrake.geometry import Box, Capsule, Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from erg_drake.erg.navigation_field import point_radii
+from erg_drake.model.body import Body
 from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.model.robot import make_panda_plant
 from erg_drake.obstacles.geometry import (
@@ -60,21 +60,21 @@ LINE_RGBA = Rgba(0.0, 0.45, 1.0, 1.0)
 LINE_RADIUS = 0.006
 
 
-def closest_point_lines(points, radii, obstacles: ObstacleSet):
-    """For each obstacle, the shortest segment (a, b) from a link capsule to its surface.
+def closest_point_lines(points, body: Body, obstacles: ObstacleSet):
+    """For each obstacle, the shortest segment (a, b) from a body capsule to its surface.
 
     Returns a list of (kind, index, a, b, clearance) with a on the robot, b on the obstacle.
     """
-
     lines = []
-    r_points = point_radii(radii)
+    r_points = body.point_radii
+    radii = body.radii
     for j, (*c, d) in enumerate(obstacles.walls):
         c = np.asarray(c)
         clearance = d - points @ c - r_points
         i = int(np.argmin(clearance))
         a = points[i] + r_points[i] * c
         lines.append(("wall", j, a, a + (clearance[i]) * c, float(clearance[i])))
-    p0, p1 = points[:-1], points[1:]
+    p0, p1 = body.capsule_ends(points)
     for j, row in enumerate(obstacles.spheres):
         centre, r = row[:3], row[3]
         _, p = closest_point_on_segment(p0, p1, centre)
@@ -106,13 +106,12 @@ class ClearanceVisualizer(LeafSystem):
     Meshcat recording they are recorded with everything else.
     """
 
-    def __init__(self, *, meshcat: Meshcat, segments, obstacle_counts, publish_period: float,
+    def __init__(self, *, meshcat: Meshcat, body: Body, obstacle_counts, publish_period: float,
                  prefix: str = "clearance"):
         super().__init__()
-
         self._meshcat = meshcat
-        self._chain = ChainModel.from_plant(make_panda_plant(), segments.frames)
-        self._radii = np.asarray(segments.radii, float)
+        self._chain = ChainModel.from_body(make_panda_plant(), body)
+        self._body = body
         self._prefix = prefix
         n = self._chain.mass.size
         self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
@@ -128,16 +127,62 @@ class ClearanceVisualizer(LeafSystem):
                 meshcat.SetObject(f"{prefix}/{kind}_{j}/shape", Cylinder(LINE_RADIUS, 1.0), LINE_RGBA)
 
     def _publish(self, context):
-
         x = self._state_port.Eval(context)
         obstacles = self._obstacles_port.Eval(context)
         if not (np.all(np.isfinite(x)) and obstacles.is_finite()):
             return
         points, _ = point_jacobians(self._chain, x[: self._chain.mass.size])
         t = context.get_time()
-        for kind, j, a, b, _ in closest_point_lines(points, self._radii, obstacles):
+        for kind, j, a, b, _ in closest_point_lines(points, self._body, obstacles):
             path = f"{self._prefix}/{kind}_{j}"
             length = float(np.linalg.norm(b - a))
             rotation = rotation_z_to(b - a) if length > 1e-9 else RotationMatrix()
             self._meshcat.SetTransform(path, RigidTransform(rotation, (a + b) / 2), t)
             self._meshcat.SetProperty(f"{path}/shape", "scale", [1.0, 1.0, max(length, 1e-6)], t)
+
+
+BODY_RGBA = Rgba(0.1, 0.8, 0.3, 0.25)
+
+
+class BodyCapsuleVisualizer(LeafSystem):
+    """Draws the capsules of the body the controller keeps off obstacles, on the robot.
+
+    .. pydrake_system::
+
+        name: BodyCapsuleVisualizer
+        input_ports:
+        - state
+
+    Each capsule is a translucent Meshcat capsule posed at every publish (recorded with
+    everything else); the robot's own visual is Franka's hulls, which they contain.
+    """
+
+    def __init__(self, *, meshcat: Meshcat, body: Body, publish_period: float,
+                 prefix: str = "body_capsules"):
+        super().__init__()
+        self._meshcat = meshcat
+        self._chain = ChainModel.from_body(make_panda_plant(), body)
+        self._body = body
+        self._prefix = prefix
+        n = self._chain.mass.size
+        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
+        self.DeclarePeriodicPublishEvent(period_sec=publish_period, offset_sec=0.0,
+                                         publish=self._publish)
+        self.DeclareForcedPublishEvent(self._publish)
+        self._lengths = []
+        points, _ = point_jacobians(self._chain, np.zeros(n))
+        for k, (a, b) in enumerate(zip(*body.capsule_ends(points))):
+            length = float(np.linalg.norm(b - a))  # fixed in its link: the same at any q
+            self._lengths.append(length)
+            meshcat.SetObject(f"{prefix}/{body.names[k]}", Capsule(body.radii[k], length), BODY_RGBA)
+
+    def _publish(self, context):
+        x = self._state_port.Eval(context)
+        if not np.all(np.isfinite(x)):
+            return
+        points, _ = point_jacobians(self._chain, x[: self._chain.mass.size])
+        t = context.get_time()
+        for name, a, b, length in zip(self._body.names, *self._body.capsule_ends(points),
+                                      self._lengths):
+            rotation = rotation_z_to(b - a) if length > 1e-9 else RotationMatrix()
+            self._meshcat.SetTransform(f"{self._prefix}/{name}", RigidTransform(rotation, (a + b) / 2), t)

@@ -1,8 +1,8 @@
 """Seeded random static-obstacle scenarios for safety checks and sweeps.
 
 Each case starts from the paper's initial configuration with walls, spheres and cylinders
-placed so that the initial configuration is admissible (every link capsule clears every
-obstacle by at least `min_clearance`), and a sequence of random joint-step references,
+placed so that the initial configuration is admissible (every capsule of the scenario's
+body clears every obstacle by at least `min_clearance`), and a sequence of random joint-step references,
 some outside the joint range and many behind obstacles (steady-state inadmissible).
 """
 
@@ -12,20 +12,18 @@ import copy
 
 import numpy as np
 
-from erg_drake.erg.navigation_field import point_radii
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
 from erg_drake.model.chain import ChainModel, point_jacobians
-from erg_drake.model.robot import default_segments, make_panda_plant, panda_limits
+from erg_drake.model.body import paper_body, robot_body
+from erg_drake.model.robot import make_panda_plant, panda_limits
 from erg_drake.scenario.schema import (
     Cylinder, HumanApproach, HumanConfig, HumanStanding, Reference, Scenario, Sphere, Wall)
 from erg_drake.scenario.validate import validate
 
 
-def _segment_points(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    segments = default_segments(scenario.robot.segment_radii)
-    chain = ChainModel.from_plant(make_panda_plant(), segments.frames)
-    P, _ = point_jacobians(chain, np.asarray(scenario.robot.initial_q, float))
-    return P, segments.radii
+def _flange(chain: ChainModel, q) -> np.ndarray:
+    """The flange position [m] (the paper chain's last point)."""
+    return point_jacobians(chain, q)[0][-1]
 
 
 def random_static_case(base: Scenario, seed: int, *, min_clearance: float = 0.03,
@@ -35,9 +33,11 @@ def random_static_case(base: Scenario, seed: int, *, min_clearance: float = 0.03
     scenario = copy.deepcopy(base)
     scenario.name = f"{base.name}_random_{seed}"
     scenario.duration = duration
-    P, radii = _segment_points(scenario)
-    r_points = point_radii(radii)
-    reach = P[-1]
+    body = robot_body(scenario.robot)
+    q0 = np.asarray(scenario.robot.initial_q, float)
+    P, _ = point_jacobians(ChainModel.from_body(make_panda_plant(), body), q0)
+    chain = ChainModel.from_body(make_panda_plant(), paper_body())
+    reach = _flange(chain, q0)
 
     limits = panda_limits(make_panda_plant())
     span = limits.q_max - limits.q_min
@@ -52,9 +52,7 @@ def random_static_case(base: Scenario, seed: int, *, min_clearance: float = 0.03
         references.append(Reference(t=float(t), q=q.tolist()))
     # Obstacles are aimed at the straight path from the initial end point of the arm to
     # where the references would take it, so most references are (partly) blocked.
-    chain = ChainModel.from_plant(make_panda_plant(), default_segments().frames)
-    targets = [point_jacobians(chain, np.clip(r.q, limits.q_min, limits.q_max))[0][-1]
-               for r in references]
+    targets = [_flange(chain, np.clip(r.q, limits.q_min, limits.q_max)) for r in references]
 
     def aim():
         target = targets[rng.integers(len(targets))] if targets else reach
@@ -65,13 +63,13 @@ def random_static_case(base: Scenario, seed: int, *, min_clearance: float = 0.03
         normal = rng.normal(size=3)
         normal[2] *= 0.3  # mostly vertical walls, some tilted
         normal /= np.linalg.norm(normal)
-        offset = float(np.max(P @ normal + r_points)) + rng.uniform(min_clearance, 0.35)
+        offset = float(np.max(P @ normal + body.point_radii)) + rng.uniform(min_clearance, 0.35)
         walls.append(Wall(normal=normal.tolist(), offset=offset))
 
     def placed(make, distances):
         for _ in range(100):
             rows = make()
-            if np.min(distances(P, rows[None], radii)) >= min_clearance:
+            if np.min(distances(P, rows[None], body)) >= min_clearance:
                 return rows
         return None
 
@@ -117,8 +115,8 @@ def random_human_approach_case(base: Scenario, seed: int, *, duration: float = 5
     scenario = copy.deepcopy(base)
     scenario.name = f"{base.name}_contact_{seed}"
     scenario.duration = duration
-    P, _ = _segment_points(scenario)
-    flange = P[-1]
+    flange = _flange(ChainModel.from_body(make_panda_plant(), paper_body()),
+                     np.asarray(scenario.robot.initial_q, float))
     angle = rng.uniform(-np.pi / 2, np.pi / 2)
     outward = np.array([np.cos(angle), np.sin(angle), 0.0])
     shoulder = flange + outward * rng.uniform(0.9, 1.2)

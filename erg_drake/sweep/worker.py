@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from erg_drake.judge.metrics import braking_metrics, enforced_constraints, run_metrics
+from erg_drake.judge.metrics import braking_metrics, promised_depths, run_metrics
 from erg_drake.scenario.load import load_scenario_text, scenario_from_log
 from erg_drake.sim.runlog import run_scenario
 
@@ -39,9 +39,11 @@ def violation_depth(metrics: dict) -> float:
     """The largest amount by which a usage ratio exceeds 1 or a margin/clearance is < 0.
 
     Zero when nothing is violated; mixed units (ratio, rad, m) as run_metrics reports them.
+    The controller's own body clearances (model_*) are not the judge's and do not count.
     """
     excess = [metrics[k] - 1.0 for k in metrics if k.endswith("_usage")]
-    excess += [-metrics[k] for k in metrics if k.endswith(("_margin", "_clearance"))]
+    excess += [-metrics[k] for k in metrics
+               if k.endswith(("_margin", "_clearance")) and not k.startswith("model_")]
     return max([0.0] + [float(x) for x in excess if math.isfinite(x)])
 
 
@@ -58,17 +60,18 @@ def metrics_row(log: dict) -> dict:
 
     metrics = run_metrics(log)
     violations = metrics.pop("violations")
-    row = {k: float(v) for k, v in metrics.items()}
+    row = {k: v if isinstance(v, str) else float(v) for k, v in metrics.items()}
     row["violations"] = ";".join(violations)
     row["violation_count"] = len(violations)
     row["violation_depth"] = violation_depth(row)
-    # The same over the constraints the controller enforces (what a robustness table counts).
-    enforced = enforced_constraints(scenario_from_log(log))
-    row["enforced_violations"] = ";".join(v for v in violations if v in enforced)
-    row["enforced_violation_count"] = sum(v in enforced for v in violations)
-    row["enforced_violation_depth"] = violation_depth(
-        {k: v for k, v in row.items() if _constraint_of(k) in enforced})
-    usage = [row[k] for k in row if k.endswith("_usage") and _constraint_of(k) in enforced]
+    # The same over the constraints the controller promises (what a robustness table counts).
+    scenario = scenario_from_log(log)
+    depths = promised_depths({**metrics, "violations": violations}, scenario)
+    promised = [c for c, depth in depths.items() if depth > 0]
+    row["enforced_violations"] = ";".join(promised)
+    row["enforced_violation_count"] = len(promised)
+    row["enforced_violation_depth"] = max([0.0] + [d for d in depths.values() if math.isfinite(d)])
+    usage = [row[k] for k in row if k.endswith("_usage") and _constraint_of(k) in depths]
     row["enforced_usage"] = max(usage) if usage else math.nan
     if "braking_diagnostics" in log:  # seed 001's promises, as braking_* columns
 
