@@ -105,3 +105,43 @@ def test_parameters_are_checked(limits):
     with pytest.raises(ValueError, match="same size"):
         cap.BrakingParams(human_speed=1.6, control_period=DT, acquisition_time=T_ACQ,
                           qd_max=[1.0], qdd_max=[1.0, 1.0], jerk_max=[1.0, 1.0])
+
+
+def test_torque_capability_is_the_largest_uniform_scale_the_torques_allow():
+    M = np.array([[2.0, 0.5], [0.5, 1.0]])
+    g, c = np.array([30.0, 5.0]), np.array([1.0, -1.0])
+    tau_max, qdd_max = np.array([50.0, 12.0]), np.array([10.0, 10.0])
+    # Rows: (|2|·10 + |0.5|·10) s + 30 + 1 <= 50 → s <= 0.76; (0.5·10 + 1·10) s + 5 + 1 <= 12 → 0.4.
+    np.testing.assert_allclose(cap.torque_capability(M, g, c, tau_max, qdd_max), 0.4 * qdd_max)
+    np.testing.assert_allclose(cap.torque_capability(M, 0 * g, 0 * c, 1e3 * tau_max, qdd_max), qdd_max)
+    assert np.all(cap.torque_capability(M, 100 * g, c, tau_max, qdd_max) > 0)  # never 0 or < 0
+
+
+def _needed(t, params, qdd, speed, arms):
+    """v_h (t + delays) + Σ R_i travel_i: the distance a stop planned with t'_stop = t needs."""
+    box = cap.braking_velocities(t, params.qd_max, qdd, params.jerk_max)
+    travel = cap.stopping_travel(np.maximum(box, speed), qdd, params.jerk_max, params.delays)
+    return params.human_speed * (t + params.delays) + arms @ travel
+
+
+def test_travel_limited_time_is_the_largest_that_fits_the_separation(limits, params, rng):
+    arms = np.array([0.9, 0.9, 0.7, 0.6, 0.3, 0.2, 0.15])
+    for _ in range(30):
+        d = rng.uniform(0.05, 2.0)
+        speed = rng.uniform(0, 1.0, 7)
+        t = cap.travel_limited_stopping_time(d, params, limits.qdd_max, speed, arms)
+        if t == 0.0:
+            assert _needed(0.0, params, limits.qdd_max, speed, arms) > d
+            continue
+        assert _needed(t, params, limits.qdd_max, speed, arms) <= d + 1e-9
+        assert _needed(t + 1e-6, params, limits.qdd_max, speed, arms) > d - 1e-9
+        # Without the robot's travel, eq. (4)'s t'_stop, never shorter.
+        assert t <= float(cap.available_stopping_time(d / V_H, DT, T_ACQ)) + 1e-12
+    assert cap.travel_limited_stopping_time(0.0, params, limits.qdd_max, np.zeros(7), arms) == 0.0
+    assert cap.travel_limited_stopping_time(np.inf, params, limits.qdd_max, np.zeros(7), arms) == np.inf
+    assert cap.travel_limited_stopping_time(np.nan, params, limits.qdd_max, np.zeros(7), arms) == 0.0
+
+
+def test_stopping_travel_by_hand():
+    # 1 rad/s, 10 rad/s², jerk 1000 (ramp 25 ms), delays 40 ms: 1·(0.04 + 0.1 + 0.025).
+    assert cap.stopping_travel([1.0], [10.0], [1000.0], 0.04)[0] == pytest.approx(0.165)

@@ -186,6 +186,29 @@ def velocity_error_ratios(controller_plant, q0, **interface_gains):
 Q_ALIGNED = np.array([0.0, 0.05, 0.0, -1.5, 0.0, 1.6, 0.8])  # axes 1 and 3 almost aligned
 
 
+def test_a_torque_limited_interface_clips_its_acceleration_to_the_capability(controller_plant,
+                                                                            limits, rng):
+    from erg_drake.braking.capability import torque_capability
+    interface = JointVelocityInterface(controller_plant=controller_plant, bandwidth=BANDWIDTH,
+                                       limits=limits)
+    context = interface.CreateDefaultContext()
+    plant_context = controller_plant.CreateDefaultContext()
+    for _ in range(5):
+        q, v = Q0 + rng.normal(size=7) * 0.3, rng.normal(size=7)
+        command = -v * 3  # an abrupt drop: λ(q̇_cmd − q̇) is ~1000 rad/s²
+        controller_plant.SetPositionsAndVelocities(plant_context, np.concatenate([q, v]))
+        M = controller_plant.CalcMassMatrix(plant_context)
+        g = -controller_plant.CalcGravityGeneralizedForces(plant_context)
+        c = controller_plant.CalcBiasTerm(plant_context)
+        interface.GetInputPort("state").FixValue(context, np.concatenate([q, v]))
+        interface.GetInputPort("velocity_command").FixValue(context, command)
+        tau = interface.GetOutputPort("actuation").Eval(context)
+        a = torque_capability(M, g, c, limits.tau_max, limits.qdd_max)
+        np.testing.assert_allclose(tau, M @ np.clip(BANDWIDTH * (command - v), -a, a) + c + g,
+                                   atol=1e-9)
+        assert np.all(np.abs(tau) <= limits.tau_max + 1e-9)
+
+
 @pytest.mark.parametrize("q0", [Q0, Q_ALIGNED], ids=["q0", "axes_1_3_aligned"])
 def test_velocity_interface_error_decays_by_one_minus_lambda_dt_every_step(controller_plant, q0):
     """K_v = M(q) λ on a 1 ms plant: the velocity error shrinks by 1 − λΔt = 0.75 per step in

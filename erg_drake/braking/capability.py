@@ -35,6 +35,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 
 def jerk_margin_time(qdd_max, jerk_max):
@@ -171,14 +172,98 @@ class BrakingLimits:
         return self.qd_brake
 
 
-def braking_velocity_limits(separation: float, params: BrakingParams) -> BrakingLimits:
+def braking_velocity_limits(separation: float, params: BrakingParams,
+                            qdd_max=None) -> BrakingLimits:
     """Eqs. (4)–(6) for a separation d_s [m]. NaN or negative d_s counts as 0 (stop);
-    +inf (nobody there) leaves only q̇_max."""
+    +inf (nobody there) leaves only q̇_max. qdd_max: the capability (None: the datasheet's)."""
     d = float(separation)
     if np.isnan(d):
         d = 0.0
     t_col = float(time_to_collision(d, params.human_speed))
     t_avail = float(available_stopping_time(t_col, params.control_period, params.acquisition_time,
                                             params.response_time))
-    qd_brake = braking_velocities(t_avail, params.qd_max, params.qdd_max, params.jerk_max)
+    qdd_max = params.qdd_max if qdd_max is None else qdd_max
+    qd_brake = braking_velocities(t_avail, params.qd_max, qdd_max, params.jerk_max)
     return BrakingLimits(t_col=t_col, t_stop_available=t_avail, qd_brake=qd_brake)
+
+
+# ---------------------------------------------------------------------------------------
+# Beyond the paper: what the torques can deliver, and the robot's own travel.
+
+
+def torque_capability(M, g, c, tau_max, qdd_max, fraction: float = 1.0):
+    """State-dependent braking capability a(q, q̇) [rad/s²] (n,): the datasheet q̈_max scaled
+    by the largest s <= 1 such that every joint acceleration |q̈_j| <= s q̈_max,j is
+    reachable within the torque limits at the current state:
+
+        Σ_j |M_ij| s q̈_max,j + |g_i| + |c_i| <= fraction · τ_max,i      for every i
+
+    (τ = M q̈ + c + g). Seed 001 names a state-dependent capability as future work; its
+    constant q̈_max of eqs. 3–5 is not always reachable (1.27× τ_max measured beside the
+    recorded arm). M (n, n), g and c (n,) [N·m] from the controller's model; s >= 1e-3 (an
+    arm that cannot hold itself still gets a tiny, finite capability: its box is ~0)."""
+    M = np.asarray(M, float)
+    need = np.abs(M) @ np.asarray(qdd_max, float)
+    room = fraction * np.asarray(tau_max, float) - np.abs(g) - np.abs(c)
+    s = float(np.min(np.where(need > 0, room / np.where(need > 0, need, 1.0), np.inf)))
+    return np.clip(s, 1e-3, 1.0) * np.asarray(qdd_max, float)
+
+
+def stopping_travel(speed, qdd_max, jerk_max, delays: float):
+    """Joint travel [rad] (n,) bound of a stop from |q̇| = speed: it keeps moving for the
+    delays, then brakes within eq. (3)'s t_stop at a speed <= |q̇|: |q̇|·(delays + t_stop,i)."""
+    speed = np.abs(np.asarray(speed, float))
+    return speed * (delays + joint_stopping_times(speed, qdd_max, jerk_max))
+
+
+def travel_limited_stopping_time(separation: float, params: BrakingParams, qdd_max, speed,
+                                 arms) -> float:
+    """t'_stop [s] that also counts the robot's own travel toward the person (capsules mode).
+
+    A body point moves at most Σ_i R_i·travel_i while the robot stops (R_i: each joint's
+    lever arm to the body, `arms`; travel_i: `stopping_travel` of the faster of the box's
+    |q̇_brake,i| and the measured |q̇_i|). The person closes v_h per second, so the box of
+    t'_stop is safe when v_h (t'_stop + delays) + Σ_i R_i travel_i(t'_stop) <= d_s; the left
+    side grows with t'_stop, and this is its largest solution (bisection; 0 if none).
+    qdd_max: the capability (datasheet or `torque_capability`)."""
+    d = float(separation)
+    if not d > 0:  # NaN or touching
+        return 0.0
+    if np.isinf(d):
+        return np.inf
+    return _travel_limited_time(d, params.human_speed, params.delays, params.qd_max,
+                                np.ascontiguousarray(qdd_max, dtype=float), params.jerk_max,
+                                np.abs(np.asarray(speed, float)), np.asarray(arms, float))
+
+
+@njit(cache=True)
+def _needed_distance(t, v_h, delays, qd_max, qdd_max, jerk_max, speed, arms):
+    total = v_h * (t + delays)
+    for i in range(qd_max.shape[0]):
+        ramp = 2.5 * qdd_max[i] / jerk_max[i]
+        box = max(0.0, min(qd_max[i], (t - ramp) * qdd_max[i]))
+        w = max(box, speed[i])
+        total += arms[i] * w * (delays + w / qdd_max[i] + ramp)
+    return total
+
+
+@njit(cache=True)
+def _travel_limited_time(d, v_h, delays, qd_max, qdd_max, jerk_max, speed, arms):
+    """`travel_limited_stopping_time` for finite d > 0 (bisection on the monotone need)."""
+    hi = 0.0
+    for i in range(qd_max.shape[0]):
+        hi = max(hi, qd_max[i] / qdd_max[i] + 2.5 * qdd_max[i] / jerk_max[i])
+    if _needed_distance(0.0, v_h, delays, qd_max, qdd_max, jerk_max, speed, arms) > d:
+        return 0.0
+    if _needed_distance(hi, v_h, delays, qd_max, qdd_max, jerk_max, speed, arms) <= d:
+        # The box is full from hi on; beyond it only the person's term grows.
+        rest = d - _needed_distance(hi, v_h, delays, qd_max, qdd_max, jerk_max, speed, arms)
+        return hi + rest / v_h
+    lo = 0.0
+    for _ in range(40):  # 2^-40 of ~0.3 s
+        mid = 0.5 * (lo + hi)
+        if _needed_distance(mid, v_h, delays, qd_max, qdd_max, jerk_max, speed, arms) <= d:
+            lo = mid
+        else:
+            hi = mid
+    return lo

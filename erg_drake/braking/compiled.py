@@ -224,17 +224,21 @@ class CompiledTick:
             np.ascontiguousarray(a, dtype=float) for a in trajectory.segment_arrays())
         self.max_iterations = 10 * self.n + 10
 
-    def __call__(self, q, separation, phase, rate, p, R, J):
+    def __call__(self, q, separation, phase, rate, p, R, J, qdd_max=None):
         """(command (n,), |q̇_brake| (n,), p_desired (3,), pose_error (6,), next_phase, rate,
-        t_col, t_stop_available, qp_iterations, qp_status)."""
+        t_col, t_stop_available, qp_iterations, qp_status); qdd_max: the capability (None:
+        the datasheet's)."""
         command = np.empty(self.n)
         brake = np.empty(self.n)
         p_desired = np.empty(3)
         error = np.empty(6)
+        arrays = self.arrays
+        if qdd_max is not None:
+            arrays = arrays[:1] + (np.ascontiguousarray(qdd_max, dtype=float),) + arrays[2:]
         result = compiled_tick(
             np.ascontiguousarray(q, dtype=float), float(separation), float(phase), float(rate),
             np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(R, dtype=float),
-            np.ascontiguousarray(J, dtype=float), self.scalars, *self.arrays, self.waypoints,
+            np.ascontiguousarray(J, dtype=float), self.scalars, *arrays, self.waypoints,
             self.directions, self.starts, self.profiles, command, brake, p_desired, error,
             self.max_iterations)
         return (command, brake, p_desired, error) + tuple(result)

@@ -30,6 +30,7 @@ from erg_drake.braking.velocity_qp import BoxQp, QpSolution, build_velocity_qp, 
 
 TIME_SCALING_RULES = ("feasible", "capability", "none")
 IMPLEMENTATIONS = ("compiled", "numpy")
+CAPABILITIES = ("datasheet", "torque")
 _COMPILED_STATUS = {0: "optimal", 1: "solver_failed: max_iterations",
                     2: "solver_failed: hessian not positive definite", 3: "nonfinite",
                     4: "infeasible"}
@@ -57,7 +58,10 @@ class BrakingControllerParams:
     limit without overshoot with the 1 kHz loop and `JointVelocityInterface`'s default
     gains); solver: "fast", "osqp" or "clarabel";
     implementation: "compiled" (one fused numba function, needs solver "fast") or "numpy"
-    (the composed functions, any solver).
+    (the composed functions, any solver); capability: "datasheet" (the constant q̈_max of
+    eqs. 3–5) or "torque" (`erg_drake.braking.capability.torque_capability` at the current
+    state, given to `tick` by the caller); robot_travel: the caller shortens the separation
+    by the robot's own stopping travel (`travel_limited_stopping_time`, capsules mode).
     """
 
     period: float = 1e-3
@@ -73,6 +77,8 @@ class BrakingControllerParams:
     range_horizon: float | None = 0.02
     solver: str = "fast"
     implementation: str = "compiled"
+    capability: str = "datasheet"
+    robot_travel: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "kp", tuple(float(k) for k in self.kp))
@@ -93,6 +99,8 @@ class BrakingControllerParams:
                 f"unknown implementation {self.implementation!r}; known: {IMPLEMENTATIONS}")
         if self.implementation == "compiled" and self.solver != "fast":
             raise ValueError(f"implementation 'compiled' needs solver 'fast', got {self.solver!r}")
+        if self.capability not in CAPABILITIES:
+            raise ValueError(f"unknown capability {self.capability!r}; known: {CAPABILITIES}")
 
 
 @dataclass(frozen=True)
@@ -175,12 +183,12 @@ class BrakingControllerCore:
         return time_scale_feasible(qd_brake, nominal, self.params.headroom)
 
     def update(self, *, q, separation: float, phase: float, rate: float, p, R,
-               jacobian) -> ControllerStep:
+               jacobian, capability=None) -> ControllerStep:
         """One tick. q (n,) [rad]; separation d_s [m]; phase s [s] and rate ṡ [-] before the
         tick; p (3,) [m] and R (3, 3) the flange pose; jacobian (6, n) rows [v; ω], all in
-        the base frame."""
+        the base frame; capability (n,) [rad/s²]: q̈_max of eqs. 3–5 (None: the datasheet's)."""
         p_params = self.params
-        limits = braking_velocity_limits(separation, self.braking)
+        limits = braking_velocity_limits(separation, self.braking, qdd_max=capability)
         p_desired, dp_ds, _ = self.trajectory.evaluate(phase)
         target = self.target_rate(limits.qd_brake, jacobian, dp_ds)
         next_phase, new_rate = advance_phase(phase, rate, target, p_params.period,
@@ -200,17 +208,18 @@ class BrakingControllerCore:
             solution=solution)
 
     def tick(self, *, q, separation: float, phase: float, rate: float, p, R,
-             jacobian) -> TickResult:
+             jacobian, capability=None) -> TickResult:
         """`update`'s numbers as a `TickResult`, from the configured implementation."""
         start = time.perf_counter()
         if self._compiled is not None:
             (command, brake, p_desired, error, next_phase, new_rate, t_col, t_avail,
-             iterations, status) = self._compiled(q, separation, phase, rate, p, R, jacobian)
+             iterations, status) = self._compiled(q, separation, phase, rate, p, R, jacobian,
+                                                  qdd_max=capability)
             return TickResult(command, brake, p_desired, error, next_phase, new_rate, t_col,
                               t_avail, int(iterations), status != 0, _COMPILED_STATUS[status],
                               time.perf_counter() - start)
         step = self.update(q=q, separation=separation, phase=phase, rate=rate, p=p, R=R,
-                           jacobian=jacobian)
+                           jacobian=jacobian, capability=capability)
         return TickResult(step.qd_command, step.limits.qd_brake, step.p_desired, step.pose_error,
                           step.phase, step.rate, step.limits.t_col, step.limits.t_stop_available,
                           step.solution.iterations, step.solution.fallback, step.solution.status,

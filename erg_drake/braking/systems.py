@@ -20,10 +20,12 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from erg_drake.braking import separation
+from erg_drake.braking.capability import torque_capability, travel_limited_stopping_time
 from erg_drake.braking.controller import BrakingControllerCore, BrakingControllerParams
 from erg_drake.braking.task import twist_rows_from_drake
 from erg_drake.braking.trajectory import CartesianTrajectory
 from erg_drake.model.body import Body, franka_body
+from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.model.robot import FLANGE_FRAME, NUM_JOINTS, panda_limits
 from erg_drake.obstacles.geometry import ObstacleSet
 
@@ -37,14 +39,16 @@ BRAKING_DIAGNOSTICS = (
     + _joint_names("qd_brake")
     + ("time_scale", "phase", "tracking_error", "orientation_error",
        "x_traj_x", "x_traj_y", "x_traj_z", "qp_iterations", "fallback_count",
-       "nonfinite_count")
+       "nonfinite_count", "capability_scale", "robot_travel")
 )
 """Names of `BrakingVelocityController`'s diagnostics, in order. Units: separation d_s [m],
 t_col [s], t_stop_available t'_stop [s] (eq. 4), qd_brake_i |q̇_brake,i| [rad/s] (eq. 5),
 time_scale ṡ [-], phase s [s], tracking_error ‖p_traj − p‖ [m], orientation_error
 ‖log(R_traj Rᵀ)‖ [rad], x_traj_* the desired flange position [m], qp_iterations,
 fallback_count (cumulative ticks whose command is the QP fallback), nonfinite_count
-(cumulative ticks with a non-finite state or a NaN separation)."""
+(cumulative ticks with a non-finite state or a NaN separation), capability_scale the
+braking capability over the datasheet's q̈_max (1 with capability "datasheet"),
+robot_travel [m] the separation the robot's own stopping travel takes (0 without)."""
 
 BRAKING_COMPUTE_TIMES = ("core_s", "compute_s")
 """The `compute_time` output: wall time [s] of the core (eqs. 4–10 and the QP) and of the
@@ -52,6 +56,29 @@ whole update (kinematics included)."""
 
 _D = {name: i for i, name in enumerate(BRAKING_DIAGNOSTICS)}
 _BRAKE = slice(_D["qd_brake_1"], _D["qd_brake_1"] + NUM_JOINTS)
+
+
+class StoppingModel:
+    """What the braking capability and the robot's travel need at the measured state, from
+    the controller's plant (scratch context) and its body: M, g, c (`dynamics`) and each
+    joint's lever arm to the body (`lever_arms`: the largest distance of a body point from
+    the joint's axis, plus the largest capsule radius)."""
+
+    def __init__(self, plant: MultibodyPlant, body: Body):
+        self._plant = plant
+        self._context = plant.CreateDefaultContext()
+        self._chain = ChainModel.from_body(plant, body)
+        self._radius = float(np.max(body.radii, initial=0.0))
+
+    def dynamics(self, q, v):
+        plant, context = self._plant, self._context
+        plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
+        return (plant.CalcMassMatrix(context), -plant.CalcGravityGeneralizedForces(context),
+                plant.CalcBiasTerm(context))
+
+    def lever_arms(self, q) -> np.ndarray:
+        _, J = point_jacobians(self._chain, q)  # column i: z_i × (p − o_i)
+        return np.max(np.linalg.norm(J, axis=1), axis=0) + self._radius
 
 
 class DrakeFlangeKinematics:
@@ -110,10 +137,14 @@ class BrakingVelocityController(LeafSystem):
 
     def __init__(self, *, controller_plant: MultibodyPlant, trajectory: CartesianTrajectory,
                  params: BrakingControllerParams = BrakingControllerParams(),
-                 limits=None, ee_frame: str = FLANGE_FRAME, initial_phase: float = 0.0):
+                 limits=None, ee_frame: str = FLANGE_FRAME, initial_phase: float = 0.0,
+                 body: Body | None = None):
         super().__init__()
         limits = panda_limits(controller_plant) if limits is None else limits
         self._core = BrakingControllerCore(limits=limits, trajectory=trajectory, params=params)
+        self._stopping = None
+        if params.capability == "torque" or params.robot_travel:
+            self._stopping = StoppingModel(controller_plant, franka_body() if body is None else body)
         self._kinematics = DrakeFlangeKinematics(controller_plant, ee_frame)
         n = controller_plant.num_velocities()
         self._n = n
@@ -154,6 +185,30 @@ class BrakingVelocityController(LeafSystem):
     def get_compute_time_output_port(self):
         return self._compute_time_port
 
+    def _stopping_terms(self, q, v, d_s, diagnostics):
+        """(capability or None, the separation eq. 4 is given): with capability "torque",
+        `torque_capability` at (q, q̇); with robot_travel, d_s shortened so that t'_stop is
+        `travel_limited_stopping_time`'s."""
+        core, params = self._core, self._core.params
+        capability, d_eff = None, d_s
+        diagnostics[_D["capability_scale"]] = 1.0
+        diagnostics[_D["robot_travel"]] = 0.0
+        if self._stopping is None:
+            return capability, d_eff
+        qdd_max = core.limits.qdd_max
+        if params.capability == "torque":
+            M, g, c = self._stopping.dynamics(q, v)
+            capability = torque_capability(M, g, c, core.limits.tau_max, qdd_max)
+            diagnostics[_D["capability_scale"]] = float(np.min(capability / qdd_max))
+        if params.robot_travel and np.isfinite(d_s) and d_s > 0:
+            b = core.braking
+            t = travel_limited_stopping_time(
+                d_s, b, qdd_max if capability is None else capability, v,
+                self._stopping.lever_arms(q))
+            d_eff = min(d_s, b.human_speed * (t + b.delays)) if t > 0 else 0.0
+            diagnostics[_D["robot_travel"]] = d_s - d_eff
+        return capability, d_eff
+
     def _update(self, context, discrete_state):
         start = time.perf_counter()
         phase = context.get_discrete_state(self._phase_index).get_value()[0]
@@ -175,10 +230,11 @@ class BrakingVelocityController(LeafSystem):
             diagnostics[_BRAKE] = 0.0
             diagnostics[_D["time_scale"]] = 0.0
         else:
-            q = x[: self._n]
+            q, v = x[: self._n], x[self._n:]
             p, R, J = self._kinematics.pose_and_jacobian(q)
-            step = self._core.tick(q=q, separation=d_s, phase=phase, rate=rate,
-                                   p=p, R=R, jacobian=J)
+            capability, d_eff = self._stopping_terms(q, v, d_s, diagnostics)
+            step = self._core.tick(q=q, separation=d_eff, phase=phase, rate=rate,
+                                   p=p, R=R, jacobian=J, capability=capability)
             phase, rate, command = step.phase, step.rate, step.qd_command
             e = step.pose_error
             diagnostics[_D["t_col"]] = step.t_col
@@ -228,16 +284,21 @@ class JointVelocityInterface(LeafSystem):
       q2 = 0 (axes 1 and 3 aligned). Diagonal gains sized on M_ii must therefore be small.
       `coriolis_feedforward` adds c(q, q̇) here too.
 
-    Gravity and the mass matrix come from `controller_plant` (its payload may differ from the
-    simulated one). No torque clamping here: a discrete plant clamps to its effort limits
+    With `limits` (a PandaLimits) and bandwidth gains, the demanded acceleration λ(q̇_cmd − q̇)
+    is clipped per joint to the braking capability a(q, q̇) of
+    `erg_drake.braking.capability.torque_capability` (<= the datasheet q̈_max), so the
+    commanded torque stays within τ_max (on the controller's model) however abruptly the
+    command drops. Gravity and the mass matrix come from `controller_plant` (its payload may
+    differ from the simulated one). Without `limits`, no torque clamping here: a discrete plant clamps to its effort limits
     silently, so the commanded τ (what this port outputs) is what to check. Non-finite
     inputs never reach the actuators: a non-finite command counts as q̇_cmd = 0 (braking),
     a non-finite state gives τ = 0, and so does any τ component that overflows.
     """
 
     def __init__(self, *, controller_plant: MultibodyPlant, bandwidth=None, kv=None,
-                 coriolis_feedforward: bool = True):
+                 coriolis_feedforward: bool = True, limits=None):
         super().__init__()
+        self._limits = limits
         n = controller_plant.num_velocities()
         if bandwidth is not None and kv is not None:
             raise ValueError("give either bandwidth or kv, not both")
@@ -282,7 +343,13 @@ class JointVelocityInterface(LeafSystem):
         tau = -plant.CalcGravityGeneralizedForces(context)
         error = qd_command - v
         if self._kv is None:
-            tau = tau + plant.CalcMassMatrix(context) @ (self._bandwidth * error)
+            M = plant.CalcMassMatrix(context)
+            qdd = self._bandwidth * error
+            if self._limits is not None:
+                bias = plant.CalcBiasTerm(context) if self._coriolis else np.zeros_like(v)
+                a = torque_capability(M, tau, bias, self._limits.tau_max, self._limits.qdd_max)
+                qdd = np.clip(qdd, -a, a)
+            tau = tau + M @ qdd
         else:
             tau = tau + self._kv * error
         if self._coriolis:
