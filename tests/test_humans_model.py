@@ -81,15 +81,16 @@ def _sample(status, age):
         age={k: np.array(age.get(k, 0.0)) for k in POINTS})
 
 
-def test_lost_wrist_grows_the_lower_arm_only_by_vmax_times_age():
+def test_held_and_lost_key_points_grow_their_limbs_by_vmax_times_age():
     model = HumanModel(speed_bound=2.0, max_radius=1.5)
     spheres, cylinders, status = tracked_primitives(
         _sample({"wrist": TRACKING_LOST, "elbow": TRACKING_HELD}, {"wrist": 0.15, "elbow": 0.05}), model)
-    # Rows never change: same positions (the held values), the lost limb grown.
+    # Rows never change: same positions (the held values), the untracked limbs grown (a
+    # person keeps moving while a key point is held).
     ref_s, ref_c = human_primitives(POINTS, model)
     np.testing.assert_array_equal(spheres, ref_s)
     np.testing.assert_array_equal(cylinders[:, :6], ref_c[:, :6])
-    assert cylinders[0, 6] == 0.05  # upper arm: elbow only held
+    assert cylinders[0, 6] == pytest.approx(0.05 + 2.0 * 0.05)  # upper arm: elbow held
     assert cylinders[1, 6] == pytest.approx(0.05 + 2.0 * 0.15)  # lower arm: oldest key point
     np.testing.assert_array_equal(status, [TRACKING_OK, TRACKING_HELD, TRACKING_LOST])
 

@@ -133,7 +133,7 @@ def test_gaps_read_back_from_both_formats(tmp_path, suffix):
     np.testing.assert_allclose(read.positions[read.valid], data.positions[data.valid], atol=1e-7)
 
 
-def test_gap_is_held_for_the_bounded_time_then_conservative():
+def test_gap_is_held_then_lost_and_conservative_from_its_first_frame():
     motion = RecordedMotion(_gap_data(), IDENTITY, hold_time=0.1)
     model = HumanModel(speed_bound=2.0)
     t = np.array([0.04, 0.045, 0.05, 0.14, 0.15, 0.19, 0.2])
@@ -145,8 +145,7 @@ def test_gap_is_held_for_the_bounded_time_then_conservative():
     assert s.points["wrist"][-1, 0] == pytest.approx(0.10)
     spheres, cylinders, status = tracked_primitives(s, model)
     assert spheres.shape == (7, 1, 4) and cylinders.shape == (7, 2, 7)  # never an empty human
-    np.testing.assert_allclose(cylinders[:, 1, 6], [0.05, 0.05, 0.05, 0.05, 0.05 + 2.0 * 0.11,
-                                                    0.05 + 2.0 * 0.15, 0.05])
+    np.testing.assert_allclose(cylinders[:, 1, 6], 0.05 + 2.0 * s.age["wrist"])
     np.testing.assert_array_equal(cylinders[:, 0, 6], 0.05)  # upper arm unaffected
     np.testing.assert_array_equal(s.tracking_status, [0, 1, 1, 1, 2, 2, 0])
     np.testing.assert_array_equal(status[:, 2], [TRACKING_OK, TRACKING_HELD, TRACKING_HELD,

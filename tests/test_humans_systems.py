@@ -84,7 +84,7 @@ def test_recorded_gap_shows_as_lost_with_the_same_row_count():
         status.append(source.get_tracking_status_output_port().Eval(context)[0])
     assert len(set(sizes)) == 1
     np.testing.assert_array_equal(status, [0, 1, 2, 2, 2])
-    np.testing.assert_allclose(radii, [0.05, 0.05, 0.05 + 2.0 * 0.16, 0.5, 0.5])
+    np.testing.assert_allclose(radii, [0.05, 0.05 + 2.0 * 0.06, 0.05 + 2.0 * 0.16, 0.5, 0.5])
     _, expected, _ = tracked_primitives(motion.sample(0.25), model)
     context.SetTime(0.25)
     np.testing.assert_array_equal(source.get_human_obstacles_output_port().Eval(context).cylinders, expected)

@@ -45,7 +45,8 @@ def make_motion(config: HumanConfig, *, source: str = "<scenario>", field: str =
                       for k in config.keyframes]
             return ScriptedMotion(frames)
         pose = standing_human(shoulder=config.standing.shoulder, facing=config.standing.facing,
-                              arm_direction=config.standing.arm_direction)
+                              arm_direction=config.standing.arm_direction,
+                              hand=config.standing.hand, torso=config.standing.torso)
         if not config.approaches:
             return ScriptedMotion([Keyframe(0.0, pose)])
         frames = []

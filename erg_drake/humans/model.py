@@ -16,10 +16,12 @@ points are. Rows follow `ObstacleSet`: spheres [center, radius], cylinders [p0, 
 (capsule-ended, as eq. 8 measures them), spheres in the order head, hand and cylinders in
 the order upper_arm, lower_arm, torso.
 
-Lost tracking. A key point that cannot be measured is first *held* at its last valid value
-(a bounded tolerance, see `erg_drake.humans.recorded`), then *lost*. A primitive with a
-lost key point becomes a *conservative* one: the primitive built from the last valid
-values, its radius grown by
+Lost tracking. A key point that cannot be measured is *held* at its last valid value
+(status "held" while that value is at most `hold_time` old, see
+`erg_drake.humans.recorded`, "lost" after). A primitive with a held or lost key point
+becomes a *conservative* one from the first missing frame on (a person keeps moving while
+the markers are hidden): the primitive built from the last valid values, its radius
+grown by
 
     r_lost = min(r + v_max · age, max(r_max, r))
 
@@ -61,6 +63,15 @@ CYLINDERS = (
     ("lower_arm", "elbow", "wrist", "lower_arm_radius"),
     ("torso", "torso_top", "torso_bottom", "torso_radius"),
 )
+
+# ISO/TS 15066 transient-contact energy limits by body region [J] (the figures SaRA shield
+# uses from the standard); a region it does not list is judged with the head's.
+ENERGY_LIMITS = {"head": 0.11, "hand": 0.49, "lower_arm": 1.3, "upper_arm": 1.5, "torso": 1.6}
+
+
+def energy_limit(region: str) -> float:
+    return ENERGY_LIMITS.get(region, ENERGY_LIMITS["head"])
+
 
 # ISO 13855 approach speeds [m/s]: walking (body) and hand/arm.
 ISO13855_WALKING_SPEED = 1.6
@@ -227,8 +238,8 @@ def _stack_last(values, shape) -> np.ndarray:
 def tracked_primitives(sample: KeyPointSample, model: HumanModel = HumanModel()):
     """Spheres (..., Ns, 4), cylinders (..., Nc, 7) and status (..., Ns + Nc) of a sample.
 
-    A primitive's status is the worst status of its key points. A lost primitive is the one
-    built from the held (last valid) key points, grown by v_max · age (the oldest of its key
+    A primitive's status is the worst status of its key points. A held or lost primitive is
+    the one built from the last valid key points, grown by v_max · age (the oldest of its key
     points), capped at model.max_radius (module docstring).
     """
     spheres, cylinders = human_primitives(sample.points, model)
@@ -245,8 +256,8 @@ def tracked_primitives(sample: KeyPointSample, model: HumanModel = HumanModel())
     s_status, s_age = status[..., s_cols], age[..., s_cols]
     c_status, c_age = status[..., c_cols].max(axis=-1), age[..., c_cols].max(axis=-1)
 
-    def lost_margin(st, ag):
-        return np.where(st == TRACKING_LOST, conservative_margin(ag, model), 0.0)
+    def lost_margin(st, ag):  # held and lost alike (module docstring)
+        return np.where(st != TRACKING_OK, conservative_margin(ag, model), 0.0)
 
     spheres = _grow(spheres, 4, lost_margin(s_status, s_age), model.max_radius)
     cylinders = _grow(cylinders, 7, lost_margin(c_status, c_age), model.max_radius)

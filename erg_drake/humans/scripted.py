@@ -192,12 +192,15 @@ def standing_human(
     shoulder_width: float = 0.38,
     torso_length: float = 0.50,
     torso: bool = False,
+    hand: bool = False,
+    wrist_to_hand: float = 0.08,
 ) -> dict[str, np.ndarray]:
     """Key points of a person whose right shoulder is at `shoulder` [m], facing `facing`.
 
     The right arm is straight along `arm_direction` (default: `facing`, reaching forward);
     the head is above the middle between the shoulders (z up); with `torso`, a torso
-    cylinder hangs from between the shoulders. Lengths [m] are those of an average adult.
+    cylinder hangs from between the shoulders; with `hand`, a hand `wrist_to_hand` beyond
+    the wrist. Lengths [m] are those of an average adult.
     """
     up = np.array([0.0, 0.0, 1.0])
     f = _unit(facing)
@@ -213,6 +216,8 @@ def standing_human(
         "elbow": s + upper_arm_length * arm,
         "wrist": s + (upper_arm_length + lower_arm_length) * arm,
     }
+    if hand:
+        points["hand"] = points["wrist"] + wrist_to_hand * arm
     if torso:
         points["torso_top"] = centre - 0.05 * up
         points["torso_bottom"] = centre - (0.05 + torso_length) * up

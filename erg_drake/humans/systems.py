@@ -17,7 +17,7 @@ _MIN_DRAWN_LENGTH = 1e-6
 
 
 class HumanObstacleSource(LeafSystem):
-    """The static obstacles plus a moving human's primitives at the context time.
+    """The static obstacles plus every person's primitives at the context time.
 
     .. pydrake_system::
 
@@ -29,31 +29,36 @@ class HumanObstacleSource(LeafSystem):
         - tracking_status
         - key_points
 
-    `motion` is any object with `key_point_names` and `sample(t)` returning a
+    One person: `motion` (and its `model`); several: `people`, a list of (motion, model).
+    A motion is any object with `key_point_names` and `sample(t)` returning a
     `KeyPointSample` (`ScriptedMotion`, `RecordedMotion`). Outputs, all functions of the
     context time only:
 
-    - `obstacles`: abstract ObstacleSet, the static walls, then static spheres + the human's
-      spheres, static cylinders + the human's cylinders (what a governor reads);
+    - `obstacles`: abstract ObstacleSet, the static walls, then static spheres + every
+      person's spheres, static cylinders + every person's cylinders, person after person
+      (what a governor reads); each row's region says what it is (STATIC, head, upper_arm, …);
     - `obstacles_vector`: `obstacles.flat()`, of fixed size (for logging);
-    - `human_obstacles`: abstract ObstacleSet of the human alone (for drawing);
+    - `human_obstacles`: abstract ObstacleSet of the people alone (for drawing);
     - `tracking_status`: [1] the worst key-point status, 0 ok, 1 held, 2 lost;
-    - `key_points`: [3K] the key points in `key_point_names` order [m].
+    - `key_points`: [3K] every person's key points in `key_point_names` order [m].
 
-    A lost key point makes its primitives conservative (erg_drake.humans.model), so the
-    human is never dropped and the row count never changes.
+    A lost key point makes its primitives conservative (erg_drake.humans.model), so a
+    person is never dropped and the row count never changes.
     """
 
-    def __init__(self, *, motion, model: HumanModel = HumanModel(),
+    def __init__(self, *, motion=None, model: HumanModel = HumanModel(), people=None,
                  static_obstacles: ObstacleSet | None = None):
         super().__init__()
-        self._motion = motion
-        self._model = model
+        if (motion is None) == (people is None):
+            raise ValueError("give either motion (one person) or people (a list of (motion, model))")
+        self._people = [(motion, model)] if people is None else [(m, k) for m, k in people]
+        if not self._people:
+            raise ValueError("people must not be empty")
         self._static = ObstacleSet.empty() if static_obstacles is None else static_obstacles
-        self._names = tuple(motion.key_point_names)
-        self._layout = human_layout(self._names)
+        self._names = tuple(n for m, _ in self._people for n in m.key_point_names)
+        self._layouts = [human_layout(tuple(m.key_point_names)) for m, _ in self._people]
         self._sample = self.DeclareCacheEntry(
-            description="human key point sample",
+            description="every person's key point sample",
             value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(None),
                                          calc=self._calc_sample),
             prerequisites_of_calc={self.time_ticket()})
@@ -73,7 +78,7 @@ class HumanObstacleSource(LeafSystem):
             name="obstacles", alloc=lambda: AbstractValue.Make(ObstacleSet.empty()),
             calc=lambda context, output: output.set_value(self._merged_cache.Eval(context)),
             prerequisites_of_calc=merged_ticket)
-        ns, nc = self._layout.counts
+        ns, nc = self.human_counts
         self._vector_size = self._static.flat().size + 4 * ns + 7 * nc
         self._obstacles_vector_port = self.DeclareVectorOutputPort(
             name="obstacles_vector", size=self._vector_size,
@@ -86,7 +91,7 @@ class HumanObstacleSource(LeafSystem):
         self._status_port = self.DeclareVectorOutputPort(
             name="tracking_status", size=1,
             calc=lambda context, output: output.SetAtIndex(
-                0, float(self._sample.Eval(context).tracking_status)),
+                0, float(max(s.tracking_status for s in self._sample.Eval(context)))),
             prerequisites_of_calc=sample_ticket)
         self._key_points_port = self.DeclareVectorOutputPort(
             name="key_points", size=3 * len(self._names),
@@ -94,11 +99,18 @@ class HumanObstacleSource(LeafSystem):
 
     @property
     def motion(self):
-        return self._motion
+        """The first person's motion."""
+        return self._people[0][0]
 
     @property
     def model(self) -> HumanModel:
-        return self._model
+        """The first person's model."""
+        return self._people[0][1]
+
+    @property
+    def people(self) -> list:
+        """[(motion, model), ...], one per person."""
+        return list(self._people)
 
     @property
     def static_obstacles(self) -> ObstacleSet:
@@ -110,21 +122,29 @@ class HumanObstacleSource(LeafSystem):
 
     @property
     def human_counts(self) -> tuple[int, int]:
-        """(spheres, cylinders) of the human; its rows follow the static ones."""
-        return self._layout.counts
+        """(spheres, cylinders) of all the people; their rows follow the static ones."""
+        return (sum(layout.counts[0] for layout in self._layouts),
+                sum(layout.counts[1] for layout in self._layouts))
 
     @property
     def obstacle_regions(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
-        """What each sphere and cylinder row is: "static", or the human's body region
-        (head, hand, upper_arm, lower_arm, torso)."""
+        """What each sphere and cylinder row is: STATIC, or a person's body region (head,
+        hand, upper_arm, lower_arm, torso)."""
+        return (self._static.sphere_regions + sum((l.spheres for l in self._layouts), ()),
+                self._static.cylinder_regions + sum((l.cylinders for l in self._layouts), ()))
+
+    @property
+    def obstacle_people(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """Whose each sphere and cylinder row is: −1 (static) or the person's index."""
         _, ns, nc = self._static.counts
-        return (("static",) * ns + self._layout.spheres, ("static",) * nc + self._layout.cylinders)
+        return ((-1,) * ns + sum(((i,) * l.counts[0] for i, l in enumerate(self._layouts)), ()),
+                (-1,) * nc + sum(((i,) * l.counts[1] for i, l in enumerate(self._layouts)), ()))
 
     @property
     def obstacle_counts(self) -> tuple[int, int, int]:
         """(walls, spheres, cylinders) of the `obstacles` output: static and human rows."""
         nw, ns, nc = self._static.counts
-        hs, hc = self._layout.counts
+        hs, hc = self.human_counts
         return nw, ns + hs, nc + hc
 
     def get_obstacles_output_port(self):
@@ -143,22 +163,25 @@ class HumanObstacleSource(LeafSystem):
         return self._key_points_port
 
     def _calc_sample(self, context, value):
-        value.set_value(self._motion.sample(context.get_time()))
+        t = context.get_time()
+        value.set_value([motion.sample(t) for motion, _ in self._people])
 
     def _calc_human(self, context, value):
-        spheres, cylinders, _ = tracked_primitives(self._sample.Eval(context), self._model)
-        value.set_value(ObstacleSet(walls=np.zeros((0, 4)), spheres=spheres, cylinders=cylinders))
+        people = []
+        for sample, (_, model), layout in zip(self._sample.Eval(context), self._people, self._layouts):
+            spheres, cylinders, _ = tracked_primitives(sample, model)
+            people.append(ObstacleSet(np.zeros((0, 4)), spheres, cylinders, layout.spheres,
+                                      layout.cylinders))
+        value.set_value(ObstacleSet.merged(people))
 
     def _calc_merged(self, context, value):
-        human = self._human_cache.Eval(context)
-        value.set_value(ObstacleSet(
-            walls=self._static.walls,
-            spheres=np.vstack([self._static.spheres, human.spheres]),
-            cylinders=np.vstack([self._static.cylinders, human.cylinders])))
+        value.set_value(ObstacleSet.merged([self._static, self._human_cache.Eval(context)]))
 
     def _calc_key_points(self, context, output):
-        points = self._sample.Eval(context).points
-        output.SetFromVector(np.concatenate([np.asarray(points[k], float).reshape(3) for k in self._names]))
+        output.SetFromVector(np.concatenate([
+            np.asarray(sample.points[k], float).reshape(3)
+            for sample, (motion, _) in zip(self._sample.Eval(context), self._people)
+            for k in motion.key_point_names]))
 
 
 def _z_to(axis) -> RotationMatrix:
