@@ -11,9 +11,6 @@
 name: box_lift_erg_hold
 description: ERG holding q0 while a real recorded arm (motion capture, box lift) sweeps through the workspace
 duration: 7.0
-robot:
-  body: paper
-  segment_radii: [0, 0, 0, 0, 0, 0, 0]
 controller:
   type: erg
 erg:

@@ -18,6 +18,8 @@ controller:
   type: erg
 erg:
   kappa_scale: 0.1
+  # The person frozen over the prediction, as seed 000 prints it (erg.human_safety).
+  human_safety: {mode: paper}
 humans:
   - standing:
       shoulder: [1.35, -0.15, 0.55]

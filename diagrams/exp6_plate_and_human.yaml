@@ -15,6 +15,8 @@ controller:
   type: erg
 erg:
   kappa_scale: 0.1
+  # The person frozen over the prediction, as seed 000 prints it (erg.human_safety).
+  human_safety: {mode: paper}
 plate:
   offset: 0.25
   waypoints:

@@ -8,3 +8,7 @@ name: robustness
 description: random static-obstacle cases on the paper chain with 6 cm radii (robustness study)
 robot:
   body: paper
+erg:
+  # The study was measured with the "hold" guard (a longer look, not a proof); the default
+  # failsafe guard changes its findings: analysis/robustness.md.
+  guard: hold

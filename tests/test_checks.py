@@ -46,3 +46,15 @@ def test_unreadable_log(tmp_path, capsys):
     bad.write_text("not a log")
     assert main(["check", str(bad)]) == 2
     assert capsys.readouterr().err.strip() == f"error: {bad}: not a run log (not an .npz archive of arrays)"
+
+
+def test_contact_checks_keep_each_mode_s_promise():
+    from erg_drake.judge.checks import SSM_CONTACT_SPEED, contact_checks
+    m = {"contact_time": 0.2, "contact_speed": 0.3, "contact_energy": 0.2,
+         "contact_human_region": "head", "max_kinetic_energy_in_contact": 0.5,
+         "contact_energy_head": 0.2, "contact_energy_lower_arm": 0.4}
+    assert [c.passed for c in contact_checks(m, "ssm")] == [False]
+    assert [c.passed for c in contact_checks(dict(m, contact_speed=SSM_CONTACT_SPEED), "ssm")] == [True]
+    assert [c.passed for c in contact_checks(m, "pfl")] == [False]  # 0.2 J > the head's 0.11 J
+    assert [c.passed for c in contact_checks(dict(m, contact_energy_head=0.1), "pfl")] == [True]
+    assert [c.passed for c in contact_checks(m, "paper")] == [None]  # reported, not promised

@@ -46,7 +46,8 @@ def in_contact_at(log, times):
 
 @pytest.mark.slow
 def test_fast_human_contact_freezes_the_governor():
-    """Once a human primitive penetrates a link, Δ = 0 at every ERG tick it still does.
+    """Once a human primitive penetrates a link, Δ = 0 at every ERG tick it still does
+    (paper mode: exp. 5's parameters).
 
     (Contact can begin between two ticks: the prediction holds the obstacle still, so
     the tick before it may have seen a small positive margin.)"""
@@ -58,7 +59,8 @@ def test_fast_human_contact_freezes_the_governor():
         touching = in_contact_at(log, log["erg_t"])
         still_touching = touching[1:] & touching[:-1]
         contacts += int(still_touching.sum())
-        assert np.all(log["dsm"][1:][still_touching] == 0.0)
+        # Δ = 0, or NaN on a tick spent executing the failsafe (erg_drake.erg.failsafe).
+        assert not np.any(log["dsm"][1:][still_touching] > 0.0)
         energies.append(run_metrics(log)["max_kinetic_energy_in_contact"])
     assert contacts > 0
     print("kinetic energy at contact per run [J]:", np.round(energies, 3))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from erg_drake.control.pd_gravity import PdGravityController
@@ -91,7 +91,7 @@ def test_update_is_period_times_dsm_times_field(exp1, limits):
 
 
 def test_dsm_zero_when_a_predicted_margin_is_negative_and_q_v_holds(exp1):
-    governor = governor_for(exp1)
+    governor = governor_for(exp1, guard="hold")
     q = Q0.copy()
     q[0] = 2.87  # joint 1 close to its limit 2.8973, moving toward it fast
     v = np.zeros(7)
@@ -102,6 +102,47 @@ def test_dsm_zero_when_a_predicted_margin_is_negative_and_q_v_holds(exp1):
     assert diagnostics[COLUMN["dsm_joint_range"]] < 0
     assert diagnostics[COLUMN["dsm"]] == 0.0
     np.testing.assert_array_equal(q_v, q_v_before)
+
+
+def pd_gravity_torque(scenario, q, v, q_v):
+    """τ of the PD+g law at (q, q̇) for the reference q_v, on pydrake's gravity."""
+    plant = controller_plant_for(scenario)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    c = scenario.controller
+    return (np.asarray(c.kp) * (q_v - q) - np.asarray(c.kd) * v
+            - plant.CalcGravityGeneralizedForces(context))
+
+
+def test_nothing_passes_the_failsafe_guard_so_the_governor_brakes_within_the_torque_limits(
+        exp1, limits):
+    # Joint 1 cannot stop within the 27 mrad left (2²/(2·15) = 0.13 rad at full deceleration):
+    # no candidate's failsafe passes, and the governor executes the braking reference.
+    governor = governor_for(exp1)
+    q = Q0.copy()
+    q[0] = 2.87
+    v = np.zeros(7)
+    v[0] = 2.0
+    context = fixed_context(governor, q, v, Q1)
+    q_v, diagnostics = tick(governor, context)
+    assert diagnostics[COLUMN["braking"]] == 1
+    tau = pd_gravity_torque(exp1, q, v, q_v)
+    gravity = pd_gravity_torque(exp1, q, np.zeros(7), q)
+    assert tau[0] - gravity[0] < -0.5 * limits.tau_max[0]  # decelerates joint 1 hard
+    assert np.all(np.abs(tau) <= exp1.erg.failsafe.torque_fraction * limits.tau_max)
+    # Latched: the next tick brakes again (the state is fixed, the arm still moves).
+    _, diagnostics = tick(governor, context)
+    assert diagnostics[COLUMN["braking"]] == 1
+
+
+def test_a_latched_failsafe_releases_once_the_arm_is_at_rest(exp1):
+    governor = governor_for(exp1)
+    core = governor.core
+    step = core.update(Q0, np.zeros(7), Q0, Q1, ObstacleSet.empty(), braking=True)
+    assert not step.braking and step.diagnostics[COLUMN["dsm"]] > 0
+    assert np.linalg.norm(step.q_v - Q0) > 0  # and the governor moves on toward Q1
+    moving = core.update(Q0, np.full(7, 0.1), Q0, Q1, ObstacleSet.empty(), braking=True)
+    assert moving.braking and np.isnan(moving.diagnostics[COLUMN["dsm"]])
 
 
 @pytest.mark.parametrize("port", ["state", "q_target", "obstacles"])
@@ -149,16 +190,41 @@ def guard_cases(governor, rng, count):
         yield q, v, q_r, random_obstacles(rng, governor, q)
 
 
-def simulate_hold(scenario, q, v, q_v, duration):
+class ExecutedFailsafe(LeafSystem):
+    """The reference a failsafe-guarded step leads to: the accepted q_v for one ERG period,
+    then, every period, the governor's braking step from the measured state (the latched
+    failsafe of erg_drake.erg.core), until at rest."""
+
+    def __init__(self, core, q_v):
+        super().__init__()
+        self._core = core
+        self._state = self.DeclareVectorInputPort("state", 14)
+        self._q_v = self.DeclareDiscreteState(np.asarray(q_v, float))
+        self.DeclarePeriodicDiscreteUpdateEvent(core.params.period, core.params.period, self._brake)
+        self.DeclareStateOutputPort("q_v", self._q_v)
+
+    def _brake(self, context, state):
+        x = self._state.Eval(context)
+        rest = self._core.rest_energy(x[:7], ObstacleSet.empty())
+        state.set_value(self._q_v, self._core.braking_step(
+            x[:7], x[7:], context.get_discrete_state(self._q_v).get_value(), rest))
+
+
+def simulate_hold(scenario, q, v, q_v, duration, core=None):
     """A Drake simulation of the plant (1 ms, no position limits) under PD+g holding q_v from
-    (q, q̇): the samples (q, q̇, commanded τ) every millisecond."""
+    (q, q̇) (with `core`: q_v for one period, then its braking, `ExecutedFailsafe`): the
+    samples (q, q̇, commanded τ) every millisecond."""
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
     arm = add_panda(plant, payload=scenario.robot.payload, position_limits=False)
     plant.Finalize()
     pd = builder.AddSystem(PdGravityController(controller_plant=controller_plant_for(scenario),
                                                kp=scenario.controller.kp, kd=scenario.controller.kd))
-    reference = builder.AddSystem(ConstantVectorSource(q_v))
+    if core is None:
+        reference = builder.AddSystem(ConstantVectorSource(q_v))
+    else:
+        reference = builder.AddSystem(ExecutedFailsafe(core, q_v))
+        builder.Connect(plant.get_state_output_port(arm), reference.get_input_port())
     builder.Connect(plant.get_state_output_port(arm), pd.get_state_input_port())
     builder.Connect(reference.get_output_port(), pd.get_q_applied_input_port())
     builder.Connect(pd.GetOutputPort("actuation"), plant.get_actuation_input_port(arm))
@@ -180,11 +246,11 @@ def _point_segment_distance(points, a, b):
     return np.linalg.norm(points - (a + lam[..., None] * ab), axis=-1)
 
 
-def realised_violations(scenario, q, v, q_v, obstacles, limits, duration=0.6):
-    """What holding q_v does to the simulated plant over the guard's 0.6 s, judged with
-    pydrake's kinematics and densely sampled link segments (not the governor's kernels):
-    the names of the violated constraints."""
-    Q, V, tau = simulate_hold(scenario, q, v, q_v, duration)
+def realised_violations(scenario, q, v, q_v, obstacles, limits, duration=0.6, core=None):
+    """What holding q_v (with `core`: its executed failsafe) does to the simulated plant
+    over `duration`, judged with pydrake's kinematics and densely sampled link segments (not
+    the governor's kernels): the names of the violated constraints."""
+    Q, V, tau = simulate_hold(scenario, q, v, q_v, duration, core)
     plant = controller_plant_for(scenario)
     context = plant.CreateDefaultContext()
     frames = [plant.GetFrameByName(f) for f in paper_body().point_frames]  # exp. 1's body
@@ -216,16 +282,20 @@ def realised_violations(scenario, q, v, q_v, obstacles, limits, duration=0.6):
     return bad
 
 
-def crossings(governor, scenario, cases, limits):
-    """Steps after which holding the new q_v violates a constraint on the simulated plant
-    although holding the old one (the measured q) did not."""
+def crossings(governor, scenario, cases, limits, failsafe=False):
+    """Steps after which holding the new q_v (with `failsafe`: the new q_v, then the braking
+    it leads to, over 1 s) violates a constraint on the simulated plant although the same
+    from the old one (the measured q) did not."""
     bad = total = 0
+    core, duration = (governor.core, 1.0) if failsafe else (None, 0.6)
     for q, v, q_r, obstacles in cases:
-        if realised_violations(scenario, q, v, q, obstacles, limits):
+        if realised_violations(scenario, q, v, q, obstacles, limits, duration, core):
             continue
         total += 1
         step = governor.core.update(q, v, q, q_r, obstacles)
-        bad += bool(realised_violations(scenario, q, v, step.q_v, obstacles, limits))
+        if step.braking:
+            continue  # nothing accepted: the governor brakes (the previous tick's failsafe)
+        bad += bool(realised_violations(scenario, q, v, step.q_v, obstacles, limits, duration, core))
     return bad, total
 
 
@@ -235,10 +305,19 @@ def long_steps(scenario):
 
 
 @pytest.mark.slow
-def test_one_guarded_step_never_crosses_a_margin(exp1, rng, limits):
+def test_one_hold_guarded_step_never_crosses_a_margin_over_its_look(exp1, rng, limits):
     scenario = long_steps(exp1)
-    governor = governor_for(scenario, step_guard=True)
+    governor = governor_for(scenario, step_guard=True, guard="hold")
     bad, total = crossings(governor, scenario, guard_cases(governor, rng, 30), limits)
+    assert total >= 15 and bad == 0, (bad, total)
+
+
+@pytest.mark.slow
+def test_a_failsafe_guarded_step_and_its_braking_never_cross_a_margin(exp1, rng, limits):
+    scenario = long_steps(exp1)
+    governor = governor_for(scenario, step_guard=True, guard="failsafe")
+    bad, total = crossings(governor, scenario, guard_cases(governor, rng, 30), limits,
+                           failsafe=True)
     assert total >= 15 and bad == 0, (bad, total)
 
 

@@ -5,15 +5,22 @@ scaled by the dynamic safety margin (eq. 12 integrated over one period):
 
     q_v ← q_v + T_s · ρ(q_v, q_r) · Δ(q, q̇, q_v)
 
-With `step_guard` a step is accepted only if the prediction from the measured state
-with the *new* q_v keeps every enabled margin >= 0 (terminal energy at T included), else
-it is halved (up to `max_step_halvings` times) and finally refused. Without it, a step
-taken from a positive Δ can still cross a margin between two evaluations; with it, the
-held q_v always has a safe prediction from the state it was accepted in. The guard's
-prediction looks further ahead than T (`guard_extension_steps` more samples): with the paper's E_term = 12 J the set {V <= E_term} is not always
-constraint-admissible (near gravity-loaded configurations the PD transient after T can
-still exceed a torque limit), so a safe 200 ms alone does not make the held q_v safe
-forever. The extension is a longer look, not a proof of invariance.
+With `step_guard` a step is accepted only if it passes the guard, else it is halved (up to
+`max_step_halvings` times), then holding q_v is tried. A step taken from a positive Δ can
+still cross a margin between two evaluations, and with the paper's E_term = 12 J the set
+{V <= E_term} is not always constraint-admissible (near gravity-loaded configurations the
+PD transient after T can still exceed a torque limit), so Δ alone does not make the held
+q_v safe forever. Two guards:
+
+- "failsafe" (default; erg_drake.erg.failsafe): the new q_v held one period, then braking
+  to rest, keeps every margin: a proof for all time on the exact model. When no candidate
+  passes, the governor executes the failsafe verified one tick earlier (it brakes).
+- "hold": the new q_v held over T and `guard_extension_steps` more samples. A longer look,
+  not a proof: a lightly damped arm can still overshoot after the look ends.
+
+With people who move (erg.human_safety, modes ssm and pfl) the failsafe also keeps the
+people's condition on their reachable sets (erg_drake.erg.human_safety), and Δ has a human
+term over T.
 
 With `hypothesis_plants` (erg.payload_hypotheses) the plant may differ from the
 controller's model: each hypothesis is rolled out with the controller's gravity term in
@@ -29,11 +36,17 @@ import numpy as np
 
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.navigation_field import NavigationFieldParams, navigation_field
-from erg_drake.erg.predictor import Prediction, make_predictor
+from erg_drake.erg import failsafe, human_safety
+from erg_drake.erg.failsafe import FailsafeParams
+from erg_drake.erg.human_safety import HumanSafetyParams
+from erg_drake.erg.predictor import Prediction, braking_reference, make_predictor
 from erg_drake.model.body import Body
-from erg_drake.model.chain import ChainModel, point_jacobians
+from erg_drake.model.chain import ChainModel, dynamics_terms, mass_matrix, point_jacobians
 from erg_drake.obstacles.geometry import ObstacleSet
 
+
+GUARDS = ("failsafe", "hold")
+_HUMAN = sm.TERMS.index("human")
 
 NF_TERMS = ("attraction", "joint_range", "wall", "sphere", "cylinder")
 
@@ -41,11 +54,13 @@ GOVERNOR_DIAGNOSTICS = (
     ("dsm",)
     + tuple(f"dsm_{t}" for t in sm.TERMS)
     + tuple(f"nf_{t}" for t in NF_TERMS)
-    + ("predicted_terminal_energy", "step_norm", "guard_halvings", "nonfinite_inputs")
+    + ("predicted_terminal_energy", "step_norm", "guard_halvings", "braking", "nonfinite_inputs")
 )
 """Names of the governor's diagnostics vector, in order: Δ (eq. 43), each κΔ term, the NF
-term norms, the predicted V(T) [J], ‖step‖ [rad], guard halvings, and the count of updates
-with non-finite inputs."""
+term norms, the predicted V(T) [J], ‖step‖ [rad], guard halvings, whether the failsafe is
+being executed (1: braking, erg_drake.erg.failsafe), and the count of updates with
+non-finite inputs. Ticks spent braking evaluate no margin: their Δ and terms are NaN."""
+_DIAG = {name: i for i, name in enumerate(GOVERNOR_DIAGNOSTICS)}
 
 
 @dataclass(frozen=True)
@@ -59,12 +74,16 @@ class GovernorParams:
     guard_thresholds: np.ndarray  # per TERMS: the smallest raw margin the guard accepts
     navigation: NavigationFieldParams
     margins: sm.SafetyMarginParams
+    guard: str = "failsafe"  # GUARDS
+    failsafe: FailsafeParams = FailsafeParams()
+    human: HumanSafetyParams | None = None  # None: no person, or the paper's mode
 
 
 @dataclass
 class GovernorStep:
     q_v: np.ndarray
     diagnostics: np.ndarray
+    braking: bool = False  # the failsafe is being executed (erg_drake.erg.human_safety)
 
 
 class GovernorCore:
@@ -79,6 +98,12 @@ class GovernorCore:
                                             body=body, kp=kp, kd=kd)
                              for other in hypothesis_plants]
         self._chain = ChainModel.from_body(plant, body)
+        self._kp = np.asarray(kp, float)
+        self._kd = np.asarray(kd, float)
+        self._arms = failsafe.lever_arms(self._chain, body)
+        self._gravity_lipschitz = failsafe.gravity_lipschitz(self._chain, self._arms)
+        self._rest_static = failsafe.rest_energy_for(params.failsafe.rest_displacement, kp,
+                                                     self._arms)
 
     @property
     def hypotheses(self) -> int:
@@ -91,12 +116,14 @@ class GovernorCore:
         return self._predictors[hypothesis].rollout(q, v, q_v, p.prediction_dt,
                                                     steps or p.prediction_steps)
 
-    def margins(self, q, v, q_v, obstacles):
+    def margins(self, q, v, q_v, obstacles, prediction: Prediction | None = None):
         """Δ, the κ-scaled terms and the raw margins of holding q_v from (q, q̇): each the
-        smallest over the model and the plant hypotheses."""
-        results = [sm.dynamic_safety_margin(self.predict(q, v, q_v, hypothesis=h), obstacles,
-                                            self.params.margins)
-                   for h in range(len(self._predictors))]
+        smallest over the model and the plant hypotheses (`prediction`: the model's, if
+        already rolled out)."""
+        results = [sm.dynamic_safety_margin(
+            prediction if h == 0 and prediction is not None
+            else self.predict(q, v, q_v, hypothesis=h), obstacles, self.params.margins)
+            for h in range(len(self._predictors))]
         if len(results) == 1:
             return results[0]
         return (min(r[0] for r in results), np.min([r[1] for r in results], axis=0),
@@ -119,49 +146,177 @@ class GovernorCore:
                 return False
         return True
 
-    def update(self, q, v, q_v, q_r, obstacles: ObstacleSet) -> GovernorStep:
+    def update(self, q, v, q_v, q_r, obstacles: ObstacleSet, braking: bool = False) -> GovernorStep:
+        """One tick: q_v ← q_v + T_s Δ ρ, the step guarded (eq. 12; module docstring).
+        `braking`: the failsafe was being executed at the previous tick; it then continues
+        until the arm is at rest (V <= E_rest), and the governor resumes from there."""
         p = self.params
-        delta, scaled, raw = self.margins(q, v, q_v, obstacles)
+        static, people = obstacles.split_people()
+        human = p.human is not None and any(people.counts)
+        if not human:
+            static, people = obstacles, ObstacleSet.empty()
+        if braking:
+            rest = self.rest_energy(q, people)
+            new_q_v = self.braking_step(q, v, q_v, rest)
+            if new_q_v is not q_v:  # not yet at rest
+                return self._braking_result(q_v, new_q_v)
+        # With people, one rollout (with point speeds) serves the static terms and theirs.
+        extended = self._extended(q, v, q_v, p.prediction_steps) if human else None
+        delta, scaled, raw = self.margins(q, v, q_v, static, extended)
+        if human:
+            h = human_safety.people_margin(extended, people, p.margins.body, p.human,
+                                           p.prediction_dt)[0]
+            raw[_HUMAN] = h
+            scaled[_HUMAN] = p.margins.kappa["human"] * h if p.margins.enabled["human"] else np.inf
+            delta = max(float(np.min(scaled)), 0.0)
         P, J = point_jacobians(self._chain, q_v)
         rho, parts = navigation_field(q_v, q_r, P, J, p.margins.body, obstacles, p.navigation)
         step = p.period * delta * rho
-        halvings = 0
-        if p.step_guard and np.any(step != 0):
-            while True:
-                if self.is_safe_to_hold(q, v, q_v + step, obstacles):
-                    break
+        halvings, braking = 0, False
+        if p.step_guard and p.guard == "failsafe":
+            step, halvings, braking, new_q_v = self._failsafe_guard(q, v, q_v, step, static, people)
+        elif p.step_guard and np.any(step != 0):
+            while not self.is_safe_to_hold(q, v, q_v + step, obstacles):
                 if halvings == p.max_step_halvings:
                     step = np.zeros_like(step)
                     halvings += 1
                     break
                 step = step / 2
                 halvings += 1
+            new_q_v = q_v + step
+        else:
+            new_q_v = q_v + step
         diagnostics = np.concatenate([
             [delta], scaled, [np.linalg.norm(parts[t]) for t in NF_TERMS],
             [p.margins.e_term - raw[sm.TERMS.index("terminal_energy")],
-             np.linalg.norm(step), halvings, 0.0]])
-        return GovernorStep(q_v=q_v + step, diagnostics=diagnostics)
+             np.linalg.norm(step), halvings, float(braking), 0.0]])
+        return GovernorStep(q_v=new_q_v, diagnostics=diagnostics, braking=braking)
+
+    # -- the failsafe guard (erg_drake.erg.failsafe) ----------------------------------------
+
+    def _braking_result(self, q_v, new_q_v) -> GovernorStep:
+        """A tick spent executing the failsafe: Δ and the terms are not evaluated (NaN)."""
+        diagnostics = np.full(len(GOVERNOR_DIAGNOSTICS), np.nan)
+        diagnostics[_DIAG["step_norm"]] = np.linalg.norm(new_q_v - q_v)
+        diagnostics[_DIAG["guard_halvings"]] = 0.0
+        diagnostics[_DIAG["braking"]] = 1.0
+        diagnostics[_DIAG["nonfinite_inputs"]] = 0.0
+        return GovernorStep(q_v=new_q_v, diagnostics=diagnostics, braking=True)
+
+    def _failsafe_guard(self, q, v, q_v, step, static, people):
+        """(step, halvings, braking, new q_v): the first of step, step/2, ..., 0 whose
+        failsafe passes, else the executed failsafe's braking reference."""
+        p = self.params
+        rest = self.rest_energy(q, people)
+        thresholds = self.failsafe_thresholds(q, rest)
+        candidates = [step / 2 ** k for k in range(p.max_step_halvings + 1)] \
+            if np.any(step != 0) else []
+        for halvings, candidate in enumerate(candidates + [np.zeros_like(step)]):
+            if self.failsafe_holds(q, v, q_v + candidate, static, people, rest, thresholds):
+                return candidate, halvings, False, q_v + candidate
+        new_q_v = self.braking_step(q, v, q_v, rest)
+        return new_q_v - q_v, len(candidates) + 1, True, new_q_v
+
+    def _extended(self, q, v, q_v, steps, hypothesis: int = 0, **failsafe):
+        return self._predictors[hypothesis].rollout_extended(
+            q, v, q_v, self.params.prediction_dt, steps, **failsafe)
+
+    def _period_steps(self) -> int:
+        return max(1, int(round(self.params.period / self.params.prediction_dt)))
+
+    def rest_energy(self, q, people: ObstacleSet) -> float:
+        """E_rest [J] at q: the smaller of the static certificate's (erg_drake.erg.failsafe)
+        and, with people, the human-safety mode's (erg_drake.erg.human_safety.rest_energy)."""
+        rest = self._rest_static
+        if self.params.human is not None and any(people.counts):
+            _, J = point_jacobians(self._chain, q)
+            rest = min(rest, human_safety.rest_energy(self.params.human, people, J,
+                                                      mass_matrix(self._chain, q)))
+        return rest
+
+    def failsafe_thresholds(self, q, rest: float) -> np.ndarray:
+        """The guard's thresholds grown by what may still change once V <= rest."""
+        mass_min = 0.5 * float(np.linalg.eigvalsh(mass_matrix(self._chain, q))[0])
+        bounds = failsafe.rest_bounds(rest, self._kp, self._kd, self._arms, mass_min,
+                                      self._gravity_lipschitz)
+        return self.params.guard_thresholds + np.array([bounds.get(t, 0.0) for t in sm.TERMS])
+
+    def failsafe(self, q, v, q_v, rest: float, hypothesis: int = 0,
+                 with_speeds: bool = False) -> Prediction:
+        """Hold q_v for one period from (q, q̇), then brake until V <= rest (the prediction
+        ends there) or for FailsafeParams.steps samples."""
+        p, f = self.params, self.params.failsafe
+        period = self._period_steps()
+        return self._extended(q, v, q_v, max(period, f.steps), hypothesis, brake_start=period,
+                              brake_every=period, beta_over_period=f.beta / p.period,
+                              torque_fraction=f.torque_fraction, tau_max=p.margins.tau_max,
+                              rest_energy=rest, with_speeds=with_speeds)
+
+    def failsafe_holds(self, q, v, q_v, static: ObstacleSet, people: ObstacleSet, rest: float,
+                       thresholds=None) -> bool:
+        """The failsafe from (q, q̇) with q_v, on the model and every plant hypothesis, comes
+        to rest (V <= rest), keeps every enabled static margin above `thresholds` (default:
+        failsafe_thresholds) and, with people, the human-safety condition with its margins."""
+        p = self.params
+        thresholds = self.failsafe_thresholds(q, rest) if thresholds is None else thresholds
+        enabled = dict(p.margins.enabled, terminal_energy=False, human=False)
+        human = p.human is not None and any(people.counts)
+        for hypothesis in range(len(self._predictors)):
+            prediction = self.failsafe(q, v, q_v, rest, hypothesis, with_speeds=human)
+            if not prediction.energy[-1] <= rest:
+                return False
+            raw = sm.raw_margins(prediction, static, p.margins)
+            if not all(m >= t for name, m, t in zip(sm.TERMS, raw, thresholds) if enabled[name]):
+                return False
+            if human and human_safety.people_margin(prediction, people, p.margins.body, p.human,
+                                                    p.prediction_dt, margin=True)[0] < 0.0:
+                return False
+        return True
+
+    def braking_step(self, q, v, q_v, rest: float) -> np.ndarray:
+        """The executed failsafe's next reference: hold q_v once V <= rest, else brake."""
+        p, f = self.params, self.params.failsafe
+        M, g, c = dynamics_terms(self._chain, q, v)
+        e = q_v - q
+        if 0.5 * v @ M @ v + 0.5 * e @ (self._kp * e) <= rest:
+            return q_v
+        out = np.empty_like(q)
+        braking_reference(M, g, c, np.asarray(v, float), np.asarray(q, float), self._kp, self._kd,
+                          p.margins.tau_max, f.beta / p.period, f.torque_fraction, p.period, out)
+        return out
 
 
-def governor_params(erg_config, limits, body: Body) -> GovernorParams:
+def governor_params(erg_config, limits, body: Body, people: bool = False) -> GovernorParams:
     """GovernorParams from a scenario's `erg:` block (erg_drake.scenario.schema.ErgConfig),
-    the arm's limits and the body the ERG keeps off obstacles."""
+    the arm's limits and the body the ERG keeps off obstacles; `people`: the scenario has
+    moving people (their human-safety mode then applies)."""
     e = erg_config
+    h = e.human_safety
+    human = None
+    if people and h.mode != "paper":
+        human = HumanSafetyParams(
+            mode=h.mode, speed=h.speed, rest_speed=h.rest_speed, kappa=h.kappa,
+            speed_margin=h.speed_margin, energy_margin=h.energy_margin)
     g = e.guard_margins
     tight = e.dsm_tightening
     static = e.dsm_static_margins
     kappa = {
         "torque": e.kappa_tau, "joint_range": e.kappa_q, "joint_speed": e.kappa_qd,
         "ee_speed": e.kappa_ee, "wall": e.kappa_w, "sphere": e.kappa_s, "cylinder": e.kappa_c,
-        "terminal_energy": e.kappa_e,
+        "terminal_energy": e.kappa_e, "human": e.human_safety.kappa,
     }
     return GovernorParams(
         period=e.period, prediction_dt=e.prediction_dt, prediction_steps=e.prediction_steps,
         step_guard=e.step_guard, max_step_halvings=e.max_step_halvings,
-        guard_extension_steps=e.guard_extension_steps,
+        guard_extension_steps=e.guard_extension_steps, guard=e.guard,
+        failsafe=FailsafeParams(
+            beta=e.failsafe.beta, torque_fraction=e.failsafe.torque_fraction,
+            steps=int(round(e.failsafe.horizon / e.prediction_dt)),
+            rest_displacement=e.failsafe.rest_displacement),
         guard_thresholds=np.array([
             {"torque": g.torque, "joint_range": g.joint_range, "joint_speed": g.joint_speed,
-             "ee_speed": g.ee_speed, "terminal_energy": 0.0}.get(t, g.obstacle) for t in sm.TERMS]),
+             "ee_speed": g.ee_speed, "terminal_energy": 0.0, "human": 0.0}.get(t, g.obstacle)
+            for t in sm.TERMS]),
         navigation=NavigationFieldParams(
             eta=e.eta, delta_q=e.delta_q, zeta_q=e.zeta_q, q_min=limits.q_min, q_max=limits.q_max,
             eta_w=e.eta_w, delta_w=e.delta_w, zeta_w=e.zeta_w, eta_s=e.eta_s, delta_s=e.delta_s,
@@ -177,4 +332,5 @@ def governor_params(erg_config, limits, body: Body) -> GovernorParams:
             ee_angular_speed=limits.ee_angular_speed * (1 - tight),
             body=body,
             obstacle_margins=(e.delta_w, e.delta_s, e.delta_c) if static else (0.0, 0.0, 0.0)),
+        human=human,
     )

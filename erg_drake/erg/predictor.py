@@ -28,8 +28,8 @@ from numba import njit
 from pydrake.multibody.plant import MultibodyPlant
 
 from erg_drake.model.chain import (
-    ChainModel, chain_dynamics, chain_gravity, chain_kinematics, dynamics_workspace,
-    points_and_ee_speed, solve_spd)
+    ChainModel, _mass_and_gravity, chain_dynamics, chain_gravity, chain_kinematics, cross3,
+    dynamics_workspace, points_and_ee_speed, solve_spd)
 from erg_drake.model.body import Body
 from erg_drake.model.robot import FLANGE_FRAME
 
@@ -49,6 +49,11 @@ class Prediction:
     points: np.ndarray
     ee_speed: np.ndarray
     energy: np.ndarray
+    # Filled by FastPredictor.rollout_extended (the human-safety terms need them):
+    point_speed: np.ndarray | None = None   # (N+1, P) |ṗ| of every body point [m/s]
+    point_omega: np.ndarray | None = None   # (N+1, P) |ω| of the link it is fixed in [rad/s]
+    kinetic: np.ndarray | None = None       # (N+1,) ½ q̇ᵀ M q̇ [J]
+    q_v: np.ndarray | None = None           # (N+1, n) the reference applied at each sample
 
     @property
     def energy_terminal(self) -> float:
@@ -74,7 +79,6 @@ class DrakePredictor:
 
     def rollout(self, q, v, q_v, dt: float, steps: int) -> Prediction:
         plant, context = self._plant, self._context
-        world = plant.world_frame()
         n = self._kp.size
         Q = np.empty((steps + 1, n))
         V = np.empty((steps + 1, n))
@@ -106,6 +110,65 @@ class DrakePredictor:
             v = v + dt * qdd
             q = q + dt * v
         return Prediction(Q, V, TAU, P, EE, E)
+
+    def rollout_extended(self, q, v, q_v, dt: float, steps: int, *, brake_start: int = -1,
+                         brake_every: int = 1, beta_over_period: float = 0.0,
+                         torque_fraction: float = 0.8, tau_max=None, rest_energy: float = -1.0,
+                         with_speeds: bool = True) -> Prediction:
+        """FastPredictor.rollout_extended's reference, with pydrake (same semantics)."""
+        plant, context = self._plant, self._context
+        n = self._kp.size
+        tau_max = np.full(n, np.inf) if tau_max is None else np.asarray(tau_max, float)
+        q, v, q_v = (np.array(a, float) for a in (q, v, q_v))
+        rows = {k: [] for k in ("Q", "V", "TAU", "P", "EE", "E", "PS", "PW", "KE", "QV")}
+        controller = self._controller or plant
+        c_context = self._controller_context if self._controller is not None else context
+        for k in range(steps + 1):
+            plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
+            if self._controller is not None:
+                self._controller.SetPositions(c_context, q)
+            g = -plant.CalcGravityGeneralizedForces(context)
+            g_c = -controller.CalcGravityGeneralizedForces(c_context)
+            M = plant.CalcMassMatrix(context)
+            kinetic = 0.5 * v @ M @ v
+            braking_tick = (brake_start >= 0 and k >= brake_start
+                            and (k - brake_start) % brake_every == 0)
+            last = k == steps
+            if braking_tick and k > brake_start and kinetic + 0.5 * (q_v - q) @ (
+                    self._kp * (q_v - q)) <= rest_energy:
+                last = True
+            elif braking_tick:
+                braking_reference(controller.CalcMassMatrix(c_context), g_c,
+                                  plant.CalcBiasTerm(context), v, q, self._kp, self._kd,
+                                  tau_max, beta_over_period, torque_fraction, brake_every * dt,
+                                  q_v)
+            tau = self._kp * (q_v - q) - self._kd * v + g_c
+            e = q_v - q
+            rows["Q"].append(q.copy()), rows["V"].append(v.copy()), rows["TAU"].append(tau)
+            rows["QV"].append(q_v.copy()), rows["KE"].append(kinetic)
+            rows["E"].append(kinetic + 0.5 * e @ (self._kp * e))
+            points, speeds, omegas = [], [], []
+            for frame, offset in zip(self._frames, self._offsets):
+                points.append(frame.CalcPoseInWorld(context) @ offset)
+                if with_speeds:
+                    V_WF = frame.CalcSpatialVelocityInWorld(context)
+                    R_WF = frame.CalcPoseInWorld(context).rotation()
+                    V_WP = V_WF.Shift(R_WF @ offset)
+                    speeds.append(np.linalg.norm(V_WP.translational()))
+                    omegas.append(np.linalg.norm(V_WP.rotational()))
+            rows["P"].append(points), rows["PS"].append(speeds), rows["PW"].append(omegas)
+            twist = self._ee.CalcSpatialVelocityInWorld(context)
+            rows["EE"].append([np.linalg.norm(twist.translational()),
+                               np.linalg.norm(twist.rotational())])
+            if last:
+                break
+            qdd = np.linalg.solve(M, tau - plant.CalcBiasTerm(context) - g)
+            v = v + dt * qdd
+            q = q + dt * v
+        a = {k: np.array(r, float) for k, r in rows.items()}
+        return Prediction(a["Q"], a["V"], a["TAU"], a["P"].reshape(len(a["Q"]), -1, 3), a["EE"],
+                          a["E"], a["PS"] if with_speeds else None,
+                          a["PW"] if with_speeds else None, a["KE"], a["QV"])
 
 
 @njit(cache=True)
@@ -151,6 +214,127 @@ def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee
             q[i] += dt * v[i]
 
 
+@njit(cache=True)
+def braking_reference(M, g, c, v, q, kp, kd, tau_max, beta_over_period, torque_fraction, hold,
+                      out):
+    """The failsafe's reference (erg_drake.erg.failsafe), held for `hold` [s]:
+
+        q_v = q + q̇·hold/2 + K_P⁻¹ (K_D q̇ + c − s (β/T) M q̇)
+
+    so that at the middle of the hold the PD+g law applies τ = g + c − s (β/T) M q̇ (the
+    robot keeps moving during the hold: K_P q̇ hold/2 either side of it), i.e. q̈ = −s (β/T) q̇:
+    every mode of the arm, the coupled joints 1/3 included, loses the fraction β of its
+    velocity per ERG period T (c = C(q, q̇) q̇ is compensated: the lightly coupled modes have
+    large M⁻¹ and would otherwise be driven by it). s is the largest value in [0, 1] with
+    s|(β/T) M q̇|_i + K_P,i |q̇_i| hold/2 <= torque_fraction·τ_max,i − |g_i + c_i|.
+    """
+    n = v.shape[0]
+    scale = 1.0
+    for i in range(n):
+        want = 0.0
+        for j in range(n):
+            want += M[i, j] * v[j]
+        want = abs(want) * beta_over_period
+        room = torque_fraction * tau_max[i] - abs(g[i] + c[i]) - kp[i] * abs(v[i]) * 0.5 * hold
+        if room < 0.0:
+            room = 0.0
+        if want * scale > room:
+            scale = room / want
+    for i in range(n):
+        want = 0.0
+        for j in range(n):
+            want += M[i, j] * v[j]
+        out[i] = q[i] + 0.5 * hold * v[i] + (
+            kd[i] * v[i] + c[i] - scale * beta_over_period * want) / kp[i]
+
+
+@njit(cache=True)
+def _rollout_extended(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee_body,
+                      ee_offset, kp, kd, q0, v0, q_v0, dt, steps, brake_start, brake_every,
+                      beta_over_period, torque_fraction, tau_max, rest_energy, with_speeds,
+                      mismatch, c_mass, c_com, c_I_com,
+                      Q, V, TAU, P, EE, E, PS, PW, KE, QV):
+    """The rollout with the applied reference per sample and, with `with_speeds`, point
+    speeds, link angular speeds and kinetic energy; optionally the failsafe
+    (erg_drake.erg.failsafe): from step `brake_start` (>= 0) the reference follows
+    `braking_reference` every `brake_every` steps until, at such a step after the first,
+    V <= rest_energy; the rollout ends there (the rest certificate covers what follows).
+    brake_start < 0: q_v0 held for all `steps`. With `mismatch`, τ̂'s gravity term and the
+    braking reference's M and g come from the controller's model (c_*: same kinematics).
+    Returns the number of samples written."""
+    n = q0.shape[0]
+    R, o, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic = dynamics_workspace(n)
+    g_c = np.empty(n)
+    M_c = np.empty((n, n))
+    bias = np.empty(n)
+    L = np.zeros((n, n))
+    qdd = np.empty(n)
+    rhs = np.empty(n)
+    q = q0.copy()
+    v = v0.copy()
+    q_v = q_v0.copy()
+    for k in range(steps + 1):
+        chain_kinematics(R_pf, p_pf, q, R, o)
+        chain_dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic)
+        if mismatch:
+            chain_gravity(c_mass, c_com, gravity, R, o, g_c)
+        else:
+            g_c[:] = g
+        kinetic = 0.0
+        potential = 0.0
+        for i in range(n):
+            e = q_v[i] - q[i]
+            potential += 0.5 * kp[i] * e * e
+            for j in range(n):
+                kinetic += 0.5 * v[i] * M[i, j] * v[j]
+        braking_tick = brake_start >= 0 and k >= brake_start and (k - brake_start) % brake_every == 0
+        if braking_tick and k > brake_start and kinetic + potential <= rest_energy:
+            steps = k  # at rest: hold from here, this sample is the last
+        elif braking_tick:
+            for i in range(n):
+                bias[i] = h[i] - g[i]  # C(q, q̇) q̇ (the plant's; a model mismatch changes M)
+            if mismatch:
+                _mass_and_gravity(R_pf, p_pf, c_mass, c_com, c_I_com, gravity, q, M_c, g_c)
+                braking_reference(M_c, g_c, bias, v, q, kp, kd, tau_max, beta_over_period,
+                                  torque_fraction, brake_every * dt, q_v)
+            else:
+                braking_reference(M, g_c, bias, v, q, kp, kd, tau_max, beta_over_period,
+                                  torque_fraction, brake_every * dt, q_v)
+            potential = 0.0
+            for i in range(n):
+                e = q_v[i] - q[i]
+                potential += 0.5 * kp[i] * e * e
+        for i in range(n):
+            TAU[k, i] = kp[i] * (q_v[i] - q[i]) - kd[i] * v[i] + g_c[i]
+            Q[k, i] = q[i]
+            V[k, i] = v[i]
+            QV[k, i] = q_v[i]
+        points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset, P[k], EE[k])
+        if with_speeds:
+            for p in range(point_body.shape[0]):
+                b = point_body[p]
+                w0 = w1 = w2 = 0.0
+                l0 = l1 = l2 = 0.0
+                for j in range(b + 1):
+                    x0, x1, x2 = cross3(z[j, 0], z[j, 1], z[j, 2], P[k, p, 0] - o[j, 0],
+                                        P[k, p, 1] - o[j, 1], P[k, p, 2] - o[j, 2])
+                    w0, w1, w2 = w0 + z[j, 0] * v[j], w1 + z[j, 1] * v[j], w2 + z[j, 2] * v[j]
+                    l0, l1, l2 = l0 + x0 * v[j], l1 + x1 * v[j], l2 + x2 * v[j]
+                PS[k, p] = np.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
+                PW[k, p] = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        KE[k] = kinetic
+        E[k] = kinetic + potential
+        if k == steps:
+            return k + 1
+        for i in range(n):
+            rhs[i] = TAU[k, i] - h[i]
+        solve_spd(M, rhs, L, qdd)
+        for i in range(n):
+            v[i] += dt * qdd[i]
+            q[i] += dt * v[i]
+    return steps + 1
+
+
 class FastPredictor:
     """The same rollout as DrakePredictor on a ChainModel, compiled with numba."""
 
@@ -186,6 +370,38 @@ class FastPredictor:
                  float(dt), int(steps), Q, V, TAU, P, EE, E, self._mismatch,
                  self._controller.mass, self._controller.com, self._controller.I_com)
         return Prediction(Q, V, TAU, P, EE, E)
+
+
+    def rollout_extended(self, q, v, q_v, dt: float, steps: int, *, brake_start: int = -1,
+                         brake_every: int = 1, beta_over_period: float = 0.0,
+                         torque_fraction: float = 0.8, tau_max=None, rest_energy: float = -1.0,
+                         with_speeds: bool = True) -> Prediction:
+        """`rollout` with the applied reference per sample and (`with_speeds`) point speeds,
+        link angular speeds and kinetic energy; with brake_start >= 0, the failsafe of
+        erg_drake.erg.failsafe from that step, ending once at rest (fewer samples)."""
+        m, c = self._model, self._controller
+        n = self._kp.size
+        count = len(m.point_body)
+        Q, V, TAU, QV = (np.empty((steps + 1, n)) for _ in range(4))
+        P = np.empty((steps + 1, count, 3))
+        EE = np.empty((steps + 1, 2))
+        E, KE = np.empty(steps + 1), np.empty(steps + 1)
+        shape = (steps + 1, count) if with_speeds else (0, count)
+        PS, PW = np.empty(shape), np.empty(shape)
+        tau_max = np.full(n, np.inf) if tau_max is None else np.asarray(tau_max, float)
+        used = _rollout_extended(
+            m.R_pf, m.p_pf, m.mass, m.com, m.I_com, m.gravity, m.point_body, m.point_offset,
+            m.ee_body, m.ee_offset, self._kp, self._kd, np.asarray(q, float),
+            np.asarray(v, float), np.asarray(q_v, float), float(dt), int(steps),
+            int(brake_start), int(brake_every), float(beta_over_period), float(torque_fraction),
+            tau_max, float(rest_energy), bool(with_speeds), self._mismatch, c.mass, c.com,
+            c.I_com, Q, V, TAU, P, EE, E, PS, PW, KE, QV)
+        if with_speeds:
+            PS, PW = PS[:used], PW[:used]
+        else:
+            PS = PW = None
+        return Prediction(Q[:used], V[:used], TAU[:used], P[:used], EE[:used], E[:used], PS, PW,
+                          KE[:used], QV[:used])
 
 
 def make_predictor(kind: str, **kwargs):

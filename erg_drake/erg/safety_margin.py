@@ -17,7 +17,9 @@ from erg_drake.obstacles.geometry import (
     closest_point_on_segment, closest_points_segments, min_capsule_distances, wall_clearance)
 
 TERMS = ("torque", "joint_range", "joint_speed", "ee_speed", "wall", "sphere", "cylinder",
-         "terminal_energy")
+         "terminal_energy", "human")
+"""The DSM's terms; `human` is the people's reachable sets (erg_drake.erg.human_safety),
++inf unless a person is present and erg.human_safety.mode is ssm or pfl."""
 
 
 @dataclass(frozen=True)
@@ -130,6 +132,7 @@ def raw_margins(prediction, obstacles, params: SafetyMarginParams, terminal_inde
         sphere - d_s,
         cylinder - d_c,
         terminal_energy_margin(prediction.energy[terminal_index], params.e_term),
+        np.inf,  # human: erg_drake.erg.human_safety (GovernorCore fills it in)
     ])
 
 

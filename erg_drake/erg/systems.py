@@ -33,10 +33,12 @@ class ErgGovernor(LeafSystem):
         - compute_time
 
     `state` is the measured [q; q̇]; `q_target` the desired q_r; `obstacles` an abstract
-    ObstacleSet, held constant over one prediction. Three discrete state groups, each the
-    output of the same name, updated every period: q_v (initialised to the measured q at
-    initialization), the diagnostics (named by GOVERNOR_DIAGNOSTICS) and the wall-clock
-    time of the last update [s]. Non-finite inputs hold q_v (and are counted).
+    ObstacleSet, held constant over one prediction. Discrete state groups, updated every
+    period: q_v (initialised to the measured q at initialization), the diagnostics (named
+    by GOVERNOR_DIAGNOSTICS) and the wall-clock time of the last update [s], each the output
+    of the same name, and `braking` (1 while the step guard's failsafe is executed, until
+    the arm is at rest: erg_drake.erg.failsafe). Non-finite inputs hold q_v (and are
+    counted).
     """
 
     def __init__(self, *, core: GovernorCore):
@@ -51,6 +53,7 @@ class ErgGovernor(LeafSystem):
         self._q_v_index = self.DeclareDiscreteState(n)
         self._diagnostics_index = self.DeclareDiscreteState(len(GOVERNOR_DIAGNOSTICS))
         self._compute_time_index = self.DeclareDiscreteState(1)
+        self._braking_index = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=core.params.period, offset_sec=0.0, update=self._update)
         self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
@@ -82,13 +85,15 @@ class ErgGovernor(LeafSystem):
         x = self._state_port.Eval(context)
         q_r = self._target_port.Eval(context)
         obstacles = self._obstacles_port.Eval(context)
+        braking = bool(context.get_discrete_state(self._braking_index).get_value()[0])
         if np.all(np.isfinite(x)) and np.all(np.isfinite(q_r)) and obstacles.is_finite():
-            step = self._core.update(x[:n], x[n:], q_v, q_r, obstacles)
-            q_v, diagnostics = step.q_v, step.diagnostics
+            step = self._core.update(x[:n], x[n:], q_v, q_r, obstacles, braking=braking)
+            q_v, diagnostics, braking = step.q_v, step.diagnostics, step.braking
             diagnostics[_NONFINITE] = count
         else:
             diagnostics = np.zeros(len(GOVERNOR_DIAGNOSTICS))
             diagnostics[_NONFINITE] = count + 1
         discrete_state.set_value(self._q_v_index, q_v)
         discrete_state.set_value(self._diagnostics_index, diagnostics)
+        discrete_state.set_value(self._braking_index, [float(braking)])
         discrete_state.set_value(self._compute_time_index, [time.perf_counter() - start])

@@ -17,11 +17,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from erg_drake.humans.model import energy_limit
 from erg_drake.judge.metrics import braking_metrics, run_metrics
 from erg_drake.scenario.load import scenario_from_log
 from erg_drake.sim.runlog import load_log
 
 TOLERANCE = 1e-9
+# The judge's "at rest" for ssm [m/s]: the governor keeps 0.02 m/s (erg.human_safety.rest_speed).
+SSM_CONTACT_SPEED = 0.05
 
 
 @dataclass
@@ -38,18 +41,26 @@ def erg_checks(log) -> list[Check]:
     diag = log["erg_diagnostics"]
     column = {n: i for i, n in enumerate(names)}
     ticks = slice(1, None)  # the first sample is the initialization, before any update
-    dsm = log["dsm"][ticks]
     moved = diag[ticks, column["step_norm"]] > 0
-    checks = [Check("Δ >= 0 at every ERG tick (eq. 43)", f"min Δ = {dsm.min():.4g}",
-                    bool(np.all(dsm >= 0)))]
+    braking = (diag[ticks, column["braking"]] > 0 if "braking" in column
+               else np.zeros_like(moved))
+    dsm = log["dsm"][ticks][~braking]  # a braking tick evaluates no margin (NaN)
+    checks = [Check("Δ >= 0 at every ERG tick not braking (eq. 43)",
+                    f"min Δ = {np.min(dsm, initial=np.inf):.4g}", bool(np.all(dsm >= 0)))]
     dsm_names = [str(n) for n in log["dsm_names"]]
     enabled = [i for i, n in enumerate(dsm_names) if terms.get(n, True)]
-    if moved.any():
-        worst = np.min(log["dsm_terms"][ticks][moved][:, enabled])
-        checks.append(Check("q_v moved only with every enabled κΔ term >= 0",
-                            f"min over {int(moved.sum())} moves = {worst:.4g}", bool(worst >= -TOLERANCE)))
+    if braking.any():  # the failsafe moves q_v toward its braking reference (erg.failsafe)
+        checks.append(Check("ticks executing the failsafe (braking, erg_drake.erg.failsafe)",
+                            f"{int(braking.sum())} of {braking.size}, first at "
+                            f"{log['erg_t'][ticks][braking][0]:.3f} s", None))
+    governed = moved & ~braking
+    if governed.any():
+        worst = np.min(log["dsm_terms"][ticks][governed][:, enabled])
+        checks.append(Check("q_v moved (not braking) only with every enabled κΔ term >= 0",
+                            f"min over {int(governed.sum())} moves = {worst:.4g}",
+                            bool(worst >= -TOLERANCE)))
         if terms["terminal_energy"]:
-            v_t = diag[ticks, column["predicted_terminal_energy"]][moved]
+            v_t = diag[ticks, column["predicted_terminal_energy"]][governed]
             e_term = scenario.erg.e_term
             checks.append(Check(f"q_v moved only with predicted V(T) <= E_term = {e_term:g} J (eq. 41)",
                                 f"max V(T) = {v_t.max():.4g} J", bool(v_t.max() <= e_term + TOLERANCE)))
@@ -68,12 +79,32 @@ def erg_checks(log) -> list[Check]:
         checks.append(Check(f"realised {text}{note}", f"{value:.4g}", bool(ok) if promised else None))
     checks += obstacle_checks(m, scenario, terms, moving)
     if moving:
-        checks.append(Check("at contact (a human primitive holds a hull vertex, reported)",
-                            f"{m['contact_time']:.3f} s; speed toward the person "
-                            f"{m['contact_speed']:.3g} m/s; energy {m['contact_energy']:.3g} J "
-                            f"({m['contact_human_region'] or '-'}); kinetic energy "
-                            f"{m['max_kinetic_energy_in_contact']:.3g} J", None))
+        checks += contact_checks(m, scenario.erg.human_safety.mode)
     return checks
+
+
+def contact_checks(m, mode: str) -> list[Check]:
+    """What the human-safety mode promises wherever a person's primitive holds a vertex of
+    the robot's hulls: ssm, the vertex's speed toward the person <= SSM_CONTACT_SPEED; pfl,
+    the energy it can transfer there (½ m_eff v_n²) within the region's ISO/TS 15066 limit;
+    paper (and the braking QP): reported."""
+    where = (f"{m['contact_time']:.3f} s of contact; speed toward the person "
+             f"{m['contact_speed']:.3g} m/s; energy {m['contact_energy']:.3g} J "
+             f"({m['contact_human_region'] or '-'}); kinetic energy "
+             f"{m['max_kinetic_energy_in_contact']:.3g} J")
+    if mode == "ssm":
+        return [Check(f"ssm: at every hull contact, speed toward the person <= "
+                      f"{SSM_CONTACT_SPEED:g} m/s", where, m["contact_speed"] <= SSM_CONTACT_SPEED)]
+    if mode == "pfl":
+        by_region = {k[len("contact_energy_"):]: v for k, v in m.items()
+                     if k.startswith("contact_energy_")}
+        over = {r: e for r, e in by_region.items() if e > energy_limit(r) + TOLERANCE}
+        return [Check("pfl: at every hull contact, ½ m_eff v_n² within the region's ISO/TS "
+                      "15066 limit", where + "; by region " + (", ".join(
+                          f"{r} {e:.3g}/{energy_limit(r):g} J"
+                          for r, e in sorted(by_region.items())) or "none"), not over)]
+    return [Check("at hull contact (a human primitive holds a vertex; mode paper: reported)",
+                  where, None)]
 
 
 def obstacle_checks(m, scenario, terms, moving) -> list[Check]:
@@ -102,17 +133,28 @@ def obstacle_checks(m, scenario, terms, moving) -> list[Check]:
     return checks
 
 
+BRAKING_REST_SPEED = 1e-2  # [rad/s] seed 001's "at rest"
+
+
 def braking_checks(log) -> list[Check]:
-    """Seed 001's promises: every command in the safe box (eq. 6); at rest at contact."""
+    """Seed 001's promises: every command in the safe box (eq. 6); at rest at contact —
+    where its separation is 0 and wherever a person's primitive holds a vertex of the
+    robot's real hulls; the commanded torque within the limits."""
 
     b = braking_metrics(log)
     m = run_metrics(log)
     return [
         Check("every command |q̇_cmd| <= |q̇_brake| (eqs. 5-6, 10)",
               f"max excess {b['box_excess_command']:.3g} rad/s", b["box_excess_command"] <= TOLERANCE),
-        Check("robot at rest (‖q̇‖ < 1e-2 rad/s) whenever d_s = 0",
+        Check(f"robot at rest (‖q̇‖ < {BRAKING_REST_SPEED:g} rad/s) whenever d_s = 0",
               f"max ‖q̇‖ {b['speed_at_contact']:.3g} rad/s over {b['contact_ticks']} ticks",
-              b["speed_at_contact"] < 1e-2),
+              b["speed_at_contact"] < BRAKING_REST_SPEED),
+        Check(f"robot at rest (‖q̇‖ <= {BRAKING_REST_SPEED:g} rad/s) at every contact with "
+              "its real hulls", f"max ‖q̇‖ {m['max_joint_speed_in_contact']:.3g} rad/s over "
+              f"{m['contact_time']:.3f} s of contact",
+              m["max_joint_speed_in_contact"] <= BRAKING_REST_SPEED),
+        Check("realised |τ| / τ_max <= 1 (commanded)", f"{m['torque_usage']:.4g}",
+              m["torque_usage"] <= 1 + TOLERANCE),
         Check("measured |q̇| beyond the box (velocity-loop lag, reported)",
               f"max {b['box_excess_measured']:.3g} rad/s", None),
         Check("QP fallbacks (reported)", f"{b['fallbacks']:.0f}", None),

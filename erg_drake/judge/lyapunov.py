@@ -336,7 +336,6 @@ def planar_arm_certificate(arm: PlanarArm, *, kp, kd, tau_max, tolerance=1e-4) -
         e = prog.NewIndeterminates(2, "e")
         v = prog.NewIndeterminates(2, "v")
         W = 0.5 * lam * (v[0] * v[0] + v[1] * v[1]) + 0.5 * (kp[0] * e[0] * e[0] + kp[1] * e[1] * e[1])
-        solver_name = ""
         for i in range(2):
             multiplier = prog.NewContinuousVariables(1, f"lambda{i}")[0]
             prog.AddBoundingBoxConstraint(0, np.inf, multiplier)

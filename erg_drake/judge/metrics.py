@@ -15,6 +15,7 @@ import functools
 import numpy as np
 
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+from erg_drake.humans.model import energy_limit
 from erg_drake.judge.hulls import HullKinematics, effective_mass, face_miss_bound, robot_hulls
 from erg_drake.model.body import Body, paper_body
 from erg_drake.model.chain import ChainModel, kinetic_energy, trajectory_points
@@ -170,7 +171,7 @@ def run_metrics(log) -> dict[str, float]:
     """
     limits = hardware_limits()
     scenario = scenario_from_log(log)
-    q, v, tau, t = log["q"], log["v"], log["tau"], log["t"]
+    q, v, tau = log["q"], log["v"], log["tau"]
     frames = paper_body().point_frames  # its last point is the flange
     _, ee = trajectory_points(kinematic_model(frames), q, v)
     body = logged_body(log)
@@ -195,8 +196,34 @@ def run_metrics(log) -> dict[str, float]:
     out["max_kinetic_energy"] = float(np.max(energy))
     # Seed 000's claim for moving obstacles: at contact the robot is (nearly) at rest.
     out["max_kinetic_energy_in_contact"] = float(np.max(energy[in_contact], initial=0.0))
+    out["max_joint_speed_in_contact"] = float(np.max(np.linalg.norm(v[in_contact], axis=1),
+                                                     initial=0.0))
+    out["contact_limit_ratio"] = max(
+        [e / energy_limit(r) for r, e in by_region.items()], default=0.0)
+    out.update(task_metrics(log))
     out["violations"] = [name for name, depth in _depths(out, "").items() if depth > 0]
     return out
+
+
+TASK_TOLERANCE = 0.03  # [rad] ‖q − q_r‖∞ at which a reference counts as reached
+
+
+def task_metrics(log) -> dict[str, float]:
+    """task_time [s]: from the last change of the governor's target q_r until the arm is
+    within TASK_TOLERANCE of it (NaN if never within the run); failsafe_ticks: ERG ticks
+    spent braking (erg_drake.erg.failsafe). Empty without a governor."""
+    if "q_r" not in log:
+        return {}
+    t, q, t_r, q_r = log["t"], log["q"], log["erg_t"], log["q_r"]
+    changes = np.nonzero(np.any(np.abs(np.diff(q_r, axis=0)) > 1e-9, axis=1))[0]
+    t_last = float(t_r[changes[-1] + 1]) if len(changes) else float(t_r[0])
+    after = t >= t_last - 1e-9
+    within = np.max(np.abs(q[after] - q_r[-1]), axis=1) < TASK_TOLERANCE
+    names = [str(n) for n in log["erg_diagnostic_names"]]
+    braking = (log["erg_diagnostics"][:, names.index("braking")] > 0 if "braking" in names
+               else np.zeros(len(t_r), bool))
+    return {"task_time": float(t[after][np.argmax(within)] - t_last) if within.any() else np.nan,
+            "failsafe_ticks": float(np.sum(braking))}
 
 
 # run_metrics violation name -> the ERG term (seed 000 eq. 33) that enforces it.

@@ -18,7 +18,7 @@ from erg_drake.model.chain import trajectory_points  # noqa: E402
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances  # noqa: E402
 from erg_drake.obstacles.geometry import wall_clearance  # noqa: E402
 from erg_drake.judge.metrics import (  # noqa: E402
-    hardware_limits, hull_metrics, kinematic_model, logged_body)
+    hardware_limits, hull_metrics, logged_body)
 from erg_drake.model.chain import ChainModel  # noqa: E402
 from erg_drake.model.robot import make_panda_plant  # noqa: E402
 from erg_drake.scenario.load import scenario_from_log  # noqa: E402

@@ -444,3 +444,54 @@ def kinetic_energy(model: ChainModel, Q, V) -> np.ndarray:
     _trajectory_kinetic_energy(model.R_pf, model.p_pf, model.mass, model.com, model.I_com,
                                model.gravity, Q, V, E)
     return E
+
+
+@njit(cache=True)
+def _mass_and_gravity(R_pf, p_pf, mass, com, I_com, gravity, q, M, g):
+    n = q.shape[0]
+    R, o, M_, h, g_, z, c, Iw, ac, ws, wds, cm, cc, Ic = dynamics_workspace(n)
+    chain_kinematics(R_pf, p_pf, q, R, o)
+    chain_dynamics(mass, com, I_com, gravity, R, o, np.zeros(n), M_, h, g_, z, c, Iw, ac, ws,
+                   wds, cm, cc, Ic)
+    M[:, :] = M_
+    g[:] = g_
+
+
+def mass_and_gravity(model: ChainModel, q) -> tuple[np.ndarray, np.ndarray]:
+    """M(q) (n, n) [kg·m²] and g(q) (n,) [N·m] (the torque that holds the arm against gravity)."""
+    q = np.ascontiguousarray(q, dtype=float)
+    M, g = np.empty((len(q), len(q))), np.empty(len(q))
+    _mass_and_gravity(model.R_pf, model.p_pf, model.mass, model.com, model.I_com,
+                      model.gravity, q, M, g)
+    return M, g
+
+
+@njit(cache=True)
+def _dynamics_terms(R_pf, p_pf, mass, com, I_com, gravity, q, v, M, g, c):
+    n = q.shape[0]
+    R, o, M_, h, g_, z, c_, Iw, ac, ws, wds, cm, cc, Ic = dynamics_workspace(n)
+    chain_kinematics(R_pf, p_pf, q, R, o)
+    chain_dynamics(mass, com, I_com, gravity, R, o, v, M_, h, g_, z, c_, Iw, ac, ws, wds, cm,
+                   cc, Ic)
+    M[:, :] = M_
+    g[:] = g_
+    for i in range(n):
+        c[i] = h[i] - g_[i]
+
+
+def dynamics_terms(model: ChainModel, q, v) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """M(q) [kg·m²], g(q) [N·m] and the Coriolis/centrifugal torque c = C(q, q̇) q̇ [N·m]."""
+    q = np.ascontiguousarray(q, dtype=float)
+    n = len(q)
+    M, g, c = np.empty((n, n)), np.empty(n), np.empty(n)
+    _dynamics_terms(model.R_pf, model.p_pf, model.mass, model.com, model.I_com, model.gravity,
+                    q, np.ascontiguousarray(v, dtype=float), M, g, c)
+    return M, g, c
+
+
+def mass_matrix(model: ChainModel, q) -> np.ndarray:
+    return mass_and_gravity(model, q)[0]
+
+
+def gravity_torques(model: ChainModel, q) -> np.ndarray:
+    return mass_and_gravity(model, q)[1]

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 _EPS = 1e-12
+STATIC = "static"  # a row that is not a person's
 
 
 @dataclass(frozen=True)
@@ -25,21 +26,33 @@ class ObstacleSet:
     walls:     (Nw, 4) rows [c, d]: unit normal c into the forbidden side, c·p <= d allowed.
     spheres:   (Ns, 4) rows [center, radius].
     cylinders: (Nc, 7) rows [p0, p1, radius] (capsule-ended, as seed 000 eq. 8 measures).
+    sphere_regions, cylinder_regions: what each row is, STATIC or a person's body region
+    (head, hand, upper_arm, lower_arm, torso; erg_drake.humans.model); default STATIC.
     """
 
     walls: np.ndarray
     spheres: np.ndarray
     cylinders: np.ndarray
+    sphere_regions: tuple = None
+    cylinder_regions: tuple = None
 
     def __post_init__(self):
         for name, width in (("walls", 4), ("spheres", 4), ("cylinders", 7)):
             array = np.array(getattr(self, name), dtype=float).reshape(-1, width)
             array.setflags(write=False)
             object.__setattr__(self, name, array)
+        for name, rows in (("sphere_regions", self.spheres), ("cylinder_regions", self.cylinders)):
+            regions = getattr(self, name)
+            regions = (STATIC,) * len(rows) if regions is None else tuple(str(r) for r in regions)
+            if len(regions) != len(rows):
+                raise ValueError(f"{name}: {len(regions)} regions for {len(rows)} rows")
+            object.__setattr__(self, name, regions)
+        if not len(self.walls):
+            return
         norms = np.linalg.norm(self.walls[:, :3], axis=1)
         if np.any(norms < 1e-9):
             raise ValueError("a wall normal is zero")
-        if not np.allclose(norms, 1.0):
+        if np.any(np.abs(norms - 1.0) > 1e-12):
             walls = self.walls / norms[:, None]
             walls.setflags(write=False)
             object.__setattr__(self, "walls", walls)
@@ -60,6 +73,34 @@ class ObstacleSet:
     @property
     def counts(self) -> tuple[int, int, int]:
         return len(self.walls), len(self.spheres), len(self.cylinders)
+
+    def with_rows(self, spheres, cylinders) -> "ObstacleSet":
+        """The same walls and row regions with other sphere and cylinder rows."""
+        return ObstacleSet(self.walls, spheres, cylinders, self.sphere_regions,
+                           self.cylinder_regions)
+
+    def split_people(self) -> tuple["ObstacleSet", "ObstacleSet"]:
+        """(the static obstacles, the people's primitives with their regions)."""
+        if all(r == STATIC for r in self.sphere_regions + self.cylinder_regions):
+            return self, ObstacleSet.empty()
+        s_static = np.array([r == STATIC for r in self.sphere_regions], dtype=bool)
+        c_static = np.array([r == STATIC for r in self.cylinder_regions], dtype=bool)
+        static = ObstacleSet(self.walls, self.spheres[s_static], self.cylinders[c_static])
+        people = ObstacleSet(
+            np.zeros((0, 4)), self.spheres[~s_static], self.cylinders[~c_static],
+            tuple(r for r, k in zip(self.sphere_regions, s_static) if not k),
+            tuple(r for r, k in zip(self.cylinder_regions, c_static) if not k))
+        return static, people
+
+    @staticmethod
+    def merged(sets) -> "ObstacleSet":
+        """Walls, spheres and cylinders of several sets, in order, with their regions."""
+        sets = list(sets)
+        return ObstacleSet(
+            np.concatenate([s.walls for s in sets] + [np.zeros((0, 4))]),
+            np.concatenate([s.spheres for s in sets] + [np.zeros((0, 4))]),
+            np.concatenate([s.cylinders for s in sets] + [np.zeros((0, 7))]),
+            sum((s.sphere_regions for s in sets), ()), sum((s.cylinder_regions for s in sets), ()))
 
     def flat(self) -> np.ndarray:
         """All rows concatenated: walls, spheres, cylinders (for logging)."""

@@ -14,7 +14,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.obstacles.geometry import STATIC, ObstacleSet
 
 
 def inflate_for_age(obstacles: ObstacleSet, age: float, speed: float) -> ObstacleSet:
@@ -27,7 +27,7 @@ def inflate_for_age(obstacles: ObstacleSet, age: float, speed: float) -> Obstacl
     cylinders = obstacles.cylinders.copy()
     spheres[:, 3] += margin
     cylinders[:, 6] += margin
-    return ObstacleSet(obstacles.walls, spheres, cylinders)
+    return obstacles.with_rows(spheres, cylinders)
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ class ObstacleSensor(LeafSystem):
         cylinders = obstacles.cylinders.copy()
         spheres[:, :3] += rng.normal(size=spheres[:, :3].shape) * self._noise
         cylinders[:, :6] += rng.normal(size=cylinders[:, :6].shape) * self._noise
-        return ObstacleSet(obstacles.walls, spheres, cylinders)
+        return obstacles.with_rows(spheres, cylinders)
 
     def _update(self, context, state):
         t = context.get_time()
@@ -155,7 +155,8 @@ class AgedObstacles(LeafSystem):
         obstacles = self._obstacles.Eval(context)
         age = float(self._age.Eval(context)[0])
         if not np.isfinite(age) or (self._hold and not age <= self._max_age):
-            stale = ObstacleSet(obstacles.walls, np.full((1, 4), np.nan), obstacles.cylinders)
+            stale = ObstacleSet(obstacles.walls, np.full((1, 4), np.nan), obstacles.cylinders,
+                                (STATIC,), obstacles.cylinder_regions)
             output.set_value(stale)
             return
         output.set_value(inflate_for_age(obstacles, age, self._speed))

@@ -49,9 +49,14 @@ class StaticObstacleSource(LeafSystem):
 
     @property
     def obstacle_regions(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
-        """What each sphere and cylinder row is: "static" (for the log and the judge)."""
+        """What each sphere and cylinder row is (STATIC; for the log and the judge)."""
+        return self._obstacles.sphere_regions, self._obstacles.cylinder_regions
+
+    @property
+    def obstacle_people(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """Whose each row is: −1, nobody's."""
         _, ns, nc = self._obstacles.counts
-        return ("static",) * ns, ("static",) * nc
+        return (-1,) * ns, (-1,) * nc
 
     def _calc_obstacles(self, context, output):
         output.set_value(self._obstacles)

@@ -77,6 +77,44 @@ class ErgTerms:
     sphere: bool = True
     cylinder: bool = True
     terminal_energy: bool = True
+    human: bool = True
+    """The people's reachable sets (erg.human_safety, modes ssm and pfl)."""
+
+
+@dc.dataclass
+class HumanSafetyConfig:
+    """What the ERG promises with a person who moves (erg_drake.erg.human_safety)."""
+
+    mode: str = "ssm"
+    """"ssm": at rest (speed <= rest_speed) wherever the person's reachable set can touch
+    the robot; "pfl": the kinetic energy there within the ISO/TS 15066 limit of the body
+    region; "paper": the person frozen over the prediction (seed 000 as printed)."""
+    speed: float = 2.0
+    """v_h [m/s]: how fast any point of a person moves at most (ISO 13855's arm speed)."""
+    rest_speed: float = 0.02
+    """[m/s] "at rest" for ssm."""
+    kappa: float = 150.0
+    """κ of the human term of Δ (its margin is in metres, as the obstacles')."""
+    speed_margin: float = 0.005
+    """[m/s] the failsafe keeps below rest_speed (the 2 ms prediction vs the 1 kHz plant)."""
+    energy_margin: float = 0.01
+    """[J] the failsafe keeps below each energy limit (pfl)."""
+
+
+@dc.dataclass
+class FailsafeConfig:
+    """The step guard's failsafe (erg_drake.erg.failsafe): the new q_v held one period, then
+    braking to rest."""
+
+    beta: float = 0.8
+    """The fraction of every mode's velocity the braking takes per ERG period."""
+    torque_fraction: float = 0.9
+    """Of each torque limit, what the braking may use beside gravity (the failsafe's check
+    keeps the guard's torque margin on top)."""
+    horizon: float = 0.6
+    """[s] within which the failsafe must come to rest (else the candidate is refused)."""
+    rest_displacement: float = 0.0005
+    """[m] how far any body point may still move once at rest: sets E_rest."""
 
 
 @dc.dataclass
@@ -106,9 +144,10 @@ class ErgConfig:
 
     period: float = 0.01
     """T_s [s]: q_v ← q_v + T_s ρ Δ every period (eq. 12)."""
-    kappa_scale: float = 1.0
+    kappa_scale: float = 0.1
     """Multiplies every κ. The authors' code advanced q_v by ρΔ·1 ms once per 10 ms tick, so
-    the printed κ assume q̇_v = ρΔ/10: the paper experiments set 0.1."""
+    the printed κ assume q̇_v = ρΔ/10: 0.1 reproduces the paper's behaviour; 1.0 takes ten
+    times its steps (the guard keeps them safe, by braking between them)."""
     eta: float = 0.05
     """η of the attraction field (eq. 14) [rad]."""
     prediction_dt: float = 0.002
@@ -156,15 +195,22 @@ class ErgConfig:
     robot.payload): Δ is the smallest over the model and a rollout of each, with the
     controller's gravity compensation. Each costs a rollout."""
     step_guard: bool = True
-    """Accept a step of q_v only if the rollout from the new q_v keeps every margin >= 0
-    (halving the step up to max_step_halvings times, else holding q_v)."""
+    """Accept a step of q_v only if it passes the guard (halving the step up to
+    max_step_halvings times, then trying to hold q_v)."""
+    guard: str = "failsafe"
+    """"failsafe": the new q_v held one period, then braking to rest, keeps every margin
+    (erg_drake.erg.failsafe; if nothing passes, the governor brakes): a guarantee for all
+    time on the exact model. "hold": the new q_v held over T plus guard_extension_steps
+    (a longer look, not a proof; if nothing passes, q_v is held)."""
     max_step_halvings: int = 4
     guard_extension_steps: int = 200
-    """The guard also checks the margins this many prediction steps beyond T (0.4 s more),
-    because {V <= e_term} need not be constraint-admissible. 0: only the horizon T."""
+    """guard "hold": the margins are also checked this many prediction steps beyond T (0.4 s
+    more), because {V <= e_term} need not be constraint-admissible. 0: only the horizon T."""
+    failsafe: FailsafeConfig = dc.field(default_factory=FailsafeConfig)
     guard_margins: GuardMargins = dc.field(default_factory=GuardMargins)
     predictor: str = "fast"
     """Rollout implementation: "fast" (compiled chain model) or "drake" (pydrake reference)."""
+    human_safety: HumanSafetyConfig = dc.field(default_factory=HumanSafetyConfig)
 
 
 @dc.dataclass
@@ -217,6 +263,16 @@ class BrakingConfig:
     """d_s: the paper's ellipse/circle ("workspace") or exact 3D capsules ("capsules")."""
     interface_bandwidth: float = 250.0
     """λ [1/s] of the joint-velocity interface (K_v = λ M(q))."""
+    interface_torque_limit: bool = True
+    """The interface clips its acceleration to what the torque limits can deliver (the
+    braking capability at the current state), so its torque stays within τ_max."""
+    capability: str = "datasheet"
+    """q̈_max of eqs. 3-5: "datasheet" (constant, the paper's) or "torque" (from M(q), g(q),
+    c(q, q̇) and τ_max at the current state: what the arm can actually brake with)."""
+    robot_travel: bool = True
+    """separation "capsules": shorten d_s by the robot's own stopping travel toward the
+    person (each joint's lever arm times its stopping travel); the workspace mode needs none
+    (the robot stays inside its circle)."""
     trajectory: BrakingTrajectory = dc.field(default_factory=BrakingTrajectory)
 
 
@@ -323,6 +379,10 @@ class HumanStanding:
     shoulder: list[float] = dc.field(default_factory=lambda: [0.85, -0.15, 0.6])
     facing: list[float] = dc.field(default_factory=lambda: [-1.0, 0.0, 0.0])
     arm_direction: typing.Optional[list[float]] = None
+    hand: bool = False
+    """Also a hand sphere (region hand), 0.08 m beyond the wrist."""
+    torso: bool = False
+    """Also a torso cylinder (region torso) below the shoulders."""
 
 
 @dc.dataclass
@@ -346,7 +406,8 @@ class HumanConfig:
     xyz: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
     wrist_offset: float = 0.0
     hold_time: float = 0.1
-    """[s] a lost marker's last position is held before it counts as lost."""
+    """[s] a missing marker's last position is reported "held" this long, then "lost" (a
+    label: either way its primitives grow by v_max·age from the first missing frame)."""
     time_offset: float = 0.0
     head_radius: float = 0.10
     """[m] (seed 000 §V-E)"""

@@ -7,6 +7,9 @@ import math
 import numpy as np
 
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+from erg_drake.braking.controller import CAPABILITIES
+from erg_drake.erg.core import GUARDS
+from erg_drake.erg.human_safety import MODES as HUMAN_MODES
 from erg_drake.errors import InputError
 from erg_drake.humans.config import make_motion
 from erg_drake.model.body import BODIES, paper_body, robot_body
@@ -150,8 +153,6 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
         _validate_erg(s.erg, source)
     if c.type == "braking_qp":
         _validate_braking(s.braking, source)
-    if len(s.humans) > 1:
-        raise InputError(source, "humans", f"one human per scenario is supported, got {len(s.humans)}")
     for i, human in enumerate(s.humans):
 
         make_motion(human, source=source, field=f"humans[{i}]")  # reads and checks its file
@@ -219,6 +220,9 @@ def _validate_braking(b: BrakingConfig, source: str) -> None:
     if b.separation not in ("workspace", "capsules"):
         raise InputError(source, "braking.separation",
                             f"unknown mode {b.separation!r} (known: workspace, capsules)")
+    if b.capability not in CAPABILITIES:
+        raise InputError(source, "braking.capability",
+                         f"unknown capability {b.capability!r} (known: {', '.join(CAPABILITIES)})")
     t = b.trajectory
     if t.start is not None:
         _vector(source, "braking.trajectory.start", t.start, 3)
@@ -250,6 +254,28 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
     for name in ("torque", "joint_range", "joint_speed", "ee_speed", "obstacle"):
         if getattr(e.guard_margins, name) < 0:
             raise InputError(source, f"erg.guard_margins.{name}", "must be >= 0")
+    h = e.human_safety
+    if h.mode not in HUMAN_MODES:
+        raise InputError(source, "erg.human_safety.mode",
+                         f"unknown mode {h.mode!r} (known: {', '.join(HUMAN_MODES)})")
+    for name in ("speed", "rest_speed", "kappa"):
+        _positive(source, f"erg.human_safety.{name}", getattr(h, name))
+    if not 0 <= h.speed_margin < h.rest_speed:
+        raise InputError(source, "erg.human_safety.speed_margin",
+                         f"must be in [0, rest_speed = {h.rest_speed:g}), got {h.speed_margin!r}")
+    if h.energy_margin < 0:
+        raise InputError(source, "erg.human_safety.energy_margin", "must be >= 0")
+    if e.guard not in GUARDS:
+        raise InputError(source, "erg.guard", f"unknown guard {e.guard!r} (known: {', '.join(GUARDS)})")
+    f = e.failsafe
+    for name in ("beta", "torque_fraction", "horizon", "rest_displacement"):
+        _positive(source, f"erg.failsafe.{name}", getattr(f, name))
+    for name in ("beta", "torque_fraction"):
+        if getattr(f, name) > 1:
+            raise InputError(source, f"erg.failsafe.{name}", f"must be <= 1, got {getattr(f, name)!r}")
+    if f.horizon < e.period:
+        raise InputError(source, "erg.failsafe.horizon",
+                         f"must cover one ERG period {e.period:g} s, got {f.horizon!r}")
     if e.guard_extension_steps < 0:
         raise InputError(source, "erg.guard_extension_steps",
                             f"must be >= 0, got {e.guard_extension_steps}")

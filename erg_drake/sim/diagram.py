@@ -147,7 +147,8 @@ def body_for(scenario: Scenario) -> Body:
 def make_governor(scenario: Scenario, controller_plant: MultibodyPlant) -> ErgGovernor:
     """The ERG of the scenario's `erg:` block on the controller's model."""
     body = body_for(scenario)
-    params = governor_params(scenario.erg, panda_limits(controller_plant), body)
+    params = governor_params(scenario.erg, panda_limits(controller_plant), body,
+                             people=bool(scenario.humans))
     hypotheses = [make_panda_plant(payload=name)
                   for name in dict.fromkeys(scenario.erg.payload_hypotheses)
                   if name != controller_payload_for(scenario)]  # the model is always rolled out
@@ -232,7 +233,8 @@ def _add_braking(w: _Wiring) -> ControllerPorts:
     params = BrakingControllerParams(
         period=b.period, human_speed=b.human_speed, acquisition_time=b.acquisition_time,
         response_time=b.response_time, kp=tuple(b.kp), k_reg=b.k_reg, omega_reg=b.omega_reg,
-        time_scaling=b.time_scaling, headroom=b.headroom, range_horizon=b.range_horizon)
+        time_scaling=b.time_scaling, headroom=b.headroom, range_horizon=b.range_horizon,
+        capability=b.capability, robot_travel=b.robot_travel and b.separation == "capsules")
 
     def add_sensor(name, port):
         sensor = builder.AddNamedSystem(name, SeparationDistanceSource(
@@ -251,12 +253,14 @@ def _add_braking(w: _Wiring) -> ControllerPorts:
              b.period)
     controller = builder.AddNamedSystem(names.BRAKING, BrakingVelocityController(
         controller_plant=w.controller_plant,
-        trajectory=braking_trajectory(scenario, w.controller_plant), params=params))
+        trajectory=braking_trajectory(scenario, w.controller_plant), params=params,
+        body=body_for(scenario)))
     builder.Connect(w.state, controller.get_state_input_port())
     builder.Connect(sensor.GetOutputPort("separation_distance"),
                     controller.get_separation_distance_input_port())
     interface = builder.AddNamedSystem(names.VELOCITY_INTERFACE, JointVelocityInterface(
-        controller_plant=w.controller_plant, bandwidth=b.interface_bandwidth))
+        controller_plant=w.controller_plant, bandwidth=b.interface_bandwidth,
+        limits=panda_limits(w.controller_plant) if b.interface_torque_limit else None))
     builder.Connect(w.state, interface.GetInputPort("state"))
     builder.Connect(controller.get_velocity_command_output_port(),
                     interface.GetInputPort("velocity_command"))
@@ -283,9 +287,9 @@ CONTROLLER_BUILDERS = {"pd": _add_pd, "erg": _add_erg, "braking_qp": _add_brakin
 
 def _add_obstacle_source(builder, scenario: Scenario, static: ObstacleSet):
     if scenario.humans:
-        human = scenario.humans[0]
+        people = [(make_motion(h), human_model(h)) for h in scenario.humans]
         return builder.AddNamedSystem(names.OBSTACLES, HumanObstacleSource(
-            motion=make_motion(human), model=human_model(human), static_obstacles=static))
+            people=people, static_obstacles=static))
     return builder.AddNamedSystem(names.OBSTACLES, StaticObstacleSource(obstacles=static))
 
 

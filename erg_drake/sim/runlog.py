@@ -29,6 +29,7 @@ from pydrake.systems.framework import EventStatus
 from erg_drake.braking.systems import BRAKING_COMPUTE_TIMES, BRAKING_DIAGNOSTICS
 from erg_drake.erg.core import GOVERNOR_DIAGNOSTICS
 from erg_drake.erg.safety_margin import TERMS
+from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.errors import InputError
 from erg_drake.files import atomic_write
 from erg_drake.model.chain import ChainModel, trajectory_points
@@ -211,10 +212,22 @@ def _obstacle_log(diagram, sinks):
     walls = flat[:, : 4 * nw].reshape(k, nw, 4)
     spheres = flat[:, 4 * nw: 4 * (nw + ns)].reshape(k, ns, 4)
     cylinders = flat[:, 4 * (nw + ns):].reshape(k, nc, 7)
-    sphere_regions, cylinder_regions = diagram.GetSubsystemByName(names.OBSTACLES).obstacle_regions
+    source = diagram.GetSubsystemByName(names.OBSTACLES)
+    sphere_regions, cylinder_regions = source.obstacle_regions
+    sphere_people, cylinder_people = source.obstacle_people
     return {"obstacle_t": obstacle_t, "walls": walls[0], "spheres": spheres, "cylinders": cylinders,
             "sphere_regions": np.array(sphere_regions, dtype=str),
-            "cylinder_regions": np.array(cylinder_regions, dtype=str)}
+            "cylinder_regions": np.array(cylinder_regions, dtype=str),
+            "sphere_people": np.array(sphere_people, dtype=np.int64),
+            "cylinder_people": np.array(cylinder_people, dtype=np.int64)}
+
+
+def logged_obstacles(log, t: float) -> ObstacleSet:
+    """The obstacle source's output (the true obstacles) logged at or before time t [s]."""
+    k = max(int(np.searchsorted(log["obstacle_t"], t + 1e-9, side="right")) - 1, 0)
+    return ObstacleSet(log["walls"], log["spheres"][k], log["cylinders"][k],
+                       tuple(str(r) for r in log["sphere_regions"]),
+                       tuple(str(r) for r in log["cylinder_regions"]))
 
 
 def reference_warnings(scenario: Scenario, log) -> list[str]:
@@ -233,14 +246,14 @@ def reference_warnings(scenario: Scenario, log) -> list[str]:
         fields = [(f"references[{i}].pose", start, starts[i + 1] if i + 1 < len(starts) else np.inf)
                   for i, start in enumerate(starts)]
     out = []
-    for field, start, end in fields:
+    for name, start, end in fields:
         # IK ticks that solved this reference (a tick at t solves the pose in force at t).
         ticks = unreachable & (t >= start - 1e-9) & (t < end - 1e-9)
         if not np.any(ticks):
             continue
         position = diag[ticks, names.index("position_error")]
         angle = diag[ticks, names.index("orientation_error")]
-        out.append(f"{scenario.name}: {field}: out of reach from t = {t[ticks][0]:.2f} s to "
+        out.append(f"{scenario.name}: {name}: out of reach from t = {t[ticks][0]:.2f} s to "
                    f"{t[ticks][-1]:.2f} s (the nearest reachable pose is up to {position.max():.3f} m "
                    f"and {angle.max():.3f} rad away); the robot follows that pose")
     return out

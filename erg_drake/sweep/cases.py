@@ -30,7 +30,8 @@ ID_LENGTH = 12
 def _random_kinds():
 
     return {"static_obstacles": random_cases.random_static_case,
-            "human_approach": random_cases.random_human_approach_case}
+            "human_approach": random_cases.random_human_approach_case,
+            "human_task": random_cases.random_human_task_case}
 
 
 @dc.dataclass

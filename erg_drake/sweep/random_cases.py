@@ -13,11 +13,14 @@ import copy
 import numpy as np
 
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
+from erg_drake.humans.config import human_model, make_motion
+from erg_drake.humans.model import tracked_primitives
 from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.model.body import paper_body, robot_body
 from erg_drake.model.robot import make_panda_plant, panda_limits
+from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.schema import (
-    Cylinder, HumanApproach, HumanConfig, HumanStanding, Reference, Scenario, Sphere, Wall)
+    Cylinder, HumanApproach, HumanConfig, HumanStanding, Pose, Reference, Scenario, Sphere, Wall)
 from erg_drake.scenario.validate import validate
 
 
@@ -155,5 +158,113 @@ def random_braking_approach_case(base: Scenario, seed: int, *, duration: float =
         approaches=[HumanApproach(t_start=0.5, direction=(-outward).tolist(),
                                   distance=float(start - 0.9), speed=speed, hold=1.5,
                                   retreat_speed=1.0)])]
+    validate(scenario, source=scenario.name)
+    return scenario
+
+
+# Joint configurations of the study's joint-step tasks (exp. 1's, and the paper's q0).
+_TASK_CONFIGURATIONS = (
+    (0.72, 0.21, 0.05, -2.47, -0.07, 2.69, 0.75),
+    (0.18, 0.24, -0.85, -1.64, 0.14, 1.81, 0.85),
+    (0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966,
+     0.7853981633974483),
+    (-0.6, 0.1, 0.3, -2.0, 0.1, 2.2, 0.6),
+)
+# Placements of the recorded box lift (yaw [deg], x, y [m]) where the recorded arm reaches
+# 0–6 cm into the robot's hulls at q0 and starts >= 0.2 m away (measured on the recording).
+BOX_LIFT_PLACEMENTS = ((0, -0.3, 0.1), (0, 0.4, 0.0), (90, -0.2, -0.4), (90, 0.5, 0.3),
+                       (180, 0.0, -0.1), (180, 0.5, -0.1), (270, -0.1, -0.2), (270, 0.4, 0.2))
+STUDY_LEADS = ("head", "hand", "arm")
+
+
+def _task(rng, scenario, chain):
+    """Two references (joint steps or flange poses) at 0.3 s and 3.0 s; the flange positions
+    along the task (where the people aim)."""
+    q0 = np.asarray(scenario.robot.initial_q, float)
+    if rng.random() < 0.5:
+        picks = rng.choice(len(_TASK_CONFIGURATIONS), size=2, replace=False)
+        configurations = [np.asarray(_TASK_CONFIGURATIONS[i], float) for i in picks]
+        scenario.references = [Reference(t=t, q=c.tolist()) for t, c in zip((0.3, 3.0), configurations)]
+        return "joint_steps", [_flange(chain, q) for q in [q0] + configurations]
+    targets = [np.array([rng.uniform(0.35, 0.6), rng.uniform(-0.35, 0.35), rng.uniform(0.25, 0.6)])
+               for _ in range(2)]
+    scenario.references = [Reference(t=t, pose=Pose(xyz=p.round(3).tolist(), rpy_deg=[180.0, 0.0, 0.0]))
+                           for t, p in zip((0.3, 3.0), targets)]
+    return "pose", [_flange(chain, q0)] + targets
+
+
+def _scripted_person(rng, aim, lead, speed):
+    """A standing person whose `lead` (head, hand or arm) passes 5–15 cm beyond `aim`."""
+    angle = rng.uniform(-np.pi, np.pi)
+    outward = np.array([np.cos(angle), np.sin(angle), 0.0])
+    facing = -outward
+    gap = rng.uniform(0.5, 0.9)  # the leading point's start distance from the aim
+    overshoot = rng.uniform(0.05, 0.15)
+    if lead == "head":  # leaning in head first, the arm hanging
+        head = aim + outward * gap
+        right = np.cross(facing, [0.0, 0.0, 1.0])
+        shoulder = head - np.array([0.0, 0.0, 0.28]) + 0.19 * right
+        standing = HumanStanding(shoulder=shoulder.tolist(), facing=facing.tolist(),
+                                 arm_direction=[0.0, 0.0, -1.0])
+    else:  # reaching: the arm straight at the aim, the hand leading with "hand"
+        reach = 0.57 + (0.08 if lead == "hand" else 0.0)
+        shoulder = aim + outward * (gap + reach)
+        shoulder[2] += rng.uniform(-0.05, 0.05)
+        standing = HumanStanding(shoulder=shoulder.tolist(), facing=facing.tolist(),
+                                 hand=lead == "hand")
+    return HumanConfig(standing=standing, approaches=[HumanApproach(
+        t_start=float(rng.uniform(0.2, 4.0)), direction=facing.tolist(),
+        distance=float(gap + overshoot), speed=float(speed), hold=0.5, retreat_speed=1.0)])
+
+
+def _clear_at_start(human: HumanConfig, points, body, clearance: float) -> bool:
+    """The person's primitives at t = 0 clear the robot's capsules by `clearance` [m]."""
+    motion = make_motion(human, source="study", field="human")
+    spheres, cylinders, _ = tracked_primitives(motion.sample(np.array([0.0])), human_model(human))
+    d = [np.min(sphere_distances(points, spheres[0], body), initial=np.inf),
+         np.min(cylinder_distances(points, cylinders[0], body), initial=np.inf)]
+    return min(d) >= clearance
+
+
+def random_human_task_case(base: Scenario, seed: int, *, duration: float = 10.0) -> Scenario:
+    """`base` (an ERG scenario) with a task and one or two people reaching into its path.
+
+    The task (`_task`): two joint steps or two flange poses, at 0.3 s and 3.0 s. One person
+    (two in 35 % of the cases): a scripted one leaning in head first, or reaching with the
+    hand or the arm, at a peak speed of 1.6–2.5 m/s from any direction around the robot,
+    aimed at the flange's start, one of the task's targets, or between them, starting
+    0.2–4 s in; or, in every eighth case, the recorded box lift at one of
+    BOX_LIFT_PLACEMENTS. Placements whose primitives start within 10 cm of the robot are
+    drawn again. The case's name says what it is: <base>_<seed>_<task>_<people>p_<leads>."""
+    rng = np.random.default_rng(seed)
+    scenario = copy.deepcopy(base)
+    scenario.duration = duration
+    chain = ChainModel.from_body(make_panda_plant(), paper_body())
+    task, flanges = _task(rng, scenario, chain)
+    body = robot_body(scenario.robot)
+    points, _ = point_jacobians(ChainModel.from_body(make_panda_plant(), body),
+                                np.asarray(scenario.robot.initial_q, float))
+    people, leads = [], []
+    count = 2 if rng.random() < 0.35 else 1
+    if seed % 8 == 7:
+        yaw, x, y = BOX_LIFT_PLACEMENTS[int(rng.integers(len(BOX_LIFT_PLACEMENTS)))]
+        people.append(HumanConfig(
+            file=str(diagrams_dir() / "data/humans/upper_limb_box_lift.c3d"),
+            mapping=str(diagrams_dir() / "data/humans/upper_limb_box_lift.markers.yaml"), rpy_deg=[0.0, 0.0, float(yaw)],
+            xyz=[float(x), float(y), 0.0], time_offset=float(rng.uniform(0.0, 1.0))))
+        leads.append(f"box-lift-{yaw}")
+    while len(people) < count:
+        for _ in range(20):
+            k = int(rng.integers(len(flanges)))
+            aim = flanges[k] if rng.random() < 0.6 else 0.5 * (flanges[k] + flanges[-1])
+            aim = aim + rng.uniform(-0.05, 0.05, 3)
+            lead = STUDY_LEADS[int(rng.integers(len(STUDY_LEADS)))]
+            person = _scripted_person(rng, aim, lead, rng.uniform(1.6, 2.5))
+            if _clear_at_start(person, points, body, 0.10):
+                break
+        people.append(person)
+        leads.append(lead)
+    scenario.humans = people
+    scenario.name = f"{base.name}_{seed}_{task}_{len(people)}p_{'+'.join(leads)}"
     validate(scenario, source=scenario.name)
     return scenario

@@ -1,0 +1,143 @@
+"""The step guard's failsafe (erg_drake.erg.failsafe): its braking reference, its rollout,
+and the rest certificate, each against pydrake or a Drake simulation."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from erg_drake.control.pd_gravity import PdGravityController
+from erg_drake.erg.failsafe import lever_arms, rest_bounds, rest_energy_for
+from erg_drake.erg.predictor import DrakePredictor, FastPredictor, braking_reference
+from erg_drake.model.body import franka_body
+from erg_drake.model.chain import ChainModel
+from erg_drake.model.robot import add_panda, make_panda_plant
+
+Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
+KP = np.array([120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])
+KD = np.array([8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0])
+TAU_MAX = np.array([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
+
+
+@pytest.fixture(scope="module")
+def arm():
+    plant = make_panda_plant()
+    return plant, plant.CreateDefaultContext(), franka_body()
+
+
+def _points(plant, context, body, q):
+    plant.SetPositions(context, q)
+    return np.array([plant.GetFrameByName(f).CalcPoseInWorld(context) @ o
+                     for f, o in zip(body.point_frames, body.point_offsets)])
+
+
+def _joint_origins(plant, context, q):
+    plant.SetPositions(context, q)
+    return np.array([plant.GetFrameByName(f"panda_link{i + 1}").CalcPoseInWorld(context).translation()
+                     for i in range(7)])
+
+
+def test_lever_arms_bound_every_moved_point_s_distance_to_its_joint(arm, rng):
+    plant, context, body = arm
+    arms = lever_arms(ChainModel.from_body(plant, body), body)
+    link = {f"panda_link{i}": i - 1 for i in range(1, 8)}
+    moved_by = []  # the last joint each point moves with (-1: the base)
+    for frame in body.point_frames:
+        b = plant.GetFrameByName(frame).body()
+        names = [b.name()] + [x.name() for x in plant.GetBodiesWeldedTo(b)]
+        moved_by.append(max([link.get(n, -1) for n in names]))
+    radius = np.max(body.radii)
+    for _ in range(50):
+        q = rng.uniform(-2.5, 2.5, 7)
+        P, O = _points(plant, context, body, q), _joint_origins(plant, context, q)
+        for p, last in zip(P, moved_by):
+            for i in range(last + 1):
+                assert np.linalg.norm(p - O[i]) + radius <= arms[i] + 1e-9
+
+
+def test_rest_energy_for_a_displacement_inverts_the_certificate():
+    arms = np.array([1.0, 0.9, 0.7, 0.6, 0.4, 0.3, 0.2])
+    energy = rest_energy_for(5e-4, KP, arms)
+    delta = np.sqrt(2 * energy / KP)
+    assert np.sum(2 * delta * arms) == pytest.approx(5e-4)
+    bounds = rest_bounds(energy, KP, KD, arms, mass_min=0.01, gravity_lipschitz=100.0)
+    assert bounds["wall"] == pytest.approx(5e-4) and bounds["joint_range"] == pytest.approx(2 * delta.max())
+    assert bounds["joint_speed"] == pytest.approx(np.sqrt(2 * energy / 0.01))
+
+
+def _simulate(q, v, q_v, duration):
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=1e-3), builder)
+    arm_instance = add_panda(plant, position_limits=False)
+    plant.Finalize()
+    pd = builder.AddSystem(PdGravityController(controller_plant=make_panda_plant(), kp=KP, kd=KD))
+    reference = builder.AddSystem(ConstantVectorSource(q_v))
+    builder.Connect(plant.get_state_output_port(arm_instance), pd.get_state_input_port())
+    builder.Connect(reference.get_output_port(), pd.get_q_applied_input_port())
+    builder.Connect(pd.GetOutputPort("actuation"), plant.get_actuation_input_port(arm_instance))
+    log = LogVectorOutput(plant.get_state_output_port(arm_instance), builder, 1e-3)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    plant.SetPositionsAndVelocities(plant.GetMyContextFromRoot(simulator.get_mutable_context()),
+                                    np.concatenate([q, v]))
+    simulator.AdvanceTo(duration)
+    return log.FindLog(simulator.get_context()).data().T[:, :7]
+
+
+def test_at_rest_energy_no_body_point_moves_further_than_the_certificate(arm, rng):
+    plant, context, body = arm
+    arms = lever_arms(ChainModel.from_body(plant, body), body)
+    energy = rest_energy_for(5e-4, KP, arms)
+    for _ in range(3):
+        q = Q0 + rng.uniform(-0.5, 0.5, 7)
+        plant.SetPositions(context, q)
+        M = plant.CalcMassMatrix(context)
+        v = rng.normal(size=7)
+        e = rng.normal(size=7) * 1e-4
+        scale = np.sqrt(energy / (0.5 * v @ M @ v + 0.5 * e @ (KP * e)))  # V = E_rest
+        v, e = v * scale, e * scale
+        Q = _simulate(q, v, q + e, 2.0)
+        start = _points(plant, context, body, q)
+        moved = max(np.max(np.linalg.norm(_points(plant, context, body, qk) - start, axis=1))
+                    for qk in Q[::5])
+        assert 0 < moved <= 5e-4
+
+
+def test_braking_reference_applies_the_designed_deceleration(arm, rng):
+    # At the update the PD+g law gives τ = g + c − s (β/T) M q̇ + K_P q̇ hold/2, i.e. every
+    # mode decelerates by s β/T, within the torque budget.
+    plant, context, _ = arm
+    for speed in (0.05, 1.5):
+        q = Q0 + rng.uniform(-0.5, 0.5, 7)
+        v = rng.uniform(-1, 1, 7) * speed
+        plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
+        M = plant.CalcMassMatrix(context)
+        g = -plant.CalcGravityGeneralizedForces(context)
+        c = plant.CalcBiasTerm(context)
+        q_v = np.empty(7)
+        braking_reference(M, g, c, v, q, KP, KD, TAU_MAX, 80.0, 0.9, 0.01, q_v)
+        tau = KP * (q_v - q) - KD * v + g
+        residual = tau - g - c - KP * v * 0.005
+        s = -residual @ v / (80.0 * v @ M @ v)
+        np.testing.assert_allclose(residual, -s * 80.0 * M @ v, atol=1e-9)
+        assert 0 < s <= 1 and (s == pytest.approx(1.0) if speed < 0.1 else True)
+        assert np.all(np.abs(s * 80.0 * M @ v) + KP * np.abs(v) * 0.005
+                      <= 0.9 * TAU_MAX - np.abs(g + c) + 1e-9)
+
+
+def test_the_compiled_failsafe_rollout_is_pydrake_s(arm):
+    plant, _, body = arm
+    fast = FastPredictor(plant=plant, body=body, kp=KP, kd=KD)
+    reference = DrakePredictor(plant=plant, body=body, kp=KP, kd=KD)
+    q, v = Q0 + 0.05, np.array([0.5, -0.3, 0.2, 0.4, -0.5, 0.3, 0.6])
+    options = dict(brake_start=5, brake_every=5, beta_over_period=80.0, torque_fraction=0.9,
+                   tau_max=TAU_MAX, rest_energy=1e-6)
+    a = fast.rollout_extended(q, v, q + 0.1, 0.002, 300, **options)
+    b = reference.rollout_extended(q, v, q + 0.1, 0.002, 300, **options)
+    assert len(a.q) == len(b.q) < 301  # it ends once at rest
+    assert a.energy[-1] <= 1e-6 < a.energy[-2 * 5]
+    for name in ("q", "v", "tau", "points", "ee_speed", "energy", "point_speed", "point_omega",
+                 "kinetic", "q_v"):
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-11, err_msg=name)
