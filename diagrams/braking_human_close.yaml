@@ -1,6 +1,8 @@
 # Seed 001 §IV, second experiment (Fig. 6): a human works close to the robot.
-#   ① t ≈ 1-6 s: the human is within 0.4 m of the workspace, but the task needs less than
-#     the safe joint velocities: it runs normally (tracking error ≈ 0.2 mm).
+#   ① t ≈ 1-6 s: the human is within 0.4 m of the workspace (0.36 m), but the task needs
+#     less than the safe joint velocities: it runs normally (tracking error ≈ 0.2 mm). At
+#     0.31 m the joint-2 box already binds for 0.6 s and, with the velocity interface's
+#     acceleration held to the torque capability, the error reaches 2.5 cm.
 #   ② t ≈ 7-12 s: closer than 0.2 m, the safe-velocity box of eq. (6) binds (joints 1
 #     and 3) and the QP gives up tracking for it: the tracking error grows to ≈ 9 cm.
 #     The trajectory is not time-scaled (time_scaling: none), as in the figure; with the
@@ -23,6 +25,6 @@ humans:
       facing: [-1.0, 0.0, 0.0]
       arm_direction: [0.0, 0.0, -1.0]
     approaches:
-      - {t_start: 1.0, direction: [-1.0, 0.0, 0.0], distance: 0.25, speed: 0.3, hold: 2.0}
+      - {t_start: 1.0, direction: [-1.0, 0.0, 0.0], distance: 0.2, speed: 0.3, hold: 2.0}
       - {t_start: 6.5, direction: [-1.0, 0.0, 0.0], distance: 0.45, speed: 0.4, hold: 2.0}
       - {t_start: 13.0, direction: [-1.0, 0.0, 0.0], distance: 0.65, speed: 0.5, hold: 1.0}

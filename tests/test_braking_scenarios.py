@@ -48,7 +48,9 @@ def test_close_human_binds_the_box_grows_the_error_then_stops_the_robot():
     assert np.min(separation[phase_2]) < 0.2
     assert b["box_active_ticks"] > 1000, b
     assert np.max(error[phase_2]) > 0.02  # the task is given up for the box (Fig. 6 ②)
-    assert np.max(error[log["braking_t"] < 6.0]) < 1e-3  # ① runs normally
+    phase_1 = (log["braking_t"] > 1.0) & (log["braking_t"] < 6.0)
+    assert not np.any(box_active(log)[phase_1])
+    assert np.max(error[phase_1]) < 1e-3  # ① runs normally
     assert b["contact_ticks"] > 1000  # d_s = 0 for over a second: the rest check has ticks
 
 

@@ -80,7 +80,7 @@ def assert_same_rows(a, b):
         assert x.keys() == y.keys()
         for key in x:
             if isinstance(x[key], float) and not isinstance(x[key], bool):
-                assert x[key] == pytest.approx(y[key], rel=1e-9, abs=1e-12) or (
+                assert x[key] == pytest.approx(y[key], rel=1e-9, abs=1e-12, nan_ok=True) or (
                     math.isinf(x[key]) and x[key] == y[key]), key
             else:
                 assert x[key] == y[key], key
