@@ -73,6 +73,33 @@ def test_non_finite_inputs_never_reach_actuation():
     np.testing.assert_array_equal(controller.GetOutputPort("actuation").Eval(context), 0.0)
 
 
+def test_compiled_actuation_matches_the_pydrake_reference_for_every_payload(rng):
+    for payload in ("none", "flange_mass_2p5kg", "franka_hand_0p7kg"):
+        controller = PdGravityController(controller_plant=make_panda_plant(payload=payload),
+                                         kp=KP, kd=KD)
+        context = controller.CreateDefaultContext()
+        for _ in range(50):
+            x = np.concatenate([rng.uniform(-2.8, 2.8, 7), rng.uniform(-2.5, 2.5, 7)])
+            q_v = rng.uniform(-2.8, 2.8, 7)
+            controller.get_state_input_port().FixValue(context, x)
+            controller.get_q_applied_input_port().FixValue(context, q_v)
+            tau = controller.GetOutputPort("actuation").Eval(context)
+            np.testing.assert_allclose(tau, controller.reference_torque(x, q_v), rtol=0, atol=1e-9)
+
+
+def test_an_overflowing_torque_component_is_zero():
+    controller = PdGravityController(controller_plant=make_panda_plant(), kp=KP, kd=KD)
+    context = controller.CreateDefaultContext()
+    controller.get_state_input_port().FixValue(context, np.zeros(14))
+    q_v = np.zeros(7)
+    q_v[2] = 1e308  # finite, but K_P q_v overflows
+    controller.get_q_applied_input_port().FixValue(context, q_v)
+    tau = controller.GetOutputPort("actuation").Eval(context)
+    assert tau[2] == 0.0 and np.all(np.isfinite(tau))
+    np.testing.assert_allclose(np.delete(tau, 2), np.delete(controller.gravity(np.zeros(7)), 2),
+                               atol=1e-10)
+
+
 def closed_loop(q0, q_v, duration, time_step=1e-3):
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=time_step), builder)
