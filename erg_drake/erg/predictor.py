@@ -27,10 +27,18 @@ import numpy as np
 from numba import njit
 from pydrake.multibody.plant import MultibodyPlant
 
-from erg_drake.model.chain import (
-    ChainModel, _mass_and_gravity, chain_dynamics, chain_gravity, chain_kinematics, cross3,
-    dynamics_workspace, points_and_ee_speed, solve_spd)
 from erg_drake.model.body import Body
+from erg_drake.model.chain import (
+    ChainModel,
+    _mass_and_gravity,
+    chain_dynamics,
+    chain_gravity,
+    chain_kinematics,
+    cross3,
+    dynamics_workspace,
+    points_and_ee_speed,
+    solve_spd,
+)
 from erg_drake.model.robot import FLANGE_FRAME
 
 
@@ -61,7 +69,16 @@ class Prediction:
         return float(self.energy[-1])
 
 
-class DrakePredictor:
+class _Predictor:
+    """What both predictors share: the held-q_v rollout is the extended one without braking."""
+
+    def rollout(self, q, v, q_v, dt: float, steps: int) -> Prediction:
+        """The held-q_v rollout (eqs. 31–32)."""
+        p = self.rollout_extended(q, v, q_v, dt, steps, with_speeds=False)
+        return Prediction(p.q, p.v, p.tau, p.points, p.ee_speed, p.energy)
+
+
+class DrakePredictor(_Predictor):
     """Reference rollout: one pydrake call per quantity per prediction step."""
 
     def __init__(self, *, plant: MultibodyPlant, body: Body, kp, kd, ee_frame: str = FLANGE_FRAME,
@@ -76,40 +93,6 @@ class DrakePredictor:
         self._ee = plant.GetFrameByName(ee_frame)
         self._kp = np.asarray(kp, float)
         self._kd = np.asarray(kd, float)
-
-    def rollout(self, q, v, q_v, dt: float, steps: int) -> Prediction:
-        plant, context = self._plant, self._context
-        n = self._kp.size
-        Q = np.empty((steps + 1, n))
-        V = np.empty((steps + 1, n))
-        TAU = np.empty((steps + 1, n))
-        P = np.empty((steps + 1, len(self._frames), 3))
-        EE = np.empty((steps + 1, 2))
-        E = np.empty(steps + 1)
-        q, v = np.array(q, float), np.array(v, float)
-        for k in range(steps + 1):
-            plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
-            g = -plant.CalcGravityGeneralizedForces(context)
-            g_controller = g
-            if self._controller is not None:
-                self._controller.SetPositions(self._controller_context, q)
-                g_controller = -self._controller.CalcGravityGeneralizedForces(self._controller_context)
-            tau = self._kp * (q_v - q) - self._kd * v + g_controller
-            Q[k], V[k], TAU[k] = q, v, tau
-            for i, (frame, offset) in enumerate(zip(self._frames, self._offsets)):
-                P[k, i] = frame.CalcPoseInWorld(context) @ offset
-            twist = self._ee.CalcSpatialVelocityInWorld(context)
-            EE[k] = np.linalg.norm(twist.translational()), np.linalg.norm(twist.rotational())
-            M = plant.CalcMassMatrix(context)
-            e = q_v - q
-            E[k] = 0.5 * v @ M @ v + 0.5 * e @ (self._kp * e)
-            if k == steps:
-                break
-            bias = plant.CalcBiasTerm(context)  # C(q, q̇) q̇
-            qdd = np.linalg.solve(M, tau - bias - g)
-            v = v + dt * qdd
-            q = q + dt * v
-        return Prediction(Q, V, TAU, P, EE, E)
 
     def rollout_extended(self, q, v, q_v, dt: float, steps: int, *, brake_start: int = -1,
                          brake_every: int = 1, beta_over_period: float = 0.0,
@@ -172,49 +155,6 @@ class DrakePredictor:
 
 
 @njit(cache=True)
-def _rollout(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee_body,
-             ee_offset, kp, kd, q0, v0, q_v, dt, steps, Q, V, TAU, P, EE, E,
-             mismatch, c_mass, c_com, c_I_com):
-    """The rollout; with `mismatch`, τ̂'s gravity term comes from the controller's model
-    (c_mass, c_com, c_I_com: same kinematics, other inertias)."""
-    n = q0.shape[0]
-    R, o, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic = dynamics_workspace(n)
-    g_c = np.empty(n)
-    L = np.zeros((n, n))
-    qdd = np.empty(n)
-    rhs = np.empty(n)
-    q = q0.copy()
-    v = v0.copy()
-    for k in range(steps + 1):
-        chain_kinematics(R_pf, p_pf, q, R, o)
-        chain_dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic)
-        if mismatch:
-            chain_gravity(c_mass, c_com, gravity, R, o, g_c)
-        else:
-            g_c[:] = g
-        for i in range(n):
-            TAU[k, i] = kp[i] * (q_v[i] - q[i]) - kd[i] * v[i] + g_c[i]
-            Q[k, i] = q[i]
-            V[k, i] = v[i]
-        points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset, P[k], EE[k])
-        energy = 0.0
-        for i in range(n):
-            e = q_v[i] - q[i]
-            energy += 0.5 * kp[i] * e * e
-            for j in range(n):
-                energy += 0.5 * v[i] * M[i, j] * v[j]
-        E[k] = energy
-        if k == steps:
-            break
-        for i in range(n):
-            rhs[i] = TAU[k, i] - h[i]
-        solve_spd(M, rhs, L, qdd)
-        for i in range(n):
-            v[i] += dt * qdd[i]
-            q[i] += dt * v[i]
-
-
-@njit(cache=True)
 def braking_reference(M, g, c, v, q, kp, kd, tau_max, beta_over_period, torque_fraction, hold,
                       out):
     """The failsafe's reference (erg_drake.erg.failsafe), held for `hold` [s]:
@@ -236,8 +176,7 @@ def braking_reference(M, g, c, v, q, kp, kd, tau_max, beta_over_period, torque_f
             want += M[i, j] * v[j]
         want = abs(want) * beta_over_period
         room = torque_fraction * tau_max[i] - abs(g[i] + c[i]) - kp[i] * abs(v[i]) * 0.5 * hold
-        if room < 0.0:
-            room = 0.0
+        room = max(room, 0.0)
         if want * scale > room:
             scale = room / want
     for i in range(n):
@@ -335,7 +274,7 @@ def _rollout_extended(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_o
     return steps + 1
 
 
-class FastPredictor:
+class FastPredictor(_Predictor):
     """The same rollout as DrakePredictor on a ChainModel, compiled with numba."""
 
     def __init__(self, *, plant: MultibodyPlant, body: Body, kp, kd, ee_frame: str = FLANGE_FRAME,
@@ -354,23 +293,6 @@ class FastPredictor:
     @property
     def model(self) -> ChainModel:
         return self._model
-
-    def rollout(self, q, v, q_v, dt: float, steps: int) -> Prediction:
-        m = self._model
-        n = self._kp.size
-        Q = np.empty((steps + 1, n))
-        V = np.empty((steps + 1, n))
-        TAU = np.empty((steps + 1, n))
-        P = np.empty((steps + 1, len(m.point_body), 3))
-        EE = np.empty((steps + 1, 2))
-        E = np.empty(steps + 1)
-        _rollout(m.R_pf, m.p_pf, m.mass, m.com, m.I_com, m.gravity, m.point_body,
-                 m.point_offset, m.ee_body, m.ee_offset, self._kp, self._kd,
-                 np.asarray(q, float), np.asarray(v, float), np.asarray(q_v, float),
-                 float(dt), int(steps), Q, V, TAU, P, EE, E, self._mismatch,
-                 self._controller.mass, self._controller.com, self._controller.I_com)
-        return Prediction(Q, V, TAU, P, EE, E)
-
 
     def rollout_extended(self, q, v, q_v, dt: float, steps: int, *, brake_start: int = -1,
                          brake_every: int = 1, beta_over_period: float = 0.0,
