@@ -18,6 +18,7 @@ from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
 from erg_drake.sim.diagram import controller_plant_for, make_governor
+from erg_drake.sim.runlog import run_scenario
 
 Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 Q1 = np.array([0.72, 0.21, 0.05, -2.47, -0.07, 2.69, 0.75])
@@ -354,3 +355,18 @@ def test_payload_hypotheses_take_the_smallest_margin_and_guard_each(exp1, rng):
                                terminal_index=robust.params.prediction_steps)
                 - robust.params.guard_thresholds, robust.params.margins))
     assert smaller >= 1  # the hypothesis binds somewhere: the light arm moves faster
+
+
+def test_payload_hypotheses_keep_the_governor_moving(exp1):
+    """A lighter payload under the model's gravity drifts while the failsafe brakes (the
+    braking reference follows q), so its failsafe never comes to rest; only the model's
+    must. Exp. 1's first step with the 0.7 kg hypothesis still reaches its reference."""
+    robust = dataclasses.replace(exp1, duration=1.5, erg=dataclasses.replace(
+        exp1.erg, payload_hypotheses=["franka_hand_0p7kg"]))
+    log = run_scenario(robust, quiet=True).log
+    names = list(GOVERNOR_DIAGNOSTICS)
+    assert np.nansum(log["erg_diagnostics"][:, names.index("braking")]) == 0
+    assert np.max(np.abs(log["q_r"][-1] - log["q_v"][-1])) < 1e-3
+    core = governor_for(exp1, payload_hypotheses=["franka_hand_0p7kg"]).core
+    light = core.failsafe(Q0, np.zeros(7), Q0 + 0.05, core.rest_energy(Q0, ObstacleSet.empty()), 1)
+    assert not light.at_rest and light.kinetic[-1] > 0  # the hypothesis really drifts

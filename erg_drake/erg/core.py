@@ -254,16 +254,19 @@ class GovernorCore:
 
     def failsafe_holds(self, q, v, q_v, static: ObstacleSet, people: ObstacleSet, rest: float,
                        thresholds=None) -> bool:
-        """The failsafe from (q, q̇) with q_v, on the model and every plant hypothesis, comes
-        to rest (V <= rest), keeps every enabled static margin above `thresholds` (default:
-        failsafe_thresholds) and, with people, the human-safety condition with its margins."""
+        """The failsafe from (q, q̇) with q_v comes to rest (V <= rest) on the model and, on
+        the model and every plant hypothesis, keeps every enabled static margin above
+        `thresholds` (default: failsafe_thresholds) and, with people, the human-safety
+        condition with its margins. A hypothesis need not come to rest: the braking
+        reference follows q, so under the model's gravity another payload drifts at about
+        (T/β) M⁻¹ Δg; the rest certificate is the model's."""
         p = self.params
         thresholds = self.failsafe_thresholds(q, rest) if thresholds is None else thresholds
         enabled = dict(p.margins.enabled, terminal_energy=False, human=False)
         human = p.human is not None and any(people.counts)
         for hypothesis in range(len(self._predictors)):
             prediction = self.failsafe(q, v, q_v, rest, hypothesis, with_speeds=human)
-            if not prediction.energy[-1] <= rest:
+            if hypothesis == 0 and not prediction.at_rest:
                 return False
             raw = sm.raw_margins(prediction, static, p.margins)
             if not all(m >= t for name, m, t in zip(sm.TERMS, raw, thresholds) if enabled[name]):

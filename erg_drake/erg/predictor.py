@@ -10,7 +10,11 @@ rolled out with symplectic Euler:
 
 With a `controller_plant` other than `plant`, g in τ̂ comes from the controller's model and
 M, C and g in q̂̈ from `plant`: the prediction of a plant the controller does not model
-exactly (e.g. another payload), as used by the governor's payload hypotheses.
+exactly (e.g. another payload), as used by the governor's payload hypotheses. Its
+failsafe's rest test measures V about that loop's equilibrium, e − K_P⁻¹(g − g_c) in place
+of e (there K_P e = g − g_c): V itself keeps ½ ΔgᵀK_P⁻¹Δg for ever (~0.3 J for 1.8 kg of
+payload) and would never reach E_rest. That is the first-order equilibrium, an
+approximation, like the hypotheses themselves (vertices of a payload set, not a proof).
 
 Two implementations return the same `Prediction`:
 
@@ -62,6 +66,7 @@ class Prediction:
     point_omega: np.ndarray | None = None   # (N+1, P) |ω| of the link it is fixed in [rad/s]
     kinetic: np.ndarray | None = None       # (N+1,) ½ q̇ᵀ M q̇ [J]
     q_v: np.ndarray | None = None           # (N+1, n) the reference applied at each sample
+    at_rest: bool = False                   # the failsafe ended at rest (V <= rest_energy)
 
     @property
     def energy_terminal(self) -> float:
@@ -117,8 +122,10 @@ class DrakePredictor(_Predictor):
             braking_tick = (brake_start >= 0 and k >= brake_start
                             and (k - brake_start) % brake_every == 0)
             last = k == steps
-            if braking_tick and k > brake_start and kinetic + 0.5 * (q_v - q) @ (
-                    self._kp * (q_v - q)) <= rest_energy:
+            e_rest = q_v - q - (g - g_c) / self._kp
+            at_rest = bool(braking_tick and k > brake_start and kinetic + 0.5 * e_rest @ (
+                self._kp * e_rest) <= rest_energy)
+            if at_rest:
                 last = True
             elif braking_tick:
                 braking_reference(controller.CalcMassMatrix(c_context), g_c,
@@ -151,7 +158,7 @@ class DrakePredictor(_Predictor):
         a = {k: np.array(r, float) for k, r in rows.items()}
         return Prediction(a["Q"], a["V"], a["TAU"], a["P"].reshape(len(a["Q"]), -1, 3), a["EE"],
                           a["E"], a["PS"] if with_speeds else None,
-                          a["PW"] if with_speeds else None, a["KE"], a["QV"])
+                          a["PW"] if with_speeds else None, a["KE"], a["QV"], at_rest)
 
 
 @njit(cache=True)
@@ -200,7 +207,7 @@ def _rollout_extended(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_o
     V <= rest_energy; the rollout ends there (the rest certificate covers what follows).
     brake_start < 0: q_v0 held for all `steps`. With `mismatch`, τ̂'s gravity term and the
     braking reference's M and g come from the controller's model (c_*: same kinematics).
-    Returns the number of samples written."""
+    Returns the number of samples written and whether the failsafe ended at rest."""
     n = q0.shape[0]
     R, o, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic = dynamics_workspace(n)
     g_c = np.empty(n)
@@ -212,6 +219,7 @@ def _rollout_extended(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_o
     q = q0.copy()
     v = v0.copy()
     q_v = q_v0.copy()
+    rested = False
     for k in range(steps + 1):
         chain_kinematics(R_pf, p_pf, q, R, o)
         chain_dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic)
@@ -221,14 +229,18 @@ def _rollout_extended(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_o
             g_c[:] = g
         kinetic = 0.0
         potential = 0.0
+        offset = 0.0  # V about the mismatched loop's equilibrium (module docstring)
         for i in range(n):
             e = q_v[i] - q[i]
             potential += 0.5 * kp[i] * e * e
+            e_rest = e - (g[i] - g_c[i]) / kp[i]
+            offset += 0.5 * kp[i] * e_rest * e_rest
             for j in range(n):
                 kinetic += 0.5 * v[i] * M[i, j] * v[j]
         braking_tick = brake_start >= 0 and k >= brake_start and (k - brake_start) % brake_every == 0
-        if braking_tick and k > brake_start and kinetic + potential <= rest_energy:
+        if braking_tick and k > brake_start and kinetic + offset <= rest_energy:
             steps = k  # at rest: hold from here, this sample is the last
+            rested = True
         elif braking_tick:
             for i in range(n):
                 bias[i] = h[i] - g[i]  # C(q, q̇) q̇ (the plant's; a model mismatch changes M)
@@ -264,14 +276,14 @@ def _rollout_extended(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_o
         KE[k] = kinetic
         E[k] = kinetic + potential
         if k == steps:
-            return k + 1
+            return k + 1, rested
         for i in range(n):
             rhs[i] = TAU[k, i] - h[i]
         solve_spd(M, rhs, L, qdd)
         for i in range(n):
             v[i] += dt * qdd[i]
             q[i] += dt * v[i]
-    return steps + 1
+    return steps + 1, rested
 
 
 class FastPredictor(_Predictor):
@@ -311,7 +323,7 @@ class FastPredictor(_Predictor):
         shape = (steps + 1, count) if with_speeds else (0, count)
         PS, PW = np.empty(shape), np.empty(shape)
         tau_max = np.full(n, np.inf) if tau_max is None else np.asarray(tau_max, float)
-        used = _rollout_extended(
+        used, at_rest = _rollout_extended(
             m.R_pf, m.p_pf, m.mass, m.com, m.I_com, m.gravity, m.point_body, m.point_offset,
             m.ee_body, m.ee_offset, self._kp, self._kd, np.asarray(q, float),
             np.asarray(v, float), np.asarray(q_v, float), float(dt), int(steps),
@@ -323,7 +335,7 @@ class FastPredictor(_Predictor):
         else:
             PS = PW = None
         return Prediction(Q[:used], V[:used], TAU[:used], P[:used], EE[:used], E[:used], PS, PW,
-                          KE[:used], QV[:used])
+                          KE[:used], QV[:used], bool(at_rest))
 
 
 def make_predictor(kind: str, **kwargs):
