@@ -53,6 +53,8 @@ BAD_INPUTS.update({
                          "obstacles.walls[0].normal: must not be zero"),
     "wall_contains_robot": (ERG + f"obstacles: {{walls: [{{normal: {WALL}, offset: 0.05}}]}}\n",
                             "obstacles.walls[0]: already intersects the robot at robot.initial_q"),
+    "arm_cannot_hold_itself": (BASE + "robot: {payload_kg: 20.0}\n",
+                               "robot.initial_q: gravity needs"),
     "negative_radius": (ERG + "robot: {segment_radii: [0, 0, -0.1, 0, 0, 0, 0]}\n",
                         "robot.segment_radii: values must be >= 0"),
     "sphere_contains_robot": (ERG + "obstacles: {spheres: [{center: [0.3, 0.0, 0.6], radius: 0.1}]}\n",

@@ -13,8 +13,9 @@ from erg_drake.control.pd_gravity import PdGravityController
 from erg_drake.erg import safety_margin as sm
 from erg_drake.erg.core import GOVERNOR_DIAGNOSTICS
 from erg_drake.model.body import paper_body
-from erg_drake.model.robot import add_panda
-from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.model.chain import ChainModel, point_jacobians
+from erg_drake.model.robot import add_panda, make_panda_plant
+from erg_drake.obstacles.geometry import ObstacleSet, wall_clearance
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
 from erg_drake.sim.diagram import controller_plant_for, make_governor
@@ -370,3 +371,26 @@ def test_payload_hypotheses_keep_the_governor_moving(exp1):
     core = governor_for(exp1, payload_hypotheses=["franka_hand_0p7kg"]).core
     light = core.failsafe(Q0, np.zeros(7), Q0 + 0.05, core.rest_energy(Q0, ObstacleSet.empty()), 1)
     assert not light.at_rest and light.kinetic[-1] > 0  # the hypothesis really drifts
+
+
+def test_a_state_inside_a_guard_threshold_may_still_move_away():
+    """A start 2 mm from a wall (the guard keeps 3 mm + the rest travel) or 3.3 mrad from a
+    joint limit (5 mrad + 2δ): every failsafe starts there, so without the recovery
+    thresholds no candidate passes and the arm never moves. It must move, away."""
+    base = load_scenario(diagrams_dir() / "static_safety_base.yaml")
+    core = governor_for(base).core
+    q0 = np.asarray(base.robot.initial_q, float)
+    body = core.params.margins.body
+    P, _ = point_jacobians(ChainModel.from_body(make_panda_plant(), body), q0)
+    reach = float(np.max(P[:, 0] + body.point_radii))
+    wall = ObstacleSet(walls=[[1.0, 0.0, 0.0, reach + 0.002]], spheres=[], cylinders=[])
+    q_r = np.array([0.0, -1.2, 0.0, -2.6, 0.0, 1.571, 0.785])  # away from the wall
+    step = core.update(q0, np.zeros(7), q0, q_r, wall)
+    assert not step.braking and np.linalg.norm(step.q_v - q0) > 1e-4
+    moved_away = wall_clearance(point_jacobians(core._chain, step.q_v)[0], wall.walls,
+                                body.point_radii).min()
+    assert moved_away > 0.002
+    near_limit = q0.copy()
+    near_limit[6] = core.params.navigation.q_max[6] - 0.0033
+    step = core.update(near_limit, np.zeros(7), near_limit, q_r, ObstacleSet.empty())
+    assert not step.braking and step.q_v[6] < near_limit[6] - 1e-4

@@ -214,6 +214,11 @@ class GovernorCore:
         for halvings, candidate in enumerate(candidates + [np.zeros_like(step)]):
             if self.failsafe_holds(q, v, q_v + candidate, static, people, rest, thresholds):
                 return candidate, halvings, False, q_v + candidate
+        relaxed = self.recovery_thresholds(q, v, q_v, static, rest, thresholds)
+        if relaxed is not None:
+            for halvings, candidate in enumerate(candidates + [np.zeros_like(step)]):
+                if self.failsafe_holds(q, v, q_v + candidate, static, people, rest, relaxed):
+                    return candidate, halvings, False, q_v + candidate
         new_q_v = self.braking_step(q, v, q_v, rest)
         return new_q_v - q_v, len(candidates) + 1, True, new_q_v
 
@@ -240,6 +245,24 @@ class GovernorCore:
         bounds = failsafe.rest_bounds(rest, self._kp, self._kd, self._arms, mass_min,
                                       self._gravity_lipschitz)
         return self.params.guard_thresholds + np.array([bounds.get(t, 0.0) for t in sm.TERMS])
+
+    def recovery_thresholds(self, q, v, q_v, static: ObstacleSet, rest: float, thresholds):
+        """Thresholds that let a state already inside some guard threshold move (else None).
+
+        Every failsafe starts at the measured state, so if a margin there is below its
+        threshold (a start 2 mm from a wall, against 3 mm + the rest travel), no candidate
+        can pass and the arm, at rest, would never move again. Such a term's threshold
+        becomes its current value, but not less than what the rest certificate needs (the
+        rest bounds: the margin stays >= 0 once at rest): the arm may move where that
+        margin does not shrink. The guard's slip margins are spent there."""
+        now = self._extended(q, v, q_v, 0)
+        enabled = dict(self.params.margins.enabled, terminal_energy=False, human=False)
+        current = sm.raw_margins(now, static, self.params.margins)
+        inside = np.array([enabled[t] for t in sm.TERMS]) & (current < thresholds)
+        if not np.any(inside):
+            return None
+        floor = thresholds - self.params.guard_thresholds
+        return np.where(inside, np.maximum(current, floor), thresholds)
 
     def failsafe(self, q, v, q_v, rest: float, hypothesis: int = 0,
                  with_speeds: bool = False) -> Prediction:

@@ -149,6 +149,7 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
         raise InputError(source, "faults.obstacle_max_age",
                             f"must exceed obstacle_latency = {f.obstacle_latency!r}")
     _validate_initial_clearance(s, source, limits)
+    _validate_initial_gravity(s, source, limits)
     if c.type == "erg":
         _validate_erg(s.erg, source)
     if c.type == "braking_qp":
@@ -156,6 +157,21 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
     for i, human in enumerate(s.humans):
 
         make_motion(human, source=source, field=f"humans[{i}]")  # reads and checks its file
+
+
+def _validate_initial_gravity(s: Scenario, source: str, limits) -> None:
+    """The simulated arm must be able to hold itself at robot.initial_q: no controller can
+    keep a start whose gravity torque exceeds the limits (the arm falls from t = 0)."""
+    plant = make_panda_plant(payload=s.robot.payload, payload_kg=s.robot.payload_kg)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.asarray(s.robot.initial_q, float))
+    ratio = np.abs(plant.CalcGravityGeneralizedForces(context)) / limits.tau_max
+    j = int(np.argmax(ratio))
+    if ratio[j] > 1.0:
+        raise InputError(source, "robot.initial_q",
+                         f"gravity needs {ratio[j] * limits.tau_max[j]:.1f} N·m at joint {j + 1} "
+                         f"to hold it, above its {limits.tau_max[j]:g} N·m limit (robot.payload "
+                         f"{s.robot.payload}, payload_kg {s.robot.payload_kg})")
 
 
 def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:
