@@ -162,8 +162,9 @@ class GovernorCore:
                 return self._braking_result(q_v, new_q_v)
         # With people, one rollout (with point speeds) serves the static terms and theirs.
         extended = self._extended(q, v, q_v, p.prediction_steps) if human else None
-        delta, scaled, raw = self.margins(q, v, q_v, static, extended)
-        if human:
+        distance = human and p.human.delta_term == "distance"
+        delta, scaled, raw = self.margins(q, v, q_v, obstacles if distance else static, extended)
+        if human and not distance:
             h = human_safety.people_margin(extended, people, p.margins.body, p.human,
                                            p.prediction_dt)[0]
             raw[_HUMAN] = h
@@ -322,7 +323,7 @@ def governor_params(erg_config, limits, body: Body, people: bool = False) -> Gov
     if people and h.mode != "paper":
         human = HumanSafetyParams(
             mode=h.mode, speed=h.speed, rest_speed=h.rest_speed, kappa=h.kappa,
-            speed_margin=h.speed_margin, energy_margin=h.energy_margin)
+            speed_margin=h.speed_margin, energy_margin=h.energy_margin, delta_term=h.delta_term)
     g = e.guard_margins
     tight = e.dsm_tightening
     static = e.dsm_static_margins

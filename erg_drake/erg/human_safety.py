@@ -30,8 +30,13 @@ and `energy_margin`, and its rest energy is at most `rest_energy`:
        faster than rest_speed again;
   pfl  E_rest = the smallest E_lim of the people's regions minus energy_margin: every later
        contact transfers at most that (½·m_eff·v_n² <= ½ q̇ᵀMq̇ <= V).
-Δ gets a human term over T, κ_h · min over samples of max(d, −0.2·excess) (metres): it
-slows q_v before the failsafe has to refuse it.
+What Δ sees of the people (`delta_term`) only shapes the motion; the promise is the
+failsafe's. "distance" (default): their primitives, grown by the data age, enter Δ's sphere
+and cylinder terms like obstacles, so q_v slows as a person comes near. "reachable": a human
+term over T, κ_h · min over samples of max(d, −0.2·excess) (metres); wherever the sets
+reach within T it caps Δ at κ_h·0.2·rest_speed, so a person standing within
+v_h·(T + t_age) of the robot (0.5 m at 2.5 m/s) slows it to a crawl (measured in the study:
+analysis/human_contact.md).
 
 Recursion (why it holds at every time). The failsafe verified at tick k, continued from
 tick k+1, brakes at once. The reachable sets measured at k+1 lie inside those of k shifted
@@ -67,6 +72,7 @@ from erg_drake.model.body import Body
 from erg_drake.obstacles.geometry import ObstacleSet, segment_segment_distance
 
 MODES = ("ssm", "pfl", "paper")
+DELTA_TERMS = ("distance", "reachable")
 
 
 
@@ -83,6 +89,7 @@ class HumanSafetyParams:
     speed_margin: float = 0.0
     energy_margin: float = 0.0
     distance_scale: float = 0.2  # [m per m/s or per J]: the Δ margin's units (module docstring)
+    delta_term: str = "distance"  # DELTA_TERMS (module docstring)
 
 
 def energy_limits(regions) -> np.ndarray:

@@ -94,7 +94,13 @@ class HumanSafetyConfig:
     rest_speed: float = 0.02
     """[m/s] "at rest" for ssm."""
     kappa: float = 150.0
-    """κ of the human term of Δ (its margin is in metres, as the obstacles')."""
+    """κ of the human term of Δ (its margin is in metres, as the obstacles'; delta_term
+    reachable)."""
+    delta_term: str = "distance"
+    """What the people add to Δ: "distance": their primitives as obstacles (the sphere and
+    cylinder terms, grown by the data age only); "reachable": a human term on the reachable
+    sets along the prediction (at rest / within energy wherever they reach), which makes
+    the robot crawl near a person. Either way the failsafe keeps the mode's promise."""
     speed_margin: float = 0.005
     """[m/s] the failsafe keeps below rest_speed (the 2 ms prediction vs the 1 kHz plant)."""
     energy_margin: float = 0.01

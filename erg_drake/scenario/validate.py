@@ -9,6 +9,7 @@ import numpy as np
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
 from erg_drake.braking.controller import CAPABILITIES
 from erg_drake.erg.core import GUARDS
+from erg_drake.erg.human_safety import DELTA_TERMS
 from erg_drake.erg.human_safety import MODES as HUMAN_MODES
 from erg_drake.errors import InputError
 from erg_drake.humans.config import make_motion
@@ -274,6 +275,9 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
     if h.mode not in HUMAN_MODES:
         raise InputError(source, "erg.human_safety.mode",
                          f"unknown mode {h.mode!r} (known: {', '.join(HUMAN_MODES)})")
+    if h.delta_term not in DELTA_TERMS:
+        raise InputError(source, "erg.human_safety.delta_term",
+                         f"unknown term {h.delta_term!r} (known: {', '.join(DELTA_TERMS)})")
     for name in ("speed", "rest_speed", "kappa"):
         _positive(source, f"erg.human_safety.{name}", getattr(h, name))
     if not 0 <= h.speed_margin < h.rest_speed:
