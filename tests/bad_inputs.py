@@ -55,6 +55,9 @@ BAD_INPUTS.update({
                             "obstacles.walls[0]: already intersects the robot at robot.initial_q"),
     "arm_cannot_hold_itself": (BASE + "robot: {payload_kg: 20.0}\n",
                                "robot.initial_q: gravity needs"),
+    "sensing_older_than_its_max_age": (
+        BASE + "faults: {obstacle_period: 0.1, obstacle_latency: 0.12, obstacle_max_age: 0.2}\n",
+        "faults.obstacle_max_age: must exceed obstacle_latency + obstacle_period = 0.22 s"),
     "negative_radius": (ERG + "robot: {segment_radii: [0, 0, -0.1, 0, 0, 0, 0]}\n",
                         "robot.segment_radii: values must be >= 0"),
     "sphere_contains_robot": (ERG + "obstacles: {spheres: [{center: [0.3, 0.0, 0.6], radius: 0.1}]}\n",

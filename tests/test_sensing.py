@@ -78,12 +78,24 @@ def test_aged_obstacles_inflate_then_go_non_finite():
 FREEZE = "faults: {obstacle_period: 0.01, obstacle_latency: 0.03, obstacle_freeze_after: 3.0, obstacle_max_age: 0.2}\n"
 
 
-def test_frozen_stream_holds_the_governor():
-    text = (diagrams_dir() / "exp5_human_approach.yaml").read_text() + FREEZE
-    log = run_scenario(load_scenario_text(text), duration=6.0, quiet=True).log
-    held = log["erg_t"] > 3.25
-    assert np.max(np.abs(np.diff(log["q_v"][held], axis=0))) == 0.0
-    assert log["obstacle_age"].max() > 2.5
+def test_frozen_stream_makes_the_governor_brake_to_rest():
+    """Beyond obstacle_max_age the obstacles are unknown: the governor continues its
+    verified failsafe (brakes to rest) rather than holding q_v, which nothing verified."""
+    text = (diagrams_dir() / "exp3_wall_with_dsm.yaml").read_text() + FREEZE.replace(
+        "obstacle_freeze_after: 3.0", "obstacle_freeze_after: 0.55")
+    log = run_scenario(load_scenario_text(text), duration=2.5, quiet=True).log
+    names = [str(n) for n in log["erg_diagnostic_names"]]
+    braking = log["erg_diagnostics"][:, names.index("braking")]
+    blind = log["erg_t"] > 0.8  # the freeze plus max_age, and a tick
+    assert np.abs(log["v"][np.searchsorted(log["t"], 0.75)]).max() > 0.1  # it was moving
+    assert braking[blind][0] == 1.0 and braking[-1] == 0.0  # braked, then at rest
+    assert np.max(np.abs(log["v"][log["t"] > 2.0])) < 1e-2
+    rest = log["erg_t"] > 2.0
+    assert np.max(np.abs(np.diff(log["q_v"][rest], axis=0))) == 0.0  # then held
+    assert np.max(np.abs(log["q_r"][-1] - log["q"][-1])) > 0.1  # the task was given up
+    assert log["obstacle_age"].max() > 1.5
+    m = run_metrics(log)
+    assert not m["violations"], m
 
 
 def test_frozen_stream_brakes_the_qp():

@@ -30,6 +30,7 @@ guard checks them all. Vertices of a payload set, not a proof for the set betwee
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -299,6 +300,18 @@ class GovernorCore:
                                                     p.prediction_dt, margin=True)[0] < 0.0:
                 return False
         return True
+
+    def blind_braking_step(self, q, v, q_v) -> np.ndarray:
+        """`braking_step` when the obstacles are unknown (stale sensing): the failsafe
+        verified at the last good tick, continued, to the strictest rest energy (the static
+        certificate's and, with people, ssm's)."""
+        rest = self._rest_static
+        if self.params.human is not None:
+            _, J = point_jacobians(self._chain, q)
+            strict = dataclasses.replace(self.params.human, mode="ssm")
+            rest = min(rest, human_safety.rest_energy(strict, ObstacleSet.empty(), J,
+                                                      mass_matrix(self._chain, q)))
+        return self.braking_step(q, v, q_v, rest)
 
     def braking_step(self, q, v, q_v, rest: float) -> np.ndarray:
         """The executed failsafe's next reference: hold q_v once V <= rest, else brake."""

@@ -54,7 +54,9 @@ payload mismatch or friction breaks it — erg.payload_hypotheses rolls out vert
 2 ms prediction against the 1 kHz plant and the plant's one-tick delay before a new q_v
 acts, covered by the margins, not proven (speed_margin 5 mm/s below rest_speed; the judge
 allows 0.05 m/s); every point of a person moves at most v_h, and the sensed primitives,
-grown by v_h·t_age, contain the person. A person who appears inside the sets (from behind
+grown by v_h·t_age, contain the person (the sensing ages them at the faster of its own
+bound and v_h). Data older than the sensing's max age are no data: the governor then
+continues its last verified failsafe, braking to rest (erg_drake.erg.systems). A person who appears inside the sets (from behind
 an occlusion, or faster than v_h) breaks the premise: the failsafe then fails, the governor
 brakes within the torque limits, and that bounds the robot's speed by the braking
 manoeuvre's — nothing more (measured in the study, analysis/human_contact.md).

@@ -15,6 +15,7 @@ from erg_drake.erg.core import GOVERNOR_DIAGNOSTICS, GovernorCore
 from erg_drake.obstacles.geometry import ObstacleSet
 
 _NONFINITE = GOVERNOR_DIAGNOSTICS.index("nonfinite_inputs")
+_DIAG_BRAKING = GOVERNOR_DIAGNOSTICS.index("braking")
 
 
 class ErgGovernor(LeafSystem):
@@ -37,8 +38,11 @@ class ErgGovernor(LeafSystem):
     period: q_v (initialised to the measured q at initialization), the diagnostics (named
     by GOVERNOR_DIAGNOSTICS) and the wall-clock time of the last update [s], each the output
     of the same name, and `braking` (1 while the step guard's failsafe is executed, until
-    the arm is at rest: erg_drake.erg.failsafe). Non-finite inputs hold q_v (and are
-    counted).
+    the arm is at rest: erg_drake.erg.failsafe). Non-finite inputs are counted; with a
+    finite state but a non-finite reference or obstacle set (data older than the sensing's
+    max age), the governor continues the failsafe it verified last — braking to rest
+    (`GovernorCore.blind_braking_step`) — instead of holding q_v, which nothing verified
+    beyond one period. A non-finite state holds q_v (PD+g then outputs τ = 0).
     """
 
     def __init__(self, *, core: GovernorCore):
@@ -93,6 +97,11 @@ class ErgGovernor(LeafSystem):
         else:
             diagnostics = np.zeros(len(GOVERNOR_DIAGNOSTICS))
             diagnostics[_NONFINITE] = count + 1
+            if np.all(np.isfinite(x)):  # no trustworthy reference or obstacles: brake to rest
+                braked = self._core.blind_braking_step(x[:n], x[n:], q_v)
+                braking = braked is not q_v
+                q_v = braked
+                diagnostics[_DIAG_BRAKING] = float(braking)
         discrete_state.set_value(self._q_v_index, q_v)
         discrete_state.set_value(self._diagnostics_index, diagnostics)
         discrete_state.set_value(self._braking_index, [float(braking)])

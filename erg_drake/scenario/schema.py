@@ -450,11 +450,13 @@ class FaultsConfig:
     """[s]: no capture after this time."""
     obstacle_seed: int = 0
     obstacle_speed_bound: float = 2.0
-    """[m/s] old data are inflated by this speed × age; beyond obstacle_max_age the ERG
-    holds q_v and the braking QP's obstacles keep growing (it stops along its braking
-    capability)."""
+    """[m/s] old data are inflated by this speed × age (for the ERG in modes ssm and pfl, by
+    the faster of it and erg.human_safety.speed); beyond obstacle_max_age the ERG brakes to
+    rest (its failsafe) and the braking QP's obstacles keep growing (it stops along its
+    braking capability)."""
     obstacle_max_age: float = 0.2
-    """[s]"""
+    """[s] older data count as none; must exceed obstacle_latency + obstacle_period (the
+    oldest a delivered capture gets before the next)."""
 
 
 @dc.dataclass

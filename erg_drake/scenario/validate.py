@@ -146,9 +146,11 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
             raise InputError(source, f"faults.{name}", f"must be >= 0, got {getattr(f, name)!r}")
     if not 0 <= f.obstacle_drop_rate < 1:
         raise InputError(source, "faults.obstacle_drop_rate", "must be in [0, 1)")
-    if f.obstacle_period > 0 and not f.obstacle_max_age > f.obstacle_latency:
+    if f.obstacle_period > 0 and not f.obstacle_max_age > f.obstacle_latency + f.obstacle_period:
         raise InputError(source, "faults.obstacle_max_age",
-                            f"must exceed obstacle_latency = {f.obstacle_latency!r}")
+                         f"must exceed obstacle_latency + obstacle_period = "
+                         f"{f.obstacle_latency + f.obstacle_period:g} s (the age a capture "
+                         f"reaches before the next arrives)")
     _validate_initial_clearance(s, source, limits)
     _validate_initial_gravity(s, source, limits)
     if c.type == "erg":

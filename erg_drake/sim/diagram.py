@@ -380,8 +380,11 @@ def _sensed_obstacles(builder, scenario, source):
         period=f.obstacle_period, latency=f.obstacle_latency, noise=f.obstacle_noise,
         drop_rate=f.obstacle_drop_rate, freeze_after=f.obstacle_freeze_after, seed=f.obstacle_seed))
     builder.Connect(source.GetOutputPort("obstacles"), sensor.GetInputPort("obstacles"))
+    speed = f.obstacle_speed_bound
+    if scenario.controller.type == "erg" and scenario.erg.human_safety.mode != "paper":
+        speed = max(speed, scenario.erg.human_safety.speed)  # the sets must contain the person
     aged = builder.AddNamedSystem("aged_obstacles", AgedObstacles(
-        speed=f.obstacle_speed_bound, max_age=f.obstacle_max_age,
+        speed=speed, max_age=f.obstacle_max_age,
         hold_beyond_max_age=scenario.controller.type != "braking_qp"))
     builder.Connect(sensor.GetOutputPort("obstacles"), aged.GetInputPort("obstacles"))
     builder.Connect(sensor.GetOutputPort("obstacle_age"), aged.GetInputPort("obstacle_age"))
