@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from pydrake.common.value import AbstractValue
 
 from erg_drake.judge.metrics import braking_metrics, run_metrics
 from erg_drake.obstacles.geometry import ObstacleSet
@@ -106,3 +107,35 @@ def test_frozen_stream_brakes_the_qp():
     assert braking_metrics(log)["box_excess_command"] <= 1e-12
     # A braking-capability stop, not an instant one: the torques stay inside the limits.
     assert run_metrics(log)["torque_usage"] <= 1.0
+
+
+def test_noisy_data_grown_by_the_accuracy_contain_the_true_obstacle():
+    """σ = 2 cm on the centre: grown by the default accuracy 4σ, the sensed sphere contains
+    the true one in (nearly) every delivered frame; grown by speed × age alone it does not."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantValueSource
+
+
+    truth = ObstacleSet(walls=[], spheres=[[0.5, 0.1, 0.4, 0.1]], cylinders=[])
+    contained = {}
+    for accuracy in (0.0, 0.08):
+        builder = DiagramBuilder()
+        source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(truth)))
+        sensor = builder.AddSystem(ObstacleSensor(period=0.01, latency=0.0, noise=0.02,
+                                                  drop_rate=0.0, freeze_after=None, seed=3))
+        aged = builder.AddSystem(AgedObstacles(speed=2.0, max_age=0.2, accuracy=accuracy))
+        builder.Connect(source.get_output_port(), sensor.GetInputPort("obstacles"))
+        builder.Connect(sensor.GetOutputPort("obstacles"), aged.GetInputPort("obstacles"))
+        builder.Connect(sensor.GetOutputPort("obstacle_age"), aged.GetInputPort("obstacle_age"))
+        diagram = builder.Build()
+        simulator = Simulator(diagram)
+        context = aged.GetMyContextFromRoot(simulator.get_mutable_context())
+        hits = []
+        for k in range(1, 401):
+            simulator.AdvanceTo(k * 0.01 + 0.005)
+            sensed = aged.GetOutputPort("obstacles").Eval(context).spheres[0]
+            hits.append(np.linalg.norm(sensed[:3] - truth.spheres[0, :3]) + truth.spheres[0, 3]
+                        <= sensed[3])
+        contained[accuracy] = np.mean(hits)
+    assert contained[0.08] >= 0.99 and contained[0.0] < 0.5, contained

@@ -17,10 +17,12 @@ from pydrake.systems.framework import LeafSystem
 from erg_drake.obstacles.geometry import STATIC, ObstacleSet
 
 
-def inflate_for_age(obstacles: ObstacleSet, age: float, speed: float) -> ObstacleSet:
-    """Spheres and cylinders grown by speed × age [m]: where a human measured `age` ago
-    can be now, if no point of it moves faster than `speed`. Walls are virtual: unchanged."""
-    margin = max(float(age), 0.0) * speed
+def inflate_for_age(obstacles: ObstacleSet, age: float, speed: float,
+                    accuracy: float = 0.0) -> ObstacleSet:
+    """Spheres and cylinders grown by accuracy + speed × age [m]: where a human measured
+    `age` ago, with a position error <= `accuracy`, can be now, if no point of it moves
+    faster than `speed`. Walls are virtual: unchanged."""
+    margin = float(accuracy) + max(float(age), 0.0) * speed
     if margin == 0.0:
         return obstacles
     spheres = obstacles.spheres.copy()
@@ -121,9 +123,10 @@ class ObstacleSensor(LeafSystem):
 
 
 class AgedObstacles(LeafSystem):
-    """Makes old obstacle data conservative: inflated by `speed` × age, and beyond
-    `max_age` [s] (with `hold_beyond_max_age`) replaced by a non-finite set, which makes
-    the ERG hold q_v (Δ = 0) until fresh data arrive.
+    """Makes old and noisy obstacle data conservative: inflated by `accuracy` (the sensor's
+    position error bound [m]) + `speed` × age, and beyond `max_age` [s] (with
+    `hold_beyond_max_age`) replaced by a non-finite set, which makes the ERG brake to rest
+    along its failsafe until fresh data arrive.
 
     For the braking QP, `hold_beyond_max_age=False`: the obstacles keep growing at
     `speed` instead, so the QP brakes along its braking capability as if the human came
@@ -141,9 +144,11 @@ class AgedObstacles(LeafSystem):
         - obstacles
     """
 
-    def __init__(self, *, speed: float, max_age: float, hold_beyond_max_age: bool = True):
+    def __init__(self, *, speed: float, max_age: float, hold_beyond_max_age: bool = True,
+                 accuracy: float = 0.0):
         super().__init__()
         self._speed, self._max_age = float(speed), float(max_age)
+        self._accuracy = float(accuracy)
         self._hold = bool(hold_beyond_max_age)
         self._obstacles = self.DeclareAbstractInputPort(
             name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
@@ -159,4 +164,4 @@ class AgedObstacles(LeafSystem):
                                 (STATIC,), obstacles.cylinder_regions)
             output.set_value(stale)
             return
-        output.set_value(inflate_for_age(obstacles, age, self._speed))
+        output.set_value(inflate_for_age(obstacles, age, self._speed, self._accuracy))

@@ -444,6 +444,9 @@ class FaultsConfig:
     """[s] from capture to delivery."""
     obstacle_noise: float = 0.0
     """σ on sphere centres and cylinder ends [m]."""
+    obstacle_accuracy: typing.Optional[float] = None
+    """[m] the position error the controllers allow for (sensed primitives grow by it);
+    null: 4·obstacle_noise, the 99.9 % radius of that 3-D Gaussian error."""
     obstacle_drop_rate: float = 0.0
     """Probability that a capture is lost."""
     obstacle_freeze_after: typing.Optional[float] = None

@@ -141,6 +141,9 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
             raise InputError(source, f"faults.{name}", f"must be >= 0, got {getattr(f, name)!r}")
     if f.actuation_delay_steps < 0:
         raise InputError(source, "faults.actuation_delay_steps", "must be >= 0")
+    if f.obstacle_accuracy is not None and f.obstacle_accuracy < 0:
+        raise InputError(source, "faults.obstacle_accuracy",
+                         f"must be >= 0, got {f.obstacle_accuracy!r}")
     for name in ("obstacle_period", "obstacle_latency", "obstacle_noise", "obstacle_speed_bound"):
         if getattr(f, name) < 0:
             raise InputError(source, f"faults.{name}", f"must be >= 0, got {getattr(f, name)!r}")

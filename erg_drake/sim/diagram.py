@@ -383,8 +383,9 @@ def _sensed_obstacles(builder, scenario, source):
     speed = f.obstacle_speed_bound
     if scenario.controller.type == "erg" and scenario.erg.human_safety.mode != "paper":
         speed = max(speed, scenario.erg.human_safety.speed)  # the sets must contain the person
+    accuracy = 4.0 * f.obstacle_noise if f.obstacle_accuracy is None else f.obstacle_accuracy
     aged = builder.AddNamedSystem("aged_obstacles", AgedObstacles(
-        speed=speed, max_age=f.obstacle_max_age,
+        speed=speed, max_age=f.obstacle_max_age, accuracy=accuracy,
         hold_beyond_max_age=scenario.controller.type != "braking_qp"))
     builder.Connect(sensor.GetOutputPort("obstacles"), aged.GetInputPort("obstacles"))
     builder.Connect(sensor.GetOutputPort("obstacle_age"), aged.GetInputPort("obstacle_age"))
