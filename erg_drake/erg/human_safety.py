@@ -35,8 +35,8 @@ failsafe's. "distance" (default): their primitives, grown by the data age, enter
 and cylinder terms like obstacles, so q_v slows as a person comes near. "reachable": a human
 term over T, κ_h · min over samples of max(d, −0.2·excess) (metres); wherever the sets
 reach within T it caps Δ at κ_h·0.2·rest_speed, so a person standing within
-v_h·(T + t_age) of the robot (0.5 m at 2.5 m/s) slows it to a crawl (measured in the study:
-analysis/human_contact.md).
+v_h·(T + t_age) of the robot (0.5 m at 2.5 m/s) slows it to a crawl (measured on the
+first 38 cases of the human-contact study: 27 ssm tasks unfinished in 10 s, 9 in paper mode).
 
 Recursion (why it holds at every time). The failsafe verified at tick k, continued from
 tick k+1, brakes at once. The reachable sets measured at k+1 lie inside those of k shifted
