@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from erg_drake import bench_loop
 from erg_drake.braking import bench as braking_bench
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
@@ -113,10 +114,12 @@ def _with(scenario, **erg):
     return s
 
 
-def main(what: str = "erg") -> int:
+def main(what: str = "erg", profile: bool = False) -> int:
     if what == "erg":
         bench_erg()
         return 0
     if what == "braking":
         return braking_bench.main()
+    if what == "loop":
+        return bench_loop.main(with_profile=profile)
     raise ValueError(f"unknown benchmark {what!r}")

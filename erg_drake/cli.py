@@ -5,7 +5,7 @@
   erg-drake plot LOG.npz [...] --out DIR [--timing]
   erg-drake sweep SPEC.yaml --out DIR [--workers N] [--scheduler ADDRESS] [--limit N] [--save-worst N --by METRIC]
   erg-drake sweep-report DIR
-  erg-drake bench erg | braking
+  erg-drake bench erg | braking | loop [--profile]
 
 SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_steps).
 """
@@ -58,7 +58,7 @@ def _run(args) -> int:
 
 def _bench(args) -> int:
 
-    return bench.main(args.what)
+    return bench.main(args.what, profile=args.profile)
 
 
 def _check(args) -> int:
@@ -108,8 +108,10 @@ def make_parser() -> argparse.ArgumentParser:
     report = sub.add_parser("sweep-report", help="summarise a sweep folder (worst runs, plots)")
     report_cli.add_arguments(report)
     report.set_defaults(func=_sweep_report)
-    bench = sub.add_parser("bench", help="time controller updates")
-    bench.add_argument("what", choices=["erg", "braking"])
+    bench = sub.add_parser("bench", help="time controller updates and closed loops")
+    bench.add_argument("what", choices=["erg", "braking", "loop"])
+    bench.add_argument("--profile", action="store_true",
+                       help="loop: also where a run's time goes, per part of the diagram")
     bench.set_defaults(func=_bench)
     return parser
 

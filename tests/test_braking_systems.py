@@ -461,3 +461,26 @@ def test_joint_range_bound_in_closed_loop(controller_plant, task, limits, horizo
         assert overshoot < 1e-6
         assert np.all(np.abs(run["tau"]) <= limits.tau_max)
         assert np.all(np.abs(run["command"]) <= run["diagnostics"][:, BRAKE])
+
+
+def test_compiled_interface_matches_its_pydrake_reference(controller_plant, limits, rng):
+    interfaces = [
+        JointVelocityInterface(controller_plant=controller_plant, bandwidth=BANDWIDTH, limits=limits),
+        JointVelocityInterface(controller_plant=controller_plant, bandwidth=BANDWIDTH),
+        JointVelocityInterface(controller_plant=controller_plant, kv=np.full(7, 3.0),
+                               coriolis_feedforward=False)]
+    for interface in interfaces:
+        context = interface.CreateDefaultContext()
+        for trial in range(20):
+            x = np.concatenate([Q0 + rng.normal(size=7) * 0.5, rng.normal(size=7)])
+            command = rng.normal(size=7) * 2
+            if trial == 0:
+                command[3] = np.nan  # counts as q̇_cmd = 0
+            if trial == 1:
+                x[9] = np.inf  # τ = 0
+            interface.GetInputPort("state").FixValue(context, x)
+            interface.GetInputPort("velocity_command").FixValue(context, command)
+            tau = interface.GetOutputPort("actuation").Eval(context)
+            np.testing.assert_allclose(tau, interface.reference_torque(x, command), rtol=0,
+                                       atol=1e-9)
+            assert np.all(np.isfinite(tau))

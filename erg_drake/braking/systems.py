@@ -14,6 +14,7 @@ import math
 import time
 
 import numpy as np
+from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
@@ -25,7 +26,13 @@ from erg_drake.braking.controller import BrakingControllerCore, BrakingControlle
 from erg_drake.braking.task import twist_rows_from_drake
 from erg_drake.braking.trajectory import CartesianTrajectory
 from erg_drake.model.body import Body, franka_body
-from erg_drake.model.chain import ChainModel, point_jacobians
+from erg_drake.model.chain import (
+    ChainModel,
+    chain_dynamics,
+    chain_kinematics,
+    dynamics_workspace,
+    point_jacobians,
+)
 from erg_drake.model.robot import FLANGE_FRAME, NUM_JOINTS, panda_limits
 from erg_drake.obstacles.geometry import ObstacleSet
 
@@ -255,6 +262,57 @@ class BrakingVelocityController(LeafSystem):
         discrete_state.set_value(self._compute_time_index, [core_s, time.perf_counter() - start])
 
 
+@njit(cache=True)
+def _interface_torque(R_pf, p_pf, mass, com, I_com, gravity, x, command, bandwidth, kv, tau_max,
+                      qdd_max, clip, coriolis, tau):
+    """JointVelocityInterface.torque on the compiled chain, with its input fallbacks: τ = 0
+    for a non-finite state, q̇_cmd = 0 where the command is non-finite, τ_i = 0 where it
+    overflows. `bandwidth` empty: the diagonal gains `kv`."""
+    n = tau.shape[0]
+    for i in range(2 * n):
+        if not np.isfinite(x[i]):
+            tau[:] = 0.0
+            return
+    q, v = x[:n], x[n:]
+    R, o, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic = dynamics_workspace(n)
+    chain_kinematics(R_pf, p_pf, q, R, o)
+    chain_dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic)
+    bias = np.zeros(n)
+    if coriolis:
+        for i in range(n):
+            bias[i] = h[i] - g[i]
+    error = np.empty(n)
+    for i in range(n):
+        error[i] = (command[i] if np.isfinite(command[i]) else 0.0) - v[i]
+    if bandwidth.shape[0] == 0:
+        for i in range(n):
+            tau[i] = g[i] + kv[i] * error[i] + bias[i]
+    else:
+        qdd = np.empty(n)
+        scale = 1.0
+        for i in range(n):
+            qdd[i] = bandwidth[i] * error[i]
+            need = 0.0
+            for j in range(n):
+                need += abs(M[i, j]) * qdd_max[j]
+            room = tau_max[i] - abs(g[i]) - abs(bias[i])
+            if need > 0.0 and room < scale * need:
+                scale = room / need
+        scale = min(max(scale, 1e-3), 1.0)  # torque_capability's clip
+        if clip:
+            for i in range(n):
+                a = scale * qdd_max[i]
+                qdd[i] = min(max(qdd[i], -a), a)
+        for i in range(n):
+            t = g[i] + bias[i]
+            for j in range(n):
+                t += M[i, j] * qdd[j]
+            tau[i] = t
+    for i in range(n):
+        if not np.isfinite(tau[i]):
+            tau[i] = 0.0
+
+
 class JointVelocityInterface(LeafSystem):
     """Joint-velocity interface for a torque-driven plant: τ = K_v (q̇_cmd − q̇) + g(q) (+ c).
 
@@ -316,6 +374,8 @@ class JointVelocityInterface(LeafSystem):
         self._coriolis = bool(coriolis_feedforward)
         self._plant = controller_plant
         self._plant_context = controller_plant.CreateDefaultContext()  # scratch
+        self._chain = ChainModel.from_plant(controller_plant, point_frames=[])
+        self._tau = np.zeros(n)  # scratch, overwritten on every evaluation
         self._n = n
         self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
         self._command_port = self.DeclareVectorInputPort(name="velocity_command", size=n)
@@ -357,16 +417,28 @@ class JointVelocityInterface(LeafSystem):
         return tau
 
     def _calc_actuation(self, context, output):
-        x = self._state_port.Eval(context)
+        m, limits = self._chain, self._limits
+        no_limits = np.zeros(0)
+        _interface_torque(
+            m.R_pf, m.p_pf, m.mass, m.com, m.I_com, m.gravity, self._state_port.Eval(context),
+            self._command_port.Eval(context),
+            no_limits if self._bandwidth is None else self._bandwidth,
+            no_limits if self._kv is None else self._kv,
+            limits.tau_max if limits is not None else no_limits,
+            limits.qdd_max if limits is not None else no_limits,
+            limits is not None and self._bandwidth is not None, self._coriolis, self._tau)
+        output.SetFromVector(self._tau)
+
+    def reference_torque(self, x, command) -> np.ndarray:
+        """The actuation from pydrake's M, g and C q̇ (`torque`), with the same input
+        fallbacks: the compiled path's reference."""
         n = self._n
         if not np.all(np.isfinite(x)):
-            output.SetFromVector(np.zeros(n))
-            return
-        command = self._command_port.Eval(context)
+            return np.zeros(n)
         command = np.where(np.isfinite(command), command, 0.0)
         with np.errstate(over="ignore", invalid="ignore"):
             tau = self.torque(x[:n], x[n:], command)
-        output.SetFromVector(np.where(np.isfinite(tau), tau, 0.0))
+        return np.where(np.isfinite(tau), tau, 0.0)
 
 
 class SeparationDistanceSource(LeafSystem):

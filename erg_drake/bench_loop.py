@@ -1,0 +1,128 @@
+"""Closed-loop speed: real-time factors of headless runs, and where a run's time goes.
+
+`erg-drake bench loop` runs shipped scenarios headless (as `erg-drake run` does) and prints
+each one's real-time factor (simulated / wall seconds, the median of `repeats` runs after a
+warm-up run that compiles and caches), and the PD+g layer's cost per 1 kHz call against its
+pydrake baseline in the same process. `erg-drake bench loop --profile` adds a profile of
+one scenario: the wall time per simulated second spent in each part of the diagram (the
+simulator's and plant's own C++ work is the self time of `Simulator.AdvanceTo`).
+Timings are printed, never asserted.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import dataclasses
+import pstats
+import time
+
+import numpy as np
+
+from erg_drake.control.pd_gravity import PdGravityController
+from erg_drake.model.robot import make_panda_plant
+from erg_drake.resources import diagrams_dir
+from erg_drake.scenario.load import load_scenario
+from erg_drake.sim.runlog import run_scenario
+
+LOOPS = {"exp5_human_approach": 6.0, "braking_human_walking": 6.0, "pd_steps": 4.0}
+PROFILED = "exp5_human_approach"
+
+# Where a profiled function's own time is counted: the first matching path fragment.
+PARTS = (
+    ("erg_drake/erg/", "governor (NF, DSM, failsafe)"),
+    ("erg_drake/obstacles/", "obstacle geometry and sensing"),
+    ("erg_drake/humans/", "human source"),
+    ("erg_drake/control/", "PD+g"),
+    ("erg_drake/model/", "chain kinematics and dynamics"),
+    ("erg_drake/braking/", "braking QP"),
+    ("erg_drake/references/", "references and IK"),
+    ("erg_drake/sim/", "diagram, loggers, log"),
+    ("numpy", "numpy (called from the above)"),
+)
+
+
+def _scenario(name: str, duration: float):
+    return dataclasses.replace(load_scenario(diagrams_dir() / f"{name}.yaml"), duration=duration)
+
+
+def real_time_factor(name: str, duration: float, repeats: int = 3) -> float:
+    """Median simulated/wall seconds of `repeats` headless runs (after one warm-up)."""
+    scenario = _scenario(name, duration)
+    run_scenario(dataclasses.replace(scenario, duration=min(duration, 0.5)), quiet=True)
+    walls = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run_scenario(scenario, quiet=True)
+        walls.append(time.perf_counter() - start)
+    return duration / float(np.median(walls))
+
+
+def pd_gravity_call_times(samples: int = 2000) -> tuple[float, float]:
+    """Median µs per actuation evaluation: compiled chain, and pydrake's g(q) (baseline)."""
+    kp = np.array([600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0])
+    controller = PdGravityController(controller_plant=make_panda_plant(payload="flange_mass_2p5kg"),
+                                     kp=kp, kd=0.1 * kp)
+    context = controller.CreateDefaultContext()
+    port = controller.GetOutputPort("actuation")
+    rng = np.random.default_rng(0)
+    x, q_v = np.concatenate([rng.uniform(-1, 1, 7), rng.uniform(-1, 1, 7)]), rng.uniform(-1, 1, 7)
+    controller.get_q_applied_input_port().FixValue(context, q_v)
+    state = controller.get_state_input_port()
+
+    def compiled():
+        state.FixValue(context, x)  # invalidates the cached output, as a plant step does
+        port.Eval(context)
+
+    def reference():
+        state.FixValue(context, x)
+        controller.reference_torque(state.Eval(context), q_v)
+
+    results = []
+    for call in (compiled, reference):
+        call()
+        runs = []
+        for _ in range(5):
+            start = time.perf_counter()
+            for _ in range(samples):
+                call()
+            runs.append((time.perf_counter() - start) / samples * 1e6)
+        results.append(float(np.median(runs)))
+    return results[0], results[1]
+
+
+def profile(name: str = PROFILED, duration: float = 6.0) -> list[tuple[str, float]]:
+    """(part, wall seconds per simulated second) of one headless run, largest first."""
+    scenario = _scenario(name, duration)
+    run_scenario(dataclasses.replace(scenario, duration=0.5), quiet=True)
+    profiler = cProfile.Profile()
+    profiler.enable()
+    run_scenario(scenario, quiet=True)
+    profiler.disable()
+    totals: dict[str, float] = {}
+    for (path, _, function), (_, _, own, _, _) in pstats.Stats(profiler).stats.items():
+        if function == "AdvanceTo" or "AdvanceTo" in function:
+            part = "simulator and plant (C++: AdvanceTo's own time)"
+        else:
+            part = next((label for fragment, label in PARTS if fragment in path),
+                        "other Python (pydrake calls, builtins)")
+        totals[part] = totals.get(part, 0.0) + own
+    return sorted(((part, seconds / duration) for part, seconds in totals.items()),
+                  key=lambda row: -row[1])
+
+
+def main(with_profile: bool = False) -> int:
+    for name, duration in LOOPS.items():
+        print(f"{name} closed loop, headless: real-time factor "
+              f"{real_time_factor(name, duration):.1f} (median of 3, {duration:g} s each)")
+    compiled, reference = pd_gravity_call_times()
+    print(f"PD+g actuation per call: compiled chain {compiled:.1f} µs, pydrake g(q) "
+          f"{reference:.1f} µs (ratio {reference / compiled:.2f}x)")
+    if with_profile:
+        rows = profile()
+        total = sum(seconds for _, seconds in rows)
+        print(f"\nprofile of {PROFILED}, 6 s headless (cProfile adds its own overhead): "
+              f"{total:.3f} s wall per simulated second")
+        print("| part | s per simulated s | share |\n|---|---|---|")
+        for part, seconds in rows:
+            print(f"| {part} | {seconds:.3f} | {seconds / total:.0%} |")
+    return 0
