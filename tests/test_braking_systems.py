@@ -15,7 +15,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from erg_drake.braking import capability as cap, separation as sep
 from erg_drake.braking.controller import BrakingControllerParams
 from erg_drake.braking.systems import (
-    BRAKING_DIAGNOSTICS, BrakingVelocityController, DrakeFlangeKinematics, JointVelocityInterface,
+    BRAKING_DIAGNOSTICS, BrakingVelocityController, CompiledFlangeKinematics, DrakeFlangeKinematics,
+    JointVelocityInterface,
     SeparationDistanceSource)
 from erg_drake.braking.trajectory import y_out_and_back
 from erg_drake.model.body import franka_body
@@ -77,6 +78,14 @@ def test_flange_jacobian_rows_give_the_flange_twist(controller_plant, rng):
         _, _, J = kinematics.pose_and_jacobian(q)
         np.testing.assert_allclose(J @ v, np.concatenate([twist.translational(), twist.rotational()]),
                                    atol=1e-12)
+
+
+def test_compiled_flange_kinematics_is_drake_s(controller_plant, rng):
+    drake, fast = DrakeFlangeKinematics(controller_plant), CompiledFlangeKinematics(controller_plant)
+    for _ in range(20):
+        q = rng.uniform(-2.5, 2.5, 7)
+        for a, b in zip(fast.pose_and_jacobian(q), drake.pose_and_jacobian(q)):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
 
 
 def test_one_update_is_the_core_on_drakes_kinematics(controller_plant, task, rng):

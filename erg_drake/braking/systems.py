@@ -35,6 +35,7 @@ from erg_drake.model.chain import (
 )
 from erg_drake.model.robot import FLANGE_FRAME, NUM_JOINTS, panda_limits
 from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.references.ik.solver import FlangeKinematics, flange_pose_jacobian
 
 
 def _joint_names(prefix: str) -> tuple[str, ...]:
@@ -112,6 +113,18 @@ class DrakeFlangeKinematics:
         return X.translation(), X.rotation().matrix(), twist_rows_from_drake(J)
 
 
+class CompiledFlangeKinematics:
+    """DrakeFlangeKinematics on the compiled chain (erg_drake.references.ik.solver's flange
+    model): the same (p, R, J rows [v; ω]), tested against it."""
+
+    def __init__(self, plant: MultibodyPlant, ee_frame: str = FLANGE_FRAME):
+        self._model = FlangeKinematics.from_plant(plant, ee_frame)
+
+    def pose_and_jacobian(self, q):
+        R, p, J = flange_pose_jacobian(self._model, q)
+        return p, R, np.concatenate([J[3:6], J[0:3]], axis=0)
+
+
 class BrakingVelocityController(LeafSystem):
     """Seed 001's optimization-based velocity controller (Fig. 3), discrete at `period`.
 
@@ -152,7 +165,7 @@ class BrakingVelocityController(LeafSystem):
         self._stopping = None
         if params.capability == "torque" or params.robot_travel:
             self._stopping = StoppingModel(controller_plant, franka_body() if body is None else body)
-        self._kinematics = DrakeFlangeKinematics(controller_plant, ee_frame)
+        self._kinematics = CompiledFlangeKinematics(controller_plant, ee_frame)
         n = controller_plant.num_velocities()
         self._n = n
         self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
@@ -174,7 +187,7 @@ class BrakingVelocityController(LeafSystem):
         return self._core
 
     @property
-    def kinematics(self) -> DrakeFlangeKinematics:
+    def kinematics(self) -> CompiledFlangeKinematics:
         return self._kinematics
 
     def get_state_input_port(self):
