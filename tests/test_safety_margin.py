@@ -104,3 +104,26 @@ def test_compiled_capsule_distances_equal_the_vectorised_ones(rng):
                                      cylinders)
         assert s == pytest.approx(sm.sphere_margin(points, spheres, body), abs=1e-12)
         assert c == pytest.approx(sm.cylinder_margin(points, cylinders, body), abs=1e-12)
+
+
+def test_compiled_capsule_distances_skip_samples_but_not_the_minimum(rng):
+    """Smooth 300-sample trajectories (as the failsafe's), some at rest: the skipping
+    compiled pass gives the exact minimum over every sample."""
+    from erg_drake.obstacles.geometry import min_capsule_distances
+
+    for trial in range(30):
+        start, velocity = rng.normal(size=(8, 3)), rng.normal(size=(8, 3)) * 0.01
+        wobble = rng.normal(size=(8, 3)) * 0.05
+        k = np.arange(300)[:, None, None]
+        points = start + velocity * k + wobble * np.sin(k / 17.0)
+        if trial % 5 == 0:
+            points[:] = start  # at rest
+        points[:, 1] = points[:, 0]
+        radii = rng.uniform(0, 0.1, 7)
+        spheres = np.column_stack([rng.normal(size=(4, 3)), rng.uniform(0.05, 0.2, 4)])
+        cylinders = np.column_stack([rng.normal(size=(3, 6)), rng.uniform(0.05, 0.2, 3)])
+        body = chain_body(radii)
+        s, c = min_capsule_distances(points, body.capsule_a, body.capsule_b, body.radii, spheres,
+                                     cylinders)
+        assert s == pytest.approx(sm.sphere_margin(points, spheres, body), abs=1e-12)
+        assert c == pytest.approx(sm.cylinder_margin(points, cylinders, body), abs=1e-12)

@@ -219,21 +219,43 @@ def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinder
     points (S, P, 3) over S samples; capsule k joins points capsule_a[k] and capsule_b[k]
     with radius radii[k]; spheres (Ns, 4), cylinders (Nc, 7). Returns (min over spheres,
     min over cylinders), +inf where there are none.
+
+    Samples that cannot lower the running minimum are skipped, so the result is the exact
+    minimum over all samples: the distance of a segment to a fixed primitive is 1-Lipschitz
+    in its end points, so between samples k and k + m it falls by at most m·step (step: the
+    capsule's largest end-point move between consecutive samples).
     """
+    S = points.shape[0]
     best_s = np.inf
     best_c = np.inf
-    for k in range(points.shape[0]):
-        for i in range(radii.shape[0]):
-            a = points[k, capsule_a[i]]
-            b = points[k, capsule_b[i]]
-            for j in range(spheres.shape[0]):
-                c = spheres[j, :3]
-                d = segment_segment_distance(a, b, c, c) - spheres[j, 3] - radii[i]
-                if d < best_s:
-                    best_s = d
-            for j in range(cylinders.shape[0]):
-                d = (segment_segment_distance(a, b, cylinders[j, 0:3], cylinders[j, 3:6])
-                     - cylinders[j, 6] - radii[i])
-                if d < best_c:
-                    best_c = d
+    for i in range(radii.shape[0]):
+        step = 0.0
+        for k in range(S - 1):
+            for e in (capsule_a[i], capsule_b[i]):
+                d0 = points[k + 1, e, 0] - points[k, e, 0]
+                d1 = points[k + 1, e, 1] - points[k, e, 1]
+                d2 = points[k + 1, e, 2] - points[k, e, 2]
+                step = max(step, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
+        step *= 1.0 + 1e-9  # rounding
+        for j in range(spheres.shape[0] + cylinders.shape[0]):
+            sphere = j < spheres.shape[0]
+            if sphere:
+                c0, c1, r = spheres[j, :3], spheres[j, :3], spheres[j, 3] + radii[i]
+            else:
+                row = cylinders[j - spheres.shape[0]]
+                c0, c1, r = row[0:3], row[3:6], row[6] + radii[i]
+            k = 0
+            while k < S:
+                d = segment_segment_distance(points[k, capsule_a[i]], points[k, capsule_b[i]],
+                                             c0, c1) - r
+                best = best_s if sphere else best_c
+                if d < best:
+                    best = d
+                    if sphere:
+                        best_s = d
+                    else:
+                        best_c = d
+                if step == 0.0:
+                    break  # the capsule does not move: every sample is this one
+                k += 1 + int(min((d - best) / step, S))  # d >= best here
     return best_s, best_c
