@@ -11,7 +11,6 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from erg_drake.control.pd_gravity import PdGravityController
 from erg_drake.erg.failsafe import lever_arms, rest_bounds, rest_energy_for
 from erg_drake.erg.predictor import DrakePredictor, FastPredictor, braking_reference
-from erg_drake.model.body import franka_body
 from erg_drake.model.chain import ChainModel
 from erg_drake.model.robot import add_panda, make_panda_plant
 
@@ -19,12 +18,6 @@ Q0 = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 KP = np.array([120.0, 120.0, 120.0, 100.0, 50.0, 45.0, 15.0])
 KD = np.array([8.0, 8.0, 8.0, 5.0, 2.0, 2.0, 1.0])
 TAU_MAX = np.array([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
-
-
-@pytest.fixture(scope="module")
-def arm():
-    plant = make_panda_plant()
-    return plant, plant.CreateDefaultContext(), franka_body()
 
 
 def _points(plant, context, body, q):
@@ -39,8 +32,8 @@ def _joint_origins(plant, context, q):
                      for i in range(7)])
 
 
-def test_lever_arms_bound_every_moved_point_s_distance_to_its_joint(arm, rng):
-    plant, context, body = arm
+def test_lever_arms_bound_every_moved_point_s_distance_to_its_joint(drake_arm, rng):
+    plant, context, body = drake_arm
     arms = lever_arms(ChainModel.from_body(plant, body), body)
     link = {f"panda_link{i}": i - 1 for i in range(1, 8)}
     moved_by = []  # the last joint each point moves with (-1: the base)
@@ -86,8 +79,8 @@ def _simulate(q, v, q_v, duration):
     return log.FindLog(simulator.get_context()).data().T[:, :7]
 
 
-def test_at_rest_energy_no_body_point_moves_further_than_the_certificate(arm, rng):
-    plant, context, body = arm
+def test_at_rest_energy_no_body_point_moves_further_than_the_certificate(drake_arm, rng):
+    plant, context, body = drake_arm
     arms = lever_arms(ChainModel.from_body(plant, body), body)
     energy = rest_energy_for(5e-4, KP, arms)
     for _ in range(3):
@@ -105,10 +98,10 @@ def test_at_rest_energy_no_body_point_moves_further_than_the_certificate(arm, rn
         assert 0 < moved <= 5e-4
 
 
-def test_braking_reference_applies_the_designed_deceleration(arm, rng):
+def test_braking_reference_applies_the_designed_deceleration(drake_arm, rng):
     # At the update the PD+g law gives τ = g + c − s (β/T) M q̇ + K_P q̇ hold/2, i.e. every
     # mode decelerates by s β/T, within the torque budget.
-    plant, context, _ = arm
+    plant, context, _ = drake_arm
     for speed in (0.05, 1.5):
         q = Q0 + rng.uniform(-0.5, 0.5, 7)
         v = rng.uniform(-1, 1, 7) * speed
@@ -127,8 +120,8 @@ def test_braking_reference_applies_the_designed_deceleration(arm, rng):
                       <= 0.9 * TAU_MAX - np.abs(g + c) + 1e-9)
 
 
-def test_the_compiled_failsafe_rollout_is_pydrake_s(arm):
-    plant, _, body = arm
+def test_the_compiled_failsafe_rollout_is_pydrake_s(drake_arm):
+    plant, _, body = drake_arm
     fast = FastPredictor(plant=plant, body=body, kp=KP, kd=KD)
     reference = DrakePredictor(plant=plant, body=body, kp=KP, kd=KD)
     q, v = Q0 + 0.05, np.array([0.5, -0.3, 0.2, 0.4, -0.5, 0.3, 0.6])

@@ -13,7 +13,6 @@ from erg_drake.humans.model import ENERGY_LIMITS, energy_limit
 from erg_drake.judge.checks import SSM_CONTACT_SPEED, check_log
 from erg_drake.judge.metrics import run_metrics
 from erg_drake.model.body import franka_body
-from erg_drake.model.robot import make_panda_plant
 from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
@@ -77,12 +76,6 @@ def test_people_margin_matches_a_brute_force_evaluation(mode):
         got, _ = people_margin(prediction, people, body, params, dt=0.02)
         want = _brute_force_margin(prediction, people, body, params, 0.02)
         assert got == pytest.approx(want, abs=2e-3), trial
-
-
-@pytest.fixture(scope="module")
-def drake_arm():
-    plant = make_panda_plant()
-    return plant, plant.CreateDefaultContext(), franka_body()
 
 
 def _point_jacobians(plant, context, body, q):
