@@ -71,7 +71,9 @@ def test_old_obstacle_data_touch_the_arm_unless_aged(sensing, speed):
 
     naive, aged = row("none"), row("inflate_and_hold")
     assert "cylinder" in naive["enforced_violations"] and naive["max_kinetic_energy_in_contact"] > 0.1
-    assert aged["enforced_violation_count"] == 0 and aged["cylinder_clearance"] > 0.1
+    # Aged, the data grow at 2 m/s and, beyond the max age, the governor brakes to rest
+    # where it is (it stops 8.8 cm from the frozen arm; holding q_v had swung it back).
+    assert aged["enforced_violation_count"] == 0 and aged["cylinder_clearance"] > 0.05
 
 
 @pytest.mark.slow

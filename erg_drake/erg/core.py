@@ -161,9 +161,10 @@ class GovernorCore:
             new_q_v = self.braking_step(q, v, q_v, rest)
             if new_q_v is not q_v:  # not yet at rest
                 return self._braking_result(q_v, new_q_v)
-        # With people, one rollout (with point speeds) serves the static terms and theirs.
-        extended = self._extended(q, v, q_v, p.prediction_steps) if human else None
+        # With the reachable-set term, one rollout (with point speeds) serves the static
+        # terms and the people's; with people as obstacles, the plain rollout does.
         distance = human and p.human.delta_term == "distance"
+        extended = self._extended(q, v, q_v, p.prediction_steps) if human and not distance else None
         delta, scaled, raw = self.margins(q, v, q_v, obstacles if distance else static, extended)
         if human and not distance:
             h = human_safety.people_margin(extended, people, p.margins.body, p.human,

@@ -1,0 +1,28 @@
+"""The benchmark commands run and report what they say (timings are printed, never judged)."""
+
+import pytest
+
+from erg_drake import bench_loop
+
+
+def test_the_loop_profile_accounts_for_the_run_by_part():
+    rows = bench_loop.profile("pd_steps", duration=0.5)
+    parts = dict(rows)
+    assert "simulator and plant (C++: AdvanceTo's own time)" in parts
+    assert "PD+g" in parts
+    assert all(seconds >= 0 for seconds in parts.values())
+    assert [s for _, s in rows] == sorted((s for _, s in rows), reverse=True)
+
+
+def test_pd_gravity_call_times_time_both_paths():
+    compiled, reference = bench_loop.pd_gravity_call_times(samples=50)
+    assert compiled > 0 and reference > 0
+
+
+@pytest.mark.slow
+def test_bench_loop_prints_every_loop_and_the_profile(capsys):
+    assert bench_loop.main(with_profile=True) == 0
+    out = capsys.readouterr().out
+    for name in bench_loop.LOOPS:
+        assert f"{name} closed loop, headless: real-time factor" in out
+    assert "| part | s per simulated s | share |" in out
