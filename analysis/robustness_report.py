@@ -104,8 +104,10 @@ def sensing_section(rows: list[dict], spec: dict) -> list[str]:
            + ", ".join(f"{v:g}" for v in grid["humans[0].approaches[0].speed"]) + " m/s, "
            "reference times " + ", ".join(f"{v:g}" for v in grid["references[0].t"]) + " s and "
            f"{len(grid['faults.obstacle_seed'])} sensing seeds per fault. `inflate_and_hold` (the "
-           "default) inflates the obstacles by 2 m/s × data age and holds q_v beyond 0.2 s of "
-           "age; `none` takes old data at face value. A contact with a moving human is a "
+           "default) inflates the obstacles by 2 m/s × data age (and 4σ of noise) and stops "
+           "the ERG beyond 0.2 s of age (it brakes to rest; when the study below was measured "
+           "it held q_v there); `none` takes old data at face value. A contact with a moving "
+           "human is a "
            "violation here although the ERG cannot promise to avoid one the human causes. "
            "Cells: violating runs / runs (constraints); smallest human clearance [m]; largest "
            "kinetic energy while in contact [J].", "",
