@@ -202,11 +202,24 @@ def torque_capability(M, g, c, tau_max, qdd_max, fraction: float = 1.0):
     constant q̈_max of eqs. 3–5 is not always reachable (1.27× τ_max measured beside the
     recorded arm). M (n, n), g and c (n,) [N·m] from the controller's model; s >= 1e-3 (an
     arm that cannot hold itself still gets a tiny, finite capability: its box is ~0)."""
-    M = np.asarray(M, float)
-    need = np.abs(M) @ np.asarray(qdd_max, float)
-    room = fraction * np.asarray(tau_max, float) - np.abs(g) - np.abs(c)
-    s = float(np.min(np.where(need > 0, room / np.where(need > 0, need, 1.0), np.inf)))
-    return np.clip(s, 1e-3, 1.0) * np.asarray(qdd_max, float)
+    qdd_max = np.asarray(qdd_max, float)
+    s = capability_scale(np.asarray(M, float), np.asarray(g, float), np.asarray(c, float),
+                         np.asarray(tau_max, float), qdd_max, float(fraction))
+    return s * qdd_max
+
+
+@njit(cache=True)
+def capability_scale(M, g, c, tau_max, qdd_max, fraction):
+    """The scale s of `torque_capability` (compiled, also called from compiled kernels)."""
+    n = qdd_max.shape[0]
+    s = np.inf
+    for i in range(n):
+        need = 0.0
+        for j in range(n):
+            need += abs(M[i, j]) * qdd_max[j]
+        if need > 0.0:
+            s = min(s, (fraction * tau_max[i] - abs(g[i]) - abs(c[i])) / need)
+    return min(max(s, 1e-3), 1.0)
 
 
 def stopping_travel(speed, qdd_max, jerk_max, delays: float):

@@ -21,7 +21,11 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from erg_drake.braking import separation
-from erg_drake.braking.capability import torque_capability, travel_limited_stopping_time
+from erg_drake.braking.capability import (
+    capability_scale,
+    torque_capability,
+    travel_limited_stopping_time,
+)
 from erg_drake.braking.controller import BrakingControllerCore, BrakingControllerParams
 from erg_drake.braking.task import twist_rows_from_drake
 from erg_drake.braking.trajectory import CartesianTrajectory
@@ -302,17 +306,10 @@ def _interface_torque(R_pf, p_pf, mass, com, I_com, gravity, x, command, bandwid
             tau[i] = g[i] + kv[i] * error[i] + bias[i]
     else:
         qdd = np.empty(n)
-        scale = 1.0
         for i in range(n):
             qdd[i] = bandwidth[i] * error[i]
-            need = 0.0
-            for j in range(n):
-                need += abs(M[i, j]) * qdd_max[j]
-            room = tau_max[i] - abs(g[i]) - abs(bias[i])
-            if need > 0.0 and room < scale * need:
-                scale = room / need
-        scale = min(max(scale, 1e-3), 1.0)  # torque_capability's clip
         if clip:
+            scale = capability_scale(M, g, bias, tau_max, qdd_max, 1.0)
             for i in range(n):
                 a = scale * qdd_max[i]
                 qdd[i] = min(max(qdd[i], -a), a)

@@ -105,6 +105,9 @@ class GovernorCore:
         self._gravity_lipschitz = failsafe.gravity_lipschitz(self._chain, self._arms)
         self._rest_static = failsafe.rest_energy_for(params.failsafe.rest_displacement, kp,
                                                      self._arms)
+        # The static terms the failsafe keeps (sm.TERMS order): V(T) and the people are not.
+        enabled = dict(params.margins.enabled, terminal_energy=False, human=False)
+        self._failsafe_terms = np.array([enabled[t] for t in sm.TERMS])
 
     @property
     def hypotheses(self) -> int:
@@ -259,9 +262,8 @@ class GovernorCore:
         rest bounds: the margin stays >= 0 once at rest): the arm may move where that
         margin does not shrink. The guard's slip margins are spent there."""
         now = self._extended(q, v, q_v, 0)
-        enabled = dict(self.params.margins.enabled, terminal_energy=False, human=False)
         current = sm.raw_margins(now, static, self.params.margins)
-        inside = np.array([enabled[t] for t in sm.TERMS]) & (current < thresholds)
+        inside = self._failsafe_terms & (current < thresholds)
         if not np.any(inside):
             return None
         floor = thresholds - self.params.guard_thresholds
@@ -288,14 +290,13 @@ class GovernorCore:
         (T/β) M⁻¹ Δg; the rest certificate is the model's."""
         p = self.params
         thresholds = self.failsafe_thresholds(q, rest) if thresholds is None else thresholds
-        enabled = dict(p.margins.enabled, terminal_energy=False, human=False)
         human = p.human is not None and any(people.counts)
         for hypothesis in range(len(self._predictors)):
             prediction = self.failsafe(q, v, q_v, rest, hypothesis, with_speeds=human)
             if hypothesis == 0 and not prediction.at_rest:
                 return False
             raw = sm.raw_margins(prediction, static, p.margins)
-            if not all(m >= t for name, m, t in zip(sm.TERMS, raw, thresholds) if enabled[name]):
+            if np.any(self._failsafe_terms & ~(raw >= thresholds)):
                 return False
             if human and human_safety.people_margin(prediction, people, p.margins.body, p.human,
                                                     p.prediction_dt, margin=True)[0] < 0.0:

@@ -92,7 +92,36 @@ def closest_point_lines(points, body: Body, obstacles: ObstacleSet):
     return lines
 
 
-class ClearanceVisualizer(LeafSystem):
+class _BodyDrawing(LeafSystem):
+    """What the body drawings share: the body on the compiled chain, a `state` port, and a
+    publish at `publish_period` (and when forced) that draws it at the measured q."""
+
+    def __init__(self, *, meshcat: Meshcat, body: Body, publish_period: float, prefix: str):
+        super().__init__()
+        self._meshcat = meshcat
+        self._chain = ChainModel.from_body(make_panda_plant(), body)
+        self._body = body
+        self._prefix = prefix
+        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * self.num_joints)
+        self.DeclarePeriodicPublishEvent(period_sec=publish_period, offset_sec=0.0,
+                                         publish=self._publish)
+        self.DeclareForcedPublishEvent(self._publish)
+
+    @property
+    def num_joints(self) -> int:
+        return self._chain.mass.size
+
+    def _publish(self, context):
+        x = self._state_port.Eval(context)
+        if np.all(np.isfinite(x)):
+            points, _ = point_jacobians(self._chain, x[: self.num_joints])
+            self._draw(context, points, context.get_time())
+
+    def _draw(self, context, points, t):
+        raise NotImplementedError
+
+
+class ClearanceVisualizer(_BodyDrawing):
     """Draws, for each obstacle, the shortest line between it and the robot's link capsules.
 
     .. pydrake_system::
@@ -108,31 +137,19 @@ class ClearanceVisualizer(LeafSystem):
 
     def __init__(self, *, meshcat: Meshcat, body: Body, obstacle_counts, publish_period: float,
                  prefix: str = "clearance"):
-        super().__init__()
-        self._meshcat = meshcat
-        self._chain = ChainModel.from_body(make_panda_plant(), body)
-        self._body = body
-        self._prefix = prefix
-        n = self._chain.mass.size
-        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
+        super().__init__(meshcat=meshcat, body=body, publish_period=publish_period, prefix=prefix)
         self._obstacles_port = self.DeclareAbstractInputPort(
             name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
-        self.DeclarePeriodicPublishEvent(period_sec=publish_period, offset_sec=0.0,
-                                         publish=self._publish)
-        self.DeclareForcedPublishEvent(self._publish)
         for kind, count in zip(("wall", "sphere", "cylinder"), obstacle_counts):
             for j in range(count):
                 # The pose goes on the node, the length on its child: a transform resets
                 # the scale of the node it is set on.
                 meshcat.SetObject(f"{prefix}/{kind}_{j}/shape", Cylinder(LINE_RADIUS, 1.0), LINE_RGBA)
 
-    def _publish(self, context):
-        x = self._state_port.Eval(context)
+    def _draw(self, context, points, t):
         obstacles = self._obstacles_port.Eval(context)
-        if not (np.all(np.isfinite(x)) and obstacles.is_finite()):
+        if not obstacles.is_finite():
             return
-        points, _ = point_jacobians(self._chain, x[: self._chain.mass.size])
-        t = context.get_time()
         for kind, j, a, b, _ in closest_point_lines(points, self._body, obstacles):
             path = f"{self._prefix}/{kind}_{j}"
             length = float(np.linalg.norm(b - a))
@@ -144,7 +161,7 @@ class ClearanceVisualizer(LeafSystem):
 BODY_RGBA = Rgba(0.1, 0.8, 0.3, 0.25)
 
 
-class BodyCapsuleVisualizer(LeafSystem):
+class BodyCapsuleVisualizer(_BodyDrawing):
     """Draws the capsules of the body the controller keeps off obstacles, on the robot.
 
     .. pydrake_system::
@@ -159,29 +176,15 @@ class BodyCapsuleVisualizer(LeafSystem):
 
     def __init__(self, *, meshcat: Meshcat, body: Body, publish_period: float,
                  prefix: str = "body_capsules"):
-        super().__init__()
-        self._meshcat = meshcat
-        self._chain = ChainModel.from_body(make_panda_plant(), body)
-        self._body = body
-        self._prefix = prefix
-        n = self._chain.mass.size
-        self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
-        self.DeclarePeriodicPublishEvent(period_sec=publish_period, offset_sec=0.0,
-                                         publish=self._publish)
-        self.DeclareForcedPublishEvent(self._publish)
+        super().__init__(meshcat=meshcat, body=body, publish_period=publish_period, prefix=prefix)
         self._lengths = []
-        points, _ = point_jacobians(self._chain, np.zeros(n))
+        points, _ = point_jacobians(self._chain, np.zeros(self.num_joints))
         for k, (a, b) in enumerate(zip(*body.capsule_ends(points))):
             length = float(np.linalg.norm(b - a))  # fixed in its link: the same at any q
             self._lengths.append(length)
             meshcat.SetObject(f"{prefix}/{body.names[k]}", Capsule(body.radii[k], length), BODY_RGBA)
 
-    def _publish(self, context):
-        x = self._state_port.Eval(context)
-        if not np.all(np.isfinite(x)):
-            return
-        points, _ = point_jacobians(self._chain, x[: self._chain.mass.size])
-        t = context.get_time()
+    def _draw(self, context, points, t):
         for name, a, b, length in zip(self._body.names, *self._body.capsule_ends(points),
                                       self._lengths):
             rotation = rotation_z_to(b - a) if length > 1e-9 else RotationMatrix()
