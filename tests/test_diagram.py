@@ -1,13 +1,17 @@
 """The scenario diagram's structure per controller type (as manipulation tests its station)."""
 
+import numpy as np
 import pytest
 from pydrake.geometry import Meshcat
+from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.primitives import VectorLogSink
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
+from erg_drake.model.robot import add_panda
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
-from erg_drake.scenario.schema import CONTROLLER_TYPES
+from erg_drake.scenario.schema import CONTROLLER_TYPES, Scenario
 from erg_drake.sim import names
 from erg_drake.sim.diagram import CONTROLLER_BUILDERS, build_diagram
 
@@ -112,3 +116,36 @@ def test_body_capsules_are_drawn_on_request():
     assert "body_capsules" in subsystem_names(diagram)
     diagram.ForcedPublish(diagram.CreateDefaultContext())
     assert all(meshcat.HasPath(f"body_capsules/{name}") for name in ("link0", "link5", "payload"))
+
+
+class _StateProbe(LeafSystem):
+    """Latches its `state` input at every 1 kHz tick."""
+
+    def __init__(self):
+        super().__init__()
+        self.state = self.DeclareVectorInputPort(name="state", size=14)
+        self.seen = self.DeclareDiscreteState(14)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=0.001, offset_sec=0.0,
+            update=lambda context, state: state.set_value(self.seen, self.state.Eval(context)))
+
+
+def test_a_discrete_controller_reads_the_state_at_its_own_tick():
+    """With the scenario's plant config, a 1 kHz update at t_k sees x(t_k), not the post-step
+    x(t_k+1) that sampled output ports hand to a simultaneous update."""
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(Scenario().plant, builder)
+    arm = add_panda(plant)
+    plant.Finalize()
+    torque = builder.AddSystem(ConstantVectorSource(np.full(7, 5.0)))
+    builder.Connect(torque.get_output_port(), plant.get_actuation_input_port(arm))
+    probe = builder.AddSystem(_StateProbe())
+    builder.Connect(plant.get_state_output_port(arm), probe.state)
+    simulator = Simulator(builder.Build())
+    root = simulator.get_mutable_context()
+    for k in range(1, 4):
+        before = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(root)).copy()
+        simulator.AdvanceTo(k * 0.001)
+        seen = probe.GetMyContextFromRoot(root).get_discrete_state(probe.seen).get_value()
+        np.testing.assert_array_equal(seen, before)
+    assert np.abs(before[7:]).max() > 1e-3  # the arm moves, so a look-ahead would show

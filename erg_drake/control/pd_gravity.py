@@ -85,7 +85,7 @@ class PdGravityController(LeafSystem):
         except ValueError:  # not a serial chain of z-revolute joints: pydrake's g(q)
             self._chain = None
         self._R, self._o = np.zeros((n, 3, 3)), np.zeros((n, 3))
-        self._g, self._tau = np.zeros(n), np.zeros(n)
+        self._g = np.zeros(n)
         self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
         self._q_applied_port = self.DeclareVectorInputPort(name="q_applied", size=n)
         self.DeclareVectorOutputPort(name="actuation", size=n, calc=self._calc_actuation)
@@ -108,9 +108,10 @@ class PdGravityController(LeafSystem):
         if chain is None:
             output.SetFromVector(self.reference_torque(x, q_applied))
             return
+        # Written in place into the output's storage (a numpy view): no copy per 1 kHz call.
         _pd_gravity_step(chain.R_pf, chain.p_pf, chain.mass, chain.com, chain.gravity,
-                         self._kp, self._kd, x, q_applied, self._R, self._o, self._g, self._tau)
-        output.SetFromVector(self._tau)
+                         self._kp, self._kd, x, q_applied, self._R, self._o, self._g,
+                         output.get_mutable_value())
 
     def reference_torque(self, x, q_applied) -> np.ndarray:
         """The actuation from pydrake's g(q), with the same fallbacks (the compiled path's

@@ -474,7 +474,10 @@ class VisualizationConfig:
 
 
 def _plant_config() -> MultibodyPlantConfig:
-    return MultibodyPlantConfig(time_step=0.001)
+    # Unsampled output ports: a 1 kHz discrete controller updating at t_k then reads x_k
+    # (with sampled ports it read the post-step x_k+1, a look-ahead no real controller
+    # has), and the plant skips computing its contact outputs every step (~5 µs of ~19).
+    return MultibodyPlantConfig(time_step=0.001, use_sampled_output_ports=False)
 
 
 @dc.dataclass
@@ -499,7 +502,8 @@ class Scenario:
     humans: list[HumanConfig] = dc.field(default_factory=list)
     faults: FaultsConfig = dc.field(default_factory=FaultsConfig)
     plant: MultibodyPlantConfig = dc.field(default_factory=_plant_config)
-    """Drake's MultibodyPlantConfig of the simulated plant (discrete, time_step 1 ms)."""
+    """Drake's MultibodyPlantConfig of the simulated plant (discrete, time_step 1 ms,
+    use_sampled_output_ports false so that controllers read the state at their tick)."""
     simulator: SimulatorConfig = dc.field(default_factory=SimulatorConfig)
     """Drake's SimulatorConfig (target_realtime_rate 0: as fast as possible)."""
     visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
