@@ -17,6 +17,7 @@ import numpy as np
 
 from erg_drake import bench_loop
 from erg_drake.braking import bench as braking_bench
+from erg_drake.lcm_io import bench as lcm_bench
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
 from erg_drake.sim.diagram import controller_plant_for, make_governor
@@ -122,4 +123,6 @@ def main(what: str = "erg", profile: bool = False) -> int:
         return braking_bench.main()
     if what == "loop":
         return bench_loop.main(with_profile=profile)
+    if what == "lcm":
+        return lcm_bench.main()
     raise ValueError(f"unknown benchmark {what!r}")

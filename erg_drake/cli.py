@@ -1,11 +1,14 @@
 """erg-drake: run safe human–robot coexistence controllers for the Panda on Drake.
 
-  erg-drake run SCENARIO.yaml [--duration S] [--html OUT.html] [--log OUT.npz] [--quiet]
+  erg-drake run SCENARIO.yaml [--duration S] [--html OUT.html] [--log OUT.npz] [--quiet] [--lcm [URL]]
+  erg-drake serve SCENARIO [--lcm URL] [--duration S] [--log OUT.npz] [--rate R]
+  erg-drake sim-robot SCENARIO [--lcm URL] [--duration S] [--log OUT.npz] [--rate R]
+  erg-drake people SCENARIO [--lcm URL] [--duration S] [--rate R]
   erg-drake check LOG.npz
   erg-drake plot LOG.npz [...] --out DIR [--timing]
   erg-drake sweep SPEC.yaml --out DIR [--workers N] [--scheduler ADDRESS] [--limit N] [--save-worst N --by METRIC]
   erg-drake sweep-report DIR
-  erg-drake bench erg | braking | loop [--profile]
+  erg-drake bench erg | braking | loop | lcm [--profile]
 
 SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_steps).
 """
@@ -19,6 +22,7 @@ import sys
 from erg_drake import bench
 from erg_drake.errors import InputError
 from erg_drake.judge import checks, plots
+from erg_drake.lcm_io import realtime
 from erg_drake.resources import resolve_scenario_path
 from erg_drake.scenario.load import load_scenario
 from erg_drake.sim.runlog import ReflexError, run_scenario
@@ -26,22 +30,30 @@ from erg_drake.sweep import (
     report as sweep_report, report as report_cli, runner as sweep, runner as sweep_cli)
 
 
+def _load(args):
+    """The scenario of args.scenario with --duration (and --rate) checked; InputError."""
+    path = resolve_scenario_path(args.scenario)
+    scenario = load_scenario(path)
+    if args.duration is not None and not args.duration > 0:
+        raise InputError(str(path), "--duration", f"must be > 0, got {args.duration}")
+    if getattr(args, "rate", None) is not None and not args.rate > 0:
+        raise InputError(str(path), "--rate", f"must be > 0, got {args.rate}")
+    return path, scenario
+
+
 def _run(args) -> int:
 
     if args.quiet:
         logging.getLogger("drake").setLevel(logging.WARNING)
 
-    path = resolve_scenario_path(args.scenario)
     try:
-        scenario = load_scenario(path)
-        if args.duration is not None and not args.duration > 0:
-            raise InputError(str(path), "--duration", f"must be > 0, got {args.duration}")
+        path, scenario = _load(args)
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     try:
         result = run_scenario(scenario, duration=args.duration, html=args.html, log=args.log,
-                              quiet=args.quiet)
+                              quiet=args.quiet, lcm_url=args.lcm)
     except ReflexError as e:
         saved = f" (log up to the stop: {args.log})" if args.log else ""
         print(f"error: {path}: {e}{saved}", file=sys.stderr)
@@ -53,6 +65,25 @@ def _run(args) -> int:
             print(f"log: {result.log_path}")
         if result.html_path:
             print(f"recording: {result.html_path} ({result.html_bytes / 1e6:.1f} MB)")
+    return 0
+
+
+def _side(sides, args) -> int:
+    """serve / sim-robot / people: one side of the LCM seam at real-time rate."""
+    try:
+        _, scenario = _load(args)
+    except InputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    url = args.lcm or scenario.lcm.url
+    print(f"{args.command}: {scenario.name} on {url} (channels {scenario.lcm.status_channel}, "
+          f"{scenario.lcm.command_channel}, {scenario.lcm.obstacles_channel}; "
+          f"control mode {scenario.lcm.control_mode}); Ctrl-C stops", file=sys.stderr)
+    _, timing = realtime.run_realtime(scenario, sides, url=url, duration=args.duration,
+                                      rate=args.rate, log=args.log)
+    realtime.print_timing(args.command, timing)
+    if args.log:
+        print(f"log: {args.log}")
     return 0
 
 
@@ -92,7 +123,31 @@ def make_parser() -> argparse.ArgumentParser:
     run.add_argument("--html", help="write the Meshcat recording to this self-contained HTML file")
     run.add_argument("--log", help="write the run log to this .npz file")
     run.add_argument("--quiet", action="store_true", help="print only errors")
+    run.add_argument("--lcm", nargs="?", const="memq://", metavar="URL",
+                     help="controller and robot as two diagram parts joined only by LCM "
+                          "messages (default URL memq://, in-process)")
     run.set_defaults(func=_run)
+
+    sides = {"serve": (("controller",), "the scenario's controller, talking to a Panda over LCM"),
+             "sim-robot": (("robot",), "the simulated Panda behind drake-franka-driver's LCM "
+                                       "messages (1 kHz status, communication reflex)"),
+             "people": (("people",), "publish the scenario's scripted or recorded people on "
+                                     "the obstacles channel")}
+    for name, (side, text) in sides.items():
+        p = sub.add_parser(name, help=text, description=text)
+        p.add_argument("scenario", help="scenario YAML file, or a shipped scenario's name")
+        p.add_argument("--lcm", metavar="URL",
+                       help="DrakeLcm URL (default: the scenario's lcm.url, memq://); e.g. "
+                            "udpm://239.255.76.67:7667?ttl=0 to reach another process")
+        p.add_argument("--duration", type=float,
+                       help="wall-clock run time at rate 1 [s] (default: the scenario's)")
+        p.add_argument("--rate", type=float, default=1.0, help="real-time rate (default 1)")
+        if name != "people":
+            p.add_argument("--log", help="write the loggers and the step timing to this .npz")
+        else:
+            p.set_defaults(log=None)
+        p.set_defaults(func=lambda a, side=side: _side(side, a))
+
     check = sub.add_parser("check", help="verify a run log against the controller's promises")
     check.add_argument("log", help="run log (.npz) written by erg-drake run --log")
     check.set_defaults(func=_check)
@@ -109,7 +164,7 @@ def make_parser() -> argparse.ArgumentParser:
     report_cli.add_arguments(report)
     report.set_defaults(func=_sweep_report)
     bench = sub.add_parser("bench", help="time controller updates and closed loops")
-    bench.add_argument("what", choices=["erg", "braking", "loop"])
+    bench.add_argument("what", choices=["erg", "braking", "loop", "lcm"])
     bench.add_argument("--profile", action="store_true",
                        help="loop: also where a run's time goes, per part of the diagram")
     bench.set_defaults(func=_bench)

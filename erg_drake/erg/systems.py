@@ -42,7 +42,8 @@ class ErgGovernor(LeafSystem):
     finite state but a non-finite reference or obstacle set (data older than the sensing's
     max age), the governor continues the failsafe it verified last — braking to rest
     (`GovernorCore.blind_braking_step`) — instead of holding q_v, which nothing verified
-    beyond one period. A non-finite state holds q_v (PD+g then outputs τ = 0).
+    beyond one period. A non-finite state holds q_v (PD+g then outputs τ = 0); without a
+    state at initialization q_v starts as NaN and is set to the first finite q measured.
     """
 
     def __init__(self, *, core: GovernorCore):
@@ -90,6 +91,15 @@ class ErgGovernor(LeafSystem):
         q_r = self._target_port.Eval(context)
         obstacles = self._obstacles_port.Eval(context)
         braking = bool(context.get_discrete_state(self._braking_index).get_value()[0])
+        if not np.all(np.isfinite(q_v)) and np.all(np.isfinite(x)):
+            # No state at initialization (a robot heard over LCM): start from the first one.
+            q_v = x[:n].copy()
+        if not np.all(np.isfinite(q_v)):
+            diagnostics = np.zeros(len(GOVERNOR_DIAGNOSTICS))
+            diagnostics[_NONFINITE] = count + 1
+            discrete_state.set_value(self._diagnostics_index, diagnostics)
+            discrete_state.set_value(self._compute_time_index, [time.perf_counter() - start])
+            return
         if np.all(np.isfinite(x)) and np.all(np.isfinite(q_r)) and obstacles.is_finite():
             step = self._core.update(x[:n], x[n:], q_v, q_r, obstacles, braking=braking)
             q_v, diagnostics, braking = step.q_v, step.diagnostics, step.braking

@@ -495,3 +495,19 @@ def mass_matrix(model: ChainModel, q) -> np.ndarray:
 
 def gravity_torques(model: ChainModel, q) -> np.ndarray:
     return mass_and_gravity(model, q)[1]
+
+
+@njit(cache=True)
+def _gravity_into(R_pf, p_pf, mass, com, gravity, q, g):
+    n = q.shape[0]
+    R, o = np.empty((n, 3, 3)), np.empty((n, 3))
+    chain_kinematics(R_pf, p_pf, q, R, o)
+    chain_gravity(mass, com, gravity, R, o, g)
+
+
+def gravity_only(model: ChainModel, q, out=None) -> np.ndarray:
+    """g(q) [N·m] without M(q) (kinematics and the composite-mass pass only)."""
+    q = np.ascontiguousarray(q, dtype=float)
+    g = np.empty(len(q)) if out is None else out
+    _gravity_into(model.R_pf, model.p_pf, model.mass, model.com, model.gravity, q, g)
+    return g

@@ -463,6 +463,33 @@ class FaultsConfig:
 
 
 @dc.dataclass
+class LcmConfig:
+    """The LCM seam of `erg-drake serve`, `sim-robot`, `people` and `run --lcm`
+    (erg_drake.lcm_io): drake-franka-driver's messages and channels."""
+
+    url: str = "memq://"
+    """DrakeLcm URL; memq:// is in-process only. The command line's --lcm overrides it."""
+    status_channel: str = "PANDA_STATUS"
+    """lcmt_panda_status from the robot (drake-franka-driver's default channel)."""
+    command_channel: str = "PANDA_COMMAND"
+    """lcmt_panda_command to the robot."""
+    obstacles_channel: str = "ERG_OBSTACLES"
+    """lcmt_erg_obstacles: the people (and any sensed obstacles) for the controller."""
+    control_mode: str = "torque"
+    """torque (libfranka's torque interface, which adds g(q) itself: the command carries
+    none) or velocity (joint velocities; braking_qp only, its velocity interface then runs
+    on the robot side)."""
+    max_status_age: float = 0.005
+    """[s] older robot status counts as none: the controller withholds its commands (ERG:
+    q_v held) until status is back."""
+    command_timeout: float = 0.01
+    """[s] the robot side brakes (latched, like Franka's communication reflex) once the
+    last valid command is older than this."""
+    obstacles_period: float = 0.01
+    """[s] between obstacle messages of `erg-drake people` (and of run --lcm's people)."""
+
+
+@dc.dataclass
 class VisualizationConfig:
     publish_period: float = 0.02
     """Publish period of the Meshcat recording [s]."""
@@ -501,6 +528,7 @@ class Scenario:
     obstacles: Obstacles = dc.field(default_factory=Obstacles)
     humans: list[HumanConfig] = dc.field(default_factory=list)
     faults: FaultsConfig = dc.field(default_factory=FaultsConfig)
+    lcm: LcmConfig = dc.field(default_factory=LcmConfig)
     plant: MultibodyPlantConfig = dc.field(default_factory=_plant_config)
     """Drake's MultibodyPlantConfig of the simulated plant (discrete, time_step 1 ms,
     use_sampled_output_ports false so that controllers read the state at their tick)."""

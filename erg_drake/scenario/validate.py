@@ -154,6 +154,7 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
                          f"must exceed obstacle_latency + obstacle_period = "
                          f"{f.obstacle_latency + f.obstacle_period:g} s (the age a capture "
                          f"reaches before the next arrives)")
+    _validate_lcm(s, source)
     _validate_initial_clearance(s, source, limits)
     _validate_initial_gravity(s, source, limits)
     if c.type == "erg":
@@ -163,6 +164,30 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
     for i, human in enumerate(s.humans):
 
         make_motion(human, source=source, field=f"humans[{i}]")  # reads and checks its file
+
+
+def _validate_lcm(s: Scenario, source: str) -> None:
+    m = s.lcm
+    if m.control_mode not in ("torque", "velocity"):
+        raise InputError(source, "lcm.control_mode",
+                         f"must be torque or velocity, got {m.control_mode!r}")
+    if m.control_mode == "velocity" and s.controller.type != "braking_qp":
+        raise InputError(source, "lcm.control_mode",
+                         "velocity needs controller.type braking_qp (the others command torque)")
+    step = s.plant.time_step
+    for name in ("max_status_age", "command_timeout", "obstacles_period"):
+        if not getattr(m, name) > 0:
+            raise InputError(source, f"lcm.{name}", f"must be > 0, got {getattr(m, name)!r}")
+    for name in ("max_status_age", "command_timeout"):
+        if getattr(m, name) < 2 * step:
+            raise InputError(source, f"lcm.{name}",
+                             f"must be at least two plant periods ({2 * step:g} s): a message "
+                             f"takes one period across the seam")
+    for name in ("status_channel", "command_channel", "obstacles_channel"):
+        if not getattr(m, name):
+            raise InputError(source, f"lcm.{name}", "must not be empty")
+    if len({m.status_channel, m.command_channel, m.obstacles_channel}) != 3:
+        raise InputError(source, "lcm", "status, command and obstacles channels must differ")
 
 
 def _validate_initial_gravity(s: Scenario, source: str, limits) -> None:

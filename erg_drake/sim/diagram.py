@@ -183,12 +183,14 @@ class _Wiring:
     references: _References
     obstacles: OutputPort        # what the controller senses
     true_obstacles: OutputPort   # the truth (for logging beside a faulty sensor)
+    velocity_interface: bool = True  # braking_qp: False when the robot runs it (LCM velocity mode)
 
 
 @dataclass
 class ControllerPorts:
-    actuation: OutputPort
+    actuation: OutputPort | None  # None: the controller commands q̇ (velocity_command)
     q_applied: OutputPort | None = None
+    velocity_command: OutputPort | None = None
 
 
 def _add_pd_gravity(w: _Wiring, q_applied: OutputPort) -> OutputPort:
@@ -258,12 +260,6 @@ def _add_braking(w: _Wiring) -> ControllerPorts:
     builder.Connect(w.state, controller.get_state_input_port())
     builder.Connect(sensor.GetOutputPort("separation_distance"),
                     controller.get_separation_distance_input_port())
-    interface = builder.AddNamedSystem(names.VELOCITY_INTERFACE, JointVelocityInterface(
-        controller_plant=w.controller_plant, bandwidth=b.interface_bandwidth,
-        limits=panda_limits(w.controller_plant) if b.interface_torque_limit else None))
-    builder.Connect(w.state, interface.GetInputPort("state"))
-    builder.Connect(controller.get_velocity_command_output_port(),
-                    interface.GetInputPort("velocity_command"))
     _log(builder, controller.get_velocity_command_output_port(), names.LOG_BRAKING_COMMAND,
          b.period)
     _log(builder, controller.get_diagnostics_output_port(), names.LOG_BRAKING_DIAGNOSTICS,
@@ -274,7 +270,24 @@ def _add_braking(w: _Wiring) -> ControllerPorts:
     builder.ExportOutput(controller.get_diagnostics_output_port(), names.BRAKING_DIAGNOSTICS_PORT)
     builder.ExportOutput(controller.get_velocity_command_output_port(),
                          names.VELOCITY_COMMAND_PORT)
-    return ControllerPorts(interface.GetOutputPort("actuation"))
+    command = controller.get_velocity_command_output_port()
+    if not w.velocity_interface:
+        return ControllerPorts(None, velocity_command=command)
+    return ControllerPorts(add_velocity_interface(builder, scenario, w.controller_plant,
+                                                  w.state, command), velocity_command=command)
+
+
+def add_velocity_interface(builder: DiagramBuilder, scenario: Scenario,
+                           controller_plant: MultibodyPlant, state: OutputPort,
+                           command: OutputPort) -> OutputPort:
+    """The braking QP's joint-velocity interface (q̇ command → τ): its actuation port."""
+    b = scenario.braking
+    interface = builder.AddNamedSystem(names.VELOCITY_INTERFACE, JointVelocityInterface(
+        controller_plant=controller_plant, bandwidth=b.interface_bandwidth,
+        limits=panda_limits(controller_plant) if b.interface_torque_limit else None))
+    builder.Connect(state, interface.GetInputPort("state"))
+    builder.Connect(command, interface.GetInputPort("velocity_command"))
+    return interface.GetOutputPort("actuation")
 
 
 CONTROLLER_BUILDERS = {"pd": _add_pd, "erg": _add_erg, "braking_qp": _add_braking}
@@ -296,12 +309,7 @@ def _add_obstacle_source(builder, scenario: Scenario, static: ObstacleSet):
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
     """The scenario's diagram; Meshcat visualization (robot, ghost, obstacles) if given."""
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
-    plant.set_name(names.PLANT)
-    arm = add_panda(plant, payload=scenario.robot.payload, payload_kg=scenario.robot.payload_kg,
-                    position_limits=scenario.robot.position_limits)
-    plant.Finalize()
-    plant.SetDefaultPositions(arm, np.asarray(scenario.robot.initial_q, float))
+    plant, scene_graph, arm = add_plant(builder, scenario)
     true_state = plant.get_state_output_port(arm)
 
     references = _add_references(builder, scenario)
@@ -342,6 +350,18 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     return diagram
 
 
+def add_plant(builder: DiagramBuilder, scenario: Scenario):
+    """The simulated Panda (with the scenario's payload) and its SceneGraph, at
+    robot.initial_q: (plant, scene_graph, arm model instance)."""
+    plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
+    plant.set_name(names.PLANT)
+    arm = add_panda(plant, payload=scenario.robot.payload, payload_kg=scenario.robot.payload_kg,
+                    position_limits=scenario.robot.position_limits)
+    plant.Finalize()
+    plant.SetDefaultPositions(arm, np.asarray(scenario.robot.initial_q, float))
+    return plant, scene_graph, arm
+
+
 def _measured_state(builder, scenario, true_state):
     """The state the controllers see: the plant's, or with measurement noise."""
     f = scenario.faults
@@ -380,6 +400,14 @@ def _sensed_obstacles(builder, scenario, source):
         period=f.obstacle_period, latency=f.obstacle_latency, noise=f.obstacle_noise,
         drop_rate=f.obstacle_drop_rate, freeze_after=f.obstacle_freeze_after, seed=f.obstacle_seed))
     builder.Connect(source.GetOutputPort("obstacles"), sensor.GetInputPort("obstacles"))
+    return aged_obstacles(builder, scenario, sensor.GetOutputPort("obstacles"),
+                          sensor.GetOutputPort("obstacle_age"))
+
+
+def aged_obstacles(builder: DiagramBuilder, scenario: Scenario, obstacles: OutputPort,
+                   age: OutputPort) -> OutputPort:
+    """Sensed obstacles made conservative for their age (AgedObstacles, faults.obstacle_*)."""
+    f = scenario.faults
     speed = f.obstacle_speed_bound
     if scenario.controller.type == "erg" and scenario.erg.human_safety.mode != "paper":
         speed = max(speed, scenario.erg.human_safety.speed)  # the sets must contain the person
@@ -387,10 +415,9 @@ def _sensed_obstacles(builder, scenario, source):
     aged = builder.AddNamedSystem("aged_obstacles", AgedObstacles(
         speed=speed, max_age=f.obstacle_max_age, accuracy=accuracy,
         hold_beyond_max_age=scenario.controller.type != "braking_qp"))
-    builder.Connect(sensor.GetOutputPort("obstacles"), aged.GetInputPort("obstacles"))
-    builder.Connect(sensor.GetOutputPort("obstacle_age"), aged.GetInputPort("obstacle_age"))
-    _log(builder, sensor.GetOutputPort("obstacle_age"), names.LOG_OBSTACLE_AGE,
-         MOVING_OBSTACLE_LOG_PERIOD)
+    builder.Connect(obstacles, aged.GetInputPort("obstacles"))
+    builder.Connect(age, aged.GetInputPort("obstacle_age"))
+    _log(builder, age, names.LOG_OBSTACLE_AGE, MOVING_OBSTACLE_LOG_PERIOD)
     return aged.GetOutputPort("obstacles")
 
 
@@ -406,7 +433,10 @@ def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, stati
                   alpha=visualization.GHOST_ALPHA)
         ghost.Finalize()
         to_pose = builder.AddNamedSystem("ghost_pose", MultibodyPositionToGeometryPose(ghost))
-        builder.Connect(q_applied, to_pose.get_input_port())
+        finite = builder.AddNamedSystem("ghost_positions", visualization.GhostPositions())
+        builder.Connect(q_applied, finite.GetInputPort("q_applied"))
+        builder.Connect(state_port, finite.GetInputPort("state"))
+        builder.Connect(finite.GetOutputPort("q"), to_pose.get_input_port())
         builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(ghost.get_source_id()))
     params = MeshcatVisualizerParams(publish_period=period, role=Role.kIllustration)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)

@@ -15,6 +15,16 @@ OBSTACLES = "obstacles"
 SEPARATION = "separation_sensor"
 TRUE_SEPARATION = "true_separation_sensor"
 VISUALIZER = "meshcat_visualizer"
+# The LCM seam (erg_drake.lcm_io): the robot side, the controller side, the people.
+FRANKA_ARM = "franka_arm"
+COMMAND_INBOX = "command_inbox"
+STATUS_SENDER = "panda_status_sender"
+STATUS_PUBLISHER = "panda_status_publisher"
+STATUS_INBOX = "status_inbox"
+OBSTACLE_INBOX = "obstacle_inbox"
+GRAVITY_REMOVED = "gravity_removed"
+COMMAND_OUTBOX = "command_outbox"
+OBSTACLE_OUTBOX = "obstacle_outbox"
 
 LOG_STATE = "log_state"
 LOG_ACTUATION = "log_actuation"
@@ -32,12 +42,18 @@ LOG_SEPARATION = "log_separation"
 LOG_TRUE_SEPARATION = "log_true_separation"
 LOG_EE_TARGET = "log_ee_target"
 LOG_IK_DIAGNOSTICS = "log_ik_diagnostics"
+LOG_LCM_ROBOT = "log_lcm_robot"
+LOG_LCM_COMMAND_COUNTS = "log_lcm_command_counts"
+LOG_LCM_STATUS = "log_lcm_status"
+LOG_LCM_OUTBOX = "log_lcm_outbox"
+LOG_LCM_OBSTACLES = "log_lcm_obstacles"
 
 LOGGERS = (
     LOG_STATE, LOG_ACTUATION, LOG_Q_APPLIED, LOG_OBSTACLES, LOG_OBSTACLE_AGE,
     LOG_ERG_Q_APPLIED, LOG_ERG_Q_TARGET, LOG_ERG_DIAGNOSTICS, LOG_ERG_COMPUTE_TIME,
     LOG_BRAKING_COMMAND, LOG_BRAKING_DIAGNOSTICS, LOG_BRAKING_COMPUTE_TIME, LOG_SEPARATION,
-    LOG_TRUE_SEPARATION, LOG_EE_TARGET, LOG_IK_DIAGNOSTICS,
+    LOG_TRUE_SEPARATION, LOG_EE_TARGET, LOG_IK_DIAGNOSTICS, LOG_LCM_ROBOT,
+    LOG_LCM_COMMAND_COUNTS, LOG_LCM_STATUS, LOG_LCM_OUTBOX, LOG_LCM_OBSTACLES,
 )
 """Every logger a scenario diagram can hold."""
 

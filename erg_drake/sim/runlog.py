@@ -23,6 +23,7 @@ from typing import TextIO
 
 import numpy as np
 from pydrake.geometry import Meshcat
+from pydrake.lcm import DrakeLcm
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
@@ -32,6 +33,8 @@ from erg_drake.erg.safety_margin import TERMS
 from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.errors import InputError
 from erg_drake.files import atomic_write
+from erg_drake.lcm_io.diagram import build_lcm_diagram
+from erg_drake.lcm_io.systems import FRANKA_ARM_DIAGNOSTICS, INBOX_COUNTS
 from erg_drake.model.chain import ChainModel, trajectory_points
 from erg_drake.model.body import paper_body, robot_body
 from erg_drake.model.robot import NUM_JOINTS, make_panda_plant, panda_limits
@@ -165,6 +168,28 @@ def collect_log(diagram, context, scenario: Scenario, sinks=None) -> dict[str, n
                     "ik_diagnostic_names": np.array(IK_DIAGNOSTICS)})
     if names.LOG_BRAKING_DIAGNOSTICS in sinks:
         out.update(_braking_log(sinks))
+    out.update(_lcm_log(sinks))
+    return out
+
+
+def _lcm_log(sinks) -> dict[str, np.ndarray]:
+    """The LCM seam's records (run --lcm): ages [s] and cumulative message counts."""
+    out = {}
+    if names.LOG_LCM_ROBOT in sinks:
+        t, d = sinks[names.LOG_LCM_ROBOT]
+        out.update({"lcm_t": t, "lcm_robot": d,
+                    "lcm_robot_names": np.array(FRANKA_ARM_DIAGNOSTICS),
+                    "lcm_command_counts": sinks[names.LOG_LCM_COMMAND_COUNTS][1]})
+    if names.LOG_LCM_STATUS in sinks:
+        t, d = sinks[names.LOG_LCM_STATUS]
+        out.update({"lcm_controller_t": t, "lcm_status_age": d[:, 0],
+                    "lcm_status_counts": d[:, 1:],
+                    "lcm_outbox_counts": sinks[names.LOG_LCM_OUTBOX][1],
+                    "lcm_count_names": np.array(INBOX_COUNTS),
+                    "lcm_outbox_count_names": np.array(("sent", "withheld_nonfinite",
+                                                        "withheld_stale"))})
+    if names.LOG_LCM_OBSTACLES in sinks:
+        out["lcm_obstacle_counts"] = sinks[names.LOG_LCM_OBSTACLES][1]
     return out
 
 
@@ -347,8 +372,12 @@ def run_scenario(
     quiet: bool = False,
     stream: TextIO | None = None,
     wall_timeout: float | None = None,
+    lcm_url: str | None = None,
 ) -> RunResult:
     """Simulates the scenario; writes the log and the HTML recording only on success.
+
+    With `lcm_url` (e.g. memq://), the controller, the robot and the people are three
+    parts of the diagram joined only by LCM messages (erg_drake.lcm_io.diagram).
 
     With `wall_timeout` [s], raises WallTimeout once the simulation has taken longer (it
     is checked after each chunk of at most 5 simulated seconds; nothing is written).
@@ -356,7 +385,10 @@ def run_scenario(
     duration = scenario.duration if duration is None else duration
     stream = sys.stderr if stream is None else stream
     meshcat = Meshcat() if html is not None else None
-    diagram = build_diagram(scenario, meshcat=meshcat)
+    if lcm_url is None:
+        diagram = build_diagram(scenario, meshcat=meshcat)
+    else:  # controller, robot and people joined only by LCM messages
+        diagram = build_lcm_diagram(scenario, DrakeLcm(lcm_url), meshcat=meshcat)
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     trips: list[str] = []

@@ -189,3 +189,31 @@ class BodyCapsuleVisualizer(_BodyDrawing):
                                       self._lengths):
             rotation = rotation_z_to(b - a) if length > 1e-9 else RotationMatrix()
             self._meshcat.SetTransform(f"{self._prefix}/{name}", RigidTransform(rotation, (a + b) / 2), t)
+
+
+class GhostPositions(LeafSystem):
+    """q_v for the ghost robot, or the robot's own q while q_v is not finite (a governor
+    with no state yet): MultibodyPlant aborts on non-finite positions.
+
+    .. pydrake_system::
+
+        name: GhostPositions
+        input_ports:
+        - q_applied
+        - state
+        output_ports:
+        - q
+    """
+
+    def __init__(self, *, num_joints: int = 7):
+        super().__init__()
+        self._n = num_joints
+        self._q_applied = self.DeclareVectorInputPort(name="q_applied", size=num_joints)
+        self._state = self.DeclareVectorInputPort(name="state", size=2 * num_joints)
+        self.DeclareVectorOutputPort(name="q", size=num_joints, calc=self._calc)
+
+    def _calc(self, context, output):
+        q = self._q_applied.Eval(context)
+        if not np.all(np.isfinite(q)):
+            q = self._state.Eval(context)[: self._n]
+        output.SetFromVector(np.where(np.isfinite(q), q, 0.0))

@@ -1,0 +1,192 @@
+"""Scenario diagrams split at the LCM seam: the robot side (`sim-robot`), the controller side
+(`serve`), the people (`people`), or all three in one diagram (`run --lcm`).
+
+The sides share no control port: the controller's state comes from lcmt_panda_status and
+its command leaves as lcmt_panda_command, the people arrive as lcmt_erg_obstacles. In one
+diagram, the loggers and the Meshcat recording still watch both sides (the ghost q_v, the
+true people), as observers only. The logger names are the direct run's, so the run log
+and `erg-drake check` are the same; LOG_ACTUATION is the torque the robot side applies.
+"""
+
+from __future__ import annotations
+
+from drake import lcmt_panda_status
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import Meshcat
+from pydrake.lcm import DrakeLcmInterface
+from pydrake.manipulation import PandaStatusSender
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem
+from pydrake.systems.primitives import ConstantValueSource, Demultiplexer, Multiplexer
+
+from erg_drake.lcm_io.systems import (
+    CONTROL_MODES,
+    VELOCITY_MODE,
+    CommandInbox,
+    CommandOutbox,
+    FrankaArm,
+    GravityRemoved,
+    ObstacleInbox,
+    ObstacleOutbox,
+    StatusInbox,
+    WithStaticObstacles,
+)
+from erg_drake.model.robot import panda_limits
+from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.scenario.schema import Scenario
+from erg_drake.sim import names
+from erg_drake.sim.diagram import (
+    CONTROLLER_BUILDERS,
+    MOVING_OBSTACLE_LOG_PERIOD,
+    _add_obstacle_source,
+    _add_references,
+    _add_visualization,
+    _log,
+    _plant_actuation,
+    _Wiring,
+    add_plant,
+    add_velocity_interface,
+    aged_obstacles,
+    controller_plant_for,
+)
+
+SIDES = ("robot", "people", "controller")
+
+
+def build_lcm_diagram(scenario: Scenario, lcm: DrakeLcmInterface, sides=SIDES,
+                      meshcat: Meshcat | None = None) -> Diagram:
+    """The scenario's `sides` (a subset of SIDES), joined only by `lcm`'s messages.
+
+    A Meshcat recording needs the robot side (its SceneGraph).
+    """
+    sides = set(sides)
+    if not sides or not sides <= set(SIDES):
+        raise ValueError(f"sides must be a non-empty subset of {SIDES}, got {sorted(sides)}")
+    builder = DiagramBuilder()
+    builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
+    robot = _add_robot_side(builder, scenario, lcm) if "robot" in sides else None
+    world = None
+    if "people" in sides or robot is not None:
+        world = _add_people(builder, scenario, lcm, publish="people" in sides)
+    controller = _add_controller_side(builder, scenario, lcm) if "controller" in sides else None
+    if meshcat is not None:
+        if robot is None:
+            raise ValueError("a recording needs the robot side")
+        plant, scene_graph, true_state = robot
+        references = controller[1] if controller is not None else _add_references(builder, scenario)
+        _add_visualization(builder, scenario, scene_graph, meshcat,
+                           controller[0].q_applied if controller is not None else None,
+                           ObstacleSet.from_config(scenario.obstacles), true_state, world,
+                           references)
+    diagram = builder.Build()
+    diagram.set_name(f"{scenario.name or 'erg_drake'}_lcm_{'_'.join(s for s in SIDES if s in sides)}")
+    return diagram
+
+
+def _add_robot_side(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterface):
+    """The plant behind CommandInbox → FrankaArm, publishing lcmt_panda_status at 1 kHz."""
+    m, step = scenario.lcm, scenario.plant.time_step
+    mode = CONTROL_MODES[m.control_mode]
+    plant, scene_graph, arm = add_plant(builder, scenario)
+    true_state = plant.get_state_output_port(arm)
+    # The load the robot compensates is the one configured in it: the controller's model.
+    robot_model = controller_plant_for(scenario)
+    # Half a period after the status (erg_drake.lcm_io.systems: the seam's timing).
+    inbox = builder.AddNamedSystem(names.COMMAND_INBOX, CommandInbox(
+        lcm=lcm, channel=m.command_channel, period=step, control_mode=mode, offset=step / 2))
+    command = inbox.GetOutputPort("command")
+    if mode == VELOCITY_MODE:  # libfranka's joint-velocity interface, run by the robot
+        command = add_velocity_interface(builder, scenario, robot_model, true_state, command)
+    franka = builder.AddNamedSystem(names.FRANKA_ARM, FrankaArm(
+        robot_plant=robot_model, tau_max=panda_limits(robot_model).tau_max,
+        kp=scenario.controller.kp, kd=scenario.controller.kd, period=step,
+        command_timeout=m.command_timeout, gravity_included=mode == VELOCITY_MODE))
+    builder.Connect(true_state, franka.GetInputPort("state"))
+    builder.Connect(command, franka.GetInputPort("command"))
+    builder.Connect(inbox.GetOutputPort("command_age"), franka.GetInputPort("command_age"))
+    actuation = franka.GetOutputPort("actuation")
+    builder.Connect(_plant_actuation(builder, scenario, actuation, true_state),
+                    plant.get_actuation_input_port(arm))
+
+    split = builder.AddSystem(Demultiplexer([7, 7]))
+    builder.Connect(true_state, split.get_input_port())
+    sender = builder.AddNamedSystem(names.STATUS_SENDER, PandaStatusSender(num_joints=7))
+    builder.Connect(split.get_output_port(0), sender.GetInputPort("position_measured"))
+    builder.Connect(split.get_output_port(1), sender.GetInputPort("velocity_measured"))
+    builder.Connect(actuation, sender.GetInputPort("torque_commanded"))
+    builder.Connect(actuation, sender.GetInputPort("torque_measured"))
+    publisher = builder.AddNamedSystem(names.STATUS_PUBLISHER, LcmPublisherSystem.Make(
+        channel=m.status_channel, lcm_type=lcmt_panda_status, lcm=lcm, publish_period=step,
+        use_cpp_serializer=True))
+    builder.Connect(sender.get_output_port(), publisher.get_input_port())
+
+    _log(builder, true_state, names.LOG_STATE, step)
+    _log(builder, actuation, names.LOG_ACTUATION, step)
+    _log(builder, franka.GetOutputPort("diagnostics"), names.LOG_LCM_ROBOT, step)
+    _log(builder, inbox.GetOutputPort("counts"), names.LOG_LCM_COMMAND_COUNTS, step)
+    return plant, scene_graph, true_state
+
+
+def _add_people(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterface,
+                publish: bool):
+    """The scenario's obstacles and people (the truth, logged); with `publish`, the people
+    are sent every lcm.obstacles_period."""
+    source = _add_obstacle_source(builder, scenario, ObstacleSet.from_config(scenario.obstacles))
+    if any(source.obstacle_counts):
+        period = (MOVING_OBSTACLE_LOG_PERIOD if scenario.humans
+                  else scenario.visualization.publish_period)
+        _log(builder, source.GetOutputPort("obstacles_vector"), names.LOG_OBSTACLES, period)
+    if publish and scenario.humans:
+        outbox = builder.AddNamedSystem(names.OBSTACLE_OUTBOX, ObstacleOutbox(
+            lcm=lcm, channel=scenario.lcm.obstacles_channel, period=scenario.lcm.obstacles_period))
+        builder.Connect(source.GetOutputPort("obstacles"), outbox.GetInputPort("obstacles"))
+    return source
+
+
+def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterface):
+    """StatusInbox → the scenario's controller → CommandOutbox (τ without g, or q̇)."""
+    m, step = scenario.lcm, scenario.plant.time_step
+    mode = CONTROL_MODES[m.control_mode]
+    controller_plant = controller_plant_for(scenario)
+    status = builder.AddNamedSystem(names.STATUS_INBOX, StatusInbox(
+        lcm=lcm, channel=m.status_channel, period=step, max_status_age=m.max_status_age))
+    state = status.GetOutputPort("state")
+    static = ObstacleSet.from_config(scenario.obstacles)
+    merged = builder.AddNamedSystem("obstacles_for_controller", WithStaticObstacles(static=static))
+    if scenario.humans:  # people expected: their data are required (no data = stale data)
+        inbox = builder.AddNamedSystem(names.OBSTACLE_INBOX, ObstacleInbox(
+            lcm=lcm, channel=m.obstacles_channel, period=m.obstacles_period))
+        builder.Connect(aged_obstacles(builder, scenario, inbox.GetOutputPort("obstacles"),
+                                       inbox.GetOutputPort("obstacle_age")),
+                        merged.GetInputPort("obstacles"))
+        _log(builder, inbox.GetOutputPort("counts"), names.LOG_LCM_OBSTACLES, step)
+    else:
+        empty = builder.AddSystem(ConstantValueSource(AbstractValue.Make(ObstacleSet.empty())))
+        builder.Connect(empty.get_output_port(), merged.GetInputPort("obstacles"))
+    obstacles = merged.GetOutputPort("obstacles")
+    references = _add_references(builder, scenario)
+    ports = CONTROLLER_BUILDERS[scenario.controller.type](_Wiring(
+        builder=builder, scenario=scenario, controller_plant=controller_plant, state=state,
+        references=references, obstacles=obstacles, true_obstacles=obstacles,
+        velocity_interface=mode != VELOCITY_MODE))
+    if mode == VELOCITY_MODE:
+        command = ports.velocity_command
+    else:
+        without_g = builder.AddNamedSystem(names.GRAVITY_REMOVED,
+                                           GravityRemoved(controller_plant=controller_plant))
+        builder.Connect(ports.actuation, without_g.GetInputPort("actuation"))
+        builder.Connect(state, without_g.GetInputPort("state"))
+        command = without_g.GetOutputPort("torque")
+    outbox = builder.AddNamedSystem(names.COMMAND_OUTBOX, CommandOutbox(
+        lcm=lcm, channel=m.command_channel, period=step, control_mode=mode,
+        max_status_age=m.max_status_age, offset=step / 2))
+    builder.Connect(command, outbox.GetInputPort("command"))
+    builder.Connect(status.GetOutputPort("status_age"), outbox.GetInputPort("status_age"))
+    if ports.q_applied is not None:
+        _log(builder, ports.q_applied, names.LOG_Q_APPLIED, step)
+    seam = builder.AddSystem(Multiplexer([1, 3]))
+    builder.Connect(status.GetOutputPort("status_age"), seam.get_input_port(0))
+    builder.Connect(status.GetOutputPort("counts"), seam.get_input_port(1))
+    _log(builder, seam.get_output_port(), names.LOG_LCM_STATUS, step)
+    _log(builder, outbox.GetOutputPort("counts"), names.LOG_LCM_OUTBOX, step)
+    return ports, references

@@ -1,0 +1,124 @@
+"""`erg-drake serve`, `sim-robot` and `people`: one side of the LCM seam at real-time rate,
+with its deadline overruns and step jitter measured on the wall clock.
+
+A step ends every plant period (1 ms, every side has 1 kHz events). After each step the
+simulator's monitor records the wall time; the lag of a step is its wall time minus its
+real-time deadline (start + t / rate). An overrun of period P is a step whose lag exceeds
+P: 1 ms (the control and status period) and 10 ms (the ERG period). Jitter is the spread
+of the wall intervals between consecutive steps around the period.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.lcm import DrakeLcm
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
+
+from erg_drake.files import atomic_write
+from erg_drake.lcm_io.diagram import build_lcm_diagram
+from erg_drake.scenario.load import dump_scenario
+from erg_drake.scenario.schema import Scenario
+from erg_drake.sim.runlog import drain_sinks
+
+OVERRUN_PERIODS = (0.001, 0.01)  # [s]
+
+
+@dataclass
+class Timing:
+    """Wall-clock record of a real-time run: per step, sim time [s] and wall time [s]."""
+
+    sim_t: list = field(default_factory=list)
+    wall_t: list = field(default_factory=list)
+    rate: float = 1.0
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.asarray(self.sim_t), np.asarray(self.wall_t)
+
+    def lags(self) -> np.ndarray:
+        """[s] each step's wall time past its real-time deadline (first step = 0)."""
+        t, w = self.arrays()
+        if not len(t):
+            return np.zeros(0)
+        return (w - w[0]) - (t - t[0]) / self.rate
+
+    def overruns(self, period: float) -> int:
+        return int(np.sum(self.lags() > period))
+
+    def intervals(self) -> np.ndarray:
+        """[s] wall time between consecutive steps."""
+        return np.diff(self.arrays()[1])
+
+    def summary(self) -> dict[str, float]:
+        dt = self.intervals() * 1e3
+        lags = self.lags() * 1e3
+        if not len(dt):
+            return {}
+        out = {"steps": float(len(dt) + 1), "max_lag_ms": float(lags.max())}
+        for p in (50, 90, 99, 99.9):
+            out[f"interval_p{p:g}_ms"] = float(np.percentile(dt, p))
+        out["interval_max_ms"] = float(dt.max())
+        for period in OVERRUN_PERIODS:
+            out[f"overruns_{period * 1e3:g}ms"] = float(self.overruns(period))
+        return out
+
+
+def run_realtime(scenario: Scenario, sides, *, url: str, duration: float | None = None,
+                 rate: float = 1.0, log: str | Path | None = None,
+                 stream=None) -> tuple[dict, Timing]:
+    """Runs `sides` of the scenario (erg_drake.lcm_io.diagram.SIDES) on `url` at `rate`
+    × real time for `duration` (default the scenario's; Ctrl-C stops early, cleanly).
+    Returns the loggers' samples {name: (t, data)} and the Timing; with `log`, writes
+    both (and the scenario) to that .npz."""
+    stream = sys.stderr if stream is None else stream
+    duration = scenario.duration if duration is None else duration
+    diagram = build_lcm_diagram(scenario, DrakeLcm(url), sides=sides)
+    simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(rate)
+    timing = Timing(rate=rate)
+
+    def monitor(context):
+        timing.sim_t.append(context.get_time())
+        timing.wall_t.append(time.perf_counter())
+        return EventStatus.Succeeded()
+
+    simulator.set_monitor(monitor)
+    simulator.Initialize()
+    # Real-time pacing (and the lags) count from here, not from before Initialize's work.
+    simulator.ResetStatistics()
+    timing.sim_t.append(simulator.get_context().get_time())
+    timing.wall_t.append(time.perf_counter())
+    try:
+        simulator.AdvanceTo(duration)
+    except KeyboardInterrupt:
+        print(f"stopped at {simulator.get_context().get_time():.3f} s", file=stream)
+    context = simulator.get_context()
+    diagram.ForcedPublish(context)
+    sinks = drain_sinks(diagram, context)
+    if log is not None:
+        sim_t, wall_t = timing.arrays()
+        record = {"scenario_yaml": np.array(dump_scenario(scenario)),
+                  "sides": np.array(sorted(sides)), "lcm_url": np.array(url),
+                  "timing_sim_t": sim_t, "timing_wall_t": wall_t - (wall_t[0] if len(wall_t) else 0)}
+        for name, (t, x) in sinks.items():
+            record[f"{name}_t"], record[name] = t, x
+        atomic_write(Path(log), lambda f: np.savez_compressed(f, **record))
+    return sinks, timing
+
+
+def print_timing(label: str, timing: Timing, stream=None) -> None:
+    stream = sys.stdout if stream is None else stream
+    s = timing.summary()
+    if not s:
+        print(f"{label}: no steps", file=stream)
+        return
+    print(f"{label}: {s['steps']:.0f} steps; step interval p50 {s['interval_p50_ms']:.3f} ms, "
+          f"p90 {s['interval_p90_ms']:.3f}, p99 {s['interval_p99_ms']:.3f}, "
+          f"p99.9 {s['interval_p99.9_ms']:.3f}, max {s['interval_max_ms']:.3f} ms; "
+          f"overruns > 1 ms: {s['overruns_1ms']:.0f}, > 10 ms: {s['overruns_10ms']:.0f} "
+          f"(largest lag {s['max_lag_ms']:.2f} ms)", file=stream)

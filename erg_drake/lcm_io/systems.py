@@ -1,0 +1,466 @@
+"""The LeafSystems on either side of the LCM seam (drake-franka-driver's messages).
+
+Receiving is done here, not by pydrake's PandaStatusReceiver / PandaCommandReceiver behind
+an LcmSubscriberSystem: that subscriber aborts the process on a message that does not
+decode (serializer.h: `consumed == message_length`), and the seam must count malformed or
+out-of-order messages and go on. Each inbox subscribes to raw bytes; DrakeLcm hands them
+over while the simulator polls (LcmInterfaceSystem), and the inbox's periodic unrestricted
+update validates them (erg_drake.lcm_io.messages) into Drake state. The byte queue between
+the poll and that update is the I/O boundary, like the subscriber's own receive buffer:
+nothing else lives outside the context. The inbox polls DrakeLcm itself when it
+updates. Timing in one diagram (run --lcm): the robot publishes x(t_k) at the end of the
+step that reaches t_k; the controller takes it at t_k and publishes τ(x_k) half a period
+later; the robot takes that before its plant step at t_k+1. So τ(x_k) acts over
+[t_k+1, t_k+2], one period later than in a direct diagram, as on a 1 kHz robot whose
+controller answers within the cycle. Vector inboxes update as discrete events (the
+unrestricted update of an abstract payload clones the whole diagram state, SceneGraph's
+included: ~130 µs per 1 kHz tick). Sending on the robot side uses pydrake's
+PandaStatusSender; the controller's commands go through CommandOutbox, which withholds a
+command that is not finite or was computed from stale status.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.lcm import DrakeLcmInterface
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import LeafSystem
+
+from erg_drake.lcm_io import messages
+from erg_drake.model.chain import ChainModel, gravity_only
+from erg_drake.obstacles.geometry import ObstacleSet
+
+TORQUE_MODE, VELOCITY_MODE = 4, 2  # pydrake.manipulation.PandaControlMode kTorque, kVelocity
+CONTROL_MODES = {"torque": TORQUE_MODE, "velocity": VELOCITY_MODE}
+
+INBOX_COUNTS = ("received", "malformed", "out_of_order")
+"""The `counts` output of every inbox, cumulative: valid messages taken, messages that did
+not decode or validate, and valid ones not newer (utime) than the newest taken."""
+
+_RECEIVED, _MALFORMED, _OUT_OF_ORDER, _RECEIVE_TIME, _UTIME = range(5)
+
+
+class _Inbox(LeafSystem):
+    """Base of the inboxes: the newest valid message of one channel and the book
+    [received, malformed, out_of_order, receive time [s], utime [µs]], in discrete state;
+    a vector payload (`payload_size`) is discrete state too, any other (`default`)
+    abstract state. Discrete payloads keep the 1 kHz unrestricted update cheap (an abstract
+    Python value is deep-copied with the state at every such update)."""
+
+    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
+                 payload_size: int | None = None, default=None, offset: float = 0.0):
+        super().__init__()
+        self._queue: list[bytes] = []
+        self._lcm = lcm
+        lcm.Subscribe(channel=channel, handler=self._queue.append)
+        self._channel = channel
+        self._vector = payload_size is not None
+        if self._vector:
+            self._payload_index = self.DeclareDiscreteState(np.full(payload_size, np.nan))
+        else:
+            self._payload_index = self.DeclareAbstractState(AbstractValue.Make(default))
+        self._book_index = self.DeclareDiscreteState(np.array([0, 0, 0, -np.inf, -np.inf]))
+        if self._vector:
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                period_sec=period, offset_sec=offset, update=self._drain)
+        else:  # an abstract payload needs an unrestricted update (it clones the whole state)
+            self.DeclarePeriodicUnrestrictedUpdateEvent(
+                period_sec=period, offset_sec=offset, update=self._drain)
+        self.DeclareVectorOutputPort(name="counts", size=len(INBOX_COUNTS),
+                                     calc=self._calc_counts)
+
+    @property
+    def channel(self) -> str:
+        return self._channel
+
+    def _decode(self, data: bytes):
+        """(payload, utime [µs]) of a message; raises messages.MessageError."""
+        raise NotImplementedError
+
+    def _drain(self, context, state):
+        # Poll here too, not only in LcmInterfaceSystem's next-update-time query: a message
+        # published at the end of the last step is then taken in this update.
+        self._lcm.HandleSubscriptions(0)
+        if not self._queue:
+            return
+        pending, self._queue[:] = list(self._queue), []
+        # `state` starts as a copy of the current state (Drake's update contract).
+        discrete = state if self._vector else state.get_mutable_discrete_state()
+        book = discrete.get_mutable_vector(self._book_index).get_mutable_value()
+        payload = None
+        for data in pending:
+            try:
+                candidate, utime = self._decode(data)
+            except messages.MessageError:
+                book[_MALFORMED] += 1
+                continue
+            if not utime > book[_UTIME]:
+                book[_OUT_OF_ORDER] += 1
+                continue
+            payload, book[_UTIME] = candidate, utime
+            book[_RECEIVED] += 1
+        if payload is None:
+            return
+        book[_RECEIVE_TIME] = context.get_time()
+        if self._vector:
+            discrete.get_mutable_vector(self._payload_index).SetFromVector(payload)
+        else:
+            state.get_mutable_abstract_state(self._payload_index).set_value(payload)
+
+    def _book(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._book_index).get_value()
+
+    def _payload(self, context):
+        if self._vector:
+            return context.get_discrete_state(self._payload_index).get_value()
+        return context.get_abstract_state(self._payload_index).get_value()
+
+    def _age(self, context) -> float:
+        """[s] since the newest valid message arrived (inf before the first)."""
+        return context.get_time() - self._book(context)[_RECEIVE_TIME]
+
+    def _calc_counts(self, context, output):
+        output.SetFromVector(self._book(context)[:3])
+
+
+class StatusInbox(_Inbox):
+    """The robot's state from lcmt_panda_status, on the controller side.
+
+    .. pydrake_system::
+
+        name: StatusInbox
+        output_ports:
+        - state
+        - status_age
+        - counts
+
+    `state` is [q; q̇] of the newest valid status, or NaN once that is older than
+    `max_status_age` [s] (and before the first): every controller here treats a non-finite
+    state as no state (the ERG holds q_v, PD+g and the velocity interface output τ = 0, the
+    braking QP commands q̇ = 0), and CommandOutbox sends nothing computed from it.
+    `status_age` [s] is the time since that status arrived.
+    """
+
+    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
+                 max_status_age: float, num_joints: int = 7):
+        self._n = num_joints
+        super().__init__(lcm=lcm, channel=channel, period=period, payload_size=2 * num_joints)
+        self._max_age = float(max_status_age)
+        self.DeclareVectorOutputPort(name="state", size=2 * num_joints, calc=self._calc_state)
+        self.DeclareVectorOutputPort(name="status_age", size=1,
+                                     calc=lambda c, o: o.SetFromVector([self._age(c)]))
+
+    def _decode(self, data):
+        utime, x = messages.status_state(data, num_joints=self._n)
+        return x, utime
+
+    def _calc_state(self, context, output):
+        if self._age(context) <= self._max_age:
+            output.SetFromVector(self._payload(context))
+        else:
+            output.SetFromVector(np.full(2 * self._n, np.nan))
+
+
+class CommandInbox(_Inbox):
+    """The controller's command from lcmt_panda_command, on the robot side.
+
+    .. pydrake_system::
+
+        name: CommandInbox
+        output_ports:
+        - command
+        - command_age
+        - counts
+
+    `command` is the joint torque (torque mode) or velocity (velocity mode) of the newest
+    valid command of that mode, NaN before the first; `command_age` [s] since it arrived.
+    """
+
+    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
+                 control_mode: int, num_joints: int = 7, offset: float = 0.0):
+        self._n, self._mode = num_joints, int(control_mode)
+        super().__init__(lcm=lcm, channel=channel, period=period, payload_size=num_joints,
+                         offset=offset)
+        self.DeclareVectorOutputPort(name="command", size=num_joints,
+                                     calc=lambda c, o: o.SetFromVector(self._payload(c)))
+        self.DeclareVectorOutputPort(name="command_age", size=1,
+                                     calc=lambda c, o: o.SetFromVector([self._age(c)]))
+
+    def _decode(self, data):
+        utime, values = messages.command_values(data, control_mode=self._mode,
+                                                num_joints=self._n)
+        return values, utime
+
+
+class ObstacleInbox(_Inbox):
+    """Sensed obstacles and people from lcmt_erg_obstacles, on the controller side.
+
+    .. pydrake_system::
+
+        name: ObstacleInbox
+        output_ports:
+        - obstacles
+        - obstacle_age
+        - counts
+
+    `obstacles` is the newest valid set; `obstacle_age` [s] is the controller's time minus
+    the message's utime (when the primitives were measured, on a clock shared with the
+    sender), inf before the first: erg_drake.obstacles.sensing.AgedObstacles grows the set
+    by that age, and beyond its max age the controllers act as on no data.
+    """
+
+    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float):
+        super().__init__(lcm=lcm, channel=channel, period=period, default=ObstacleSet.empty())
+        self.DeclareAbstractOutputPort(
+            name="obstacles", alloc=lambda: AbstractValue.Make(ObstacleSet.empty()),
+            calc=lambda c, o: o.set_value(self._payload(c)))
+        self.DeclareVectorOutputPort(name="obstacle_age", size=1, calc=self._calc_age)
+
+    def _decode(self, data):
+        return messages.decode_obstacles(data)
+
+    def _calc_age(self, context, output):
+        utime = self._book(context)[_UTIME]
+        output.SetFromVector([context.get_time() - utime * 1e-6])
+
+
+class CommandOutbox(LeafSystem):
+    """Publishes the controller's command as lcmt_panda_command every period.
+
+    .. pydrake_system::
+
+        name: CommandOutbox
+        input_ports:
+        - command
+        - status_age
+        output_ports:
+        - counts
+
+    `command` is τ without g(q) (torque mode) or q̇ (velocity mode). A command that is not
+    finite, or computed while the status is older than `max_status_age`, is not sent: the
+    robot then keeps its last command until its own communication timeout brakes it
+    (Franka's communication reflex; sim-robot's FrankaArm). `counts` are cumulative
+    [sent, withheld (non-finite), withheld (stale status)].
+    """
+
+    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
+                 control_mode: int, max_status_age: float, num_joints: int = 7,
+                 offset: float = 0.0):
+        super().__init__()
+        self._lcm, self._channel, self._mode = lcm, channel, int(control_mode)
+        self._max_age = float(max_status_age)
+        self._command = self.DeclareVectorInputPort(name="command", size=num_joints)
+        self._status_age = self.DeclareVectorInputPort(name="status_age", size=1)
+        self._counts_index = self.DeclareDiscreteState(3)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=offset,
+                                                update=self._count)
+        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=offset,
+                                         publish=self._publish)
+        self.DeclareStateOutputPort("counts", self._counts_index)
+
+    def _verdict(self, context) -> tuple[int, np.ndarray]:
+        """0 send, 1 withhold (non-finite), 2 withhold (stale status); and the command."""
+        command = self._command.Eval(context)
+        if not self._status_age.Eval(context)[0] <= self._max_age:
+            return 2, command
+        if not np.all(np.isfinite(command)):
+            return 1, command
+        return 0, command
+
+    def _count(self, context, state):
+        verdict, _ = self._verdict(context)
+        counts = context.get_discrete_state(self._counts_index).get_value().copy()
+        counts[verdict] += 1
+        state.set_value(self._counts_index, counts)
+
+    def _publish(self, context):
+        verdict, command = self._verdict(context)
+        if verdict == 0:
+            self._lcm.Publish(channel=self._channel, buffer=messages.make_command(
+                utime=int(round(context.get_time() * 1e6)), control_mode=self._mode,
+                values=command))
+
+
+class ObstacleOutbox(LeafSystem):
+    """Publishes an obstacle set (a scenario's people) as lcmt_erg_obstacles.
+
+    .. pydrake_system::
+
+        name: ObstacleOutbox
+        input_ports:
+        - obstacles
+
+    Only the people's rows are sent (the controller knows the scenario's static obstacles
+    itself); utime is the time of the publish, when the source's primitives hold.
+    """
+
+    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float):
+        super().__init__()
+        self._lcm, self._channel = lcm, channel
+        self._obstacles = self.DeclareAbstractInputPort(
+            name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
+        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0,
+                                         publish=self._publish)
+
+    def _publish(self, context):
+        _, people = self._obstacles.Eval(context).split_people()
+        self._lcm.Publish(channel=self._channel, buffer=messages.encode_obstacles(
+            people, utime=int(round(context.get_time() * 1e6))))
+
+
+class GravityRemoved(LeafSystem):
+    """τ − g(q): a controller's actuation as libfranka's torque interface takes it (the
+    robot adds g(q) of its configured load itself).
+
+    .. pydrake_system::
+
+        name: GravityRemoved
+        input_ports:
+        - actuation
+        - state
+        output_ports:
+        - torque
+
+    g(q) is the controller's model's (`controller_plant`; on a real Panda its load must be
+    the one configured in the robot). A non-finite state or actuation gives NaN, which
+    CommandOutbox does not send.
+    """
+
+    def __init__(self, *, controller_plant: MultibodyPlant):
+        super().__init__()
+        self._model = ChainModel.from_plant(controller_plant, point_frames=[])
+        n = controller_plant.num_velocities()
+        self._n = n
+        self._g = gravity_only(self._model, np.zeros(n))  # compiled now, not in the loop
+        self._actuation = self.DeclareVectorInputPort(name="actuation", size=n)
+        self._state = self.DeclareVectorInputPort(name="state", size=2 * n)
+        self.DeclareVectorOutputPort(name="torque", size=n, calc=self._calc)
+
+    def _calc(self, context, output):
+        x = self._state.Eval(context)
+        tau = self._actuation.Eval(context)
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(tau))):
+            output.SetFromVector(np.full(self._n, np.nan))
+            return
+        output.SetFromVector(tau - gravity_only(self._model, x[: self._n], self._g))
+
+
+FRANKA_ARM_DIAGNOSTICS = ("mode", "reflex_trips", "torque_clips", "command_age")
+"""FrankaArm's `diagnostics`: mode (0 waiting for the first command, holding its start
+position; 1 commanded; 2 braked by the communication reflex, latched), the reflex trips
+and the ticks with a torque clipped to τ_max (cumulative), and the command's age [s]."""
+
+_WAITING, _COMMANDED, _BRAKED = 0.0, 1.0, 2.0
+BRAKE_DAMPING = 5.0  # × kd while holding or braked
+BRAKE_LOCK_SPEED = 0.01  # [rad/s] braked: the held position follows q until every |q̇_i| is below
+
+
+class FrankaArm(LeafSystem):
+    """The robot side's joint-torque law where it matters like the real arm's.
+
+    .. pydrake_system::
+
+        name: FrankaArm
+        input_ports:
+        - state
+        - command
+        - command_age
+        output_ports:
+        - actuation
+        - diagnostics
+
+    Torque mode (`gravity_included` false): τ = command + g(q) of the configured load
+    (`robot_plant`), as libfranka's torque interface. With `gravity_included` (velocity
+    mode: the command is already the velocity interface's τ) the command is applied as
+    is. Either way |τ_i| is clipped to `tau_max` (counted). Until the first command the arm
+    holds its start position, and once a command is older than `command_timeout` [s] it
+    brakes and stays braked (Franka's communication reflex). Holding and braking are PD+g
+    at the gains `kp` and BRAKE_DAMPING × `kd` (stable at 1 kHz: K_D·dt/M < 2 on the
+    lightest joint), a stand-in for the brakes: braked, the held position follows q until
+    the arm is at rest (BRAKE_LOCK_SPEED), so it stops where the damping stops it.
+    """
+
+    def __init__(self, *, robot_plant: MultibodyPlant, tau_max, kp, kd, period: float,
+                 command_timeout: float, gravity_included: bool = False):
+        super().__init__()
+        self._model = ChainModel.from_plant(robot_plant, point_frames=[])
+        n = robot_plant.num_velocities()
+        self._n = n
+        self._tau_max = np.asarray(tau_max, float)
+        self._kp, self._kd = np.asarray(kp, float), np.asarray(kd, float)
+        self._timeout = float(command_timeout)
+        self._gravity_included = bool(gravity_included)
+        self._g = gravity_only(self._model, np.zeros(n))  # compiled now, not in the loop
+        self._state = self.DeclareVectorInputPort(name="state", size=2 * n)
+        self._command = self.DeclareVectorInputPort(name="command", size=n)
+        self._command_age = self.DeclareVectorInputPort(name="command_age", size=1)
+        self._hold_index = self.DeclareDiscreteState(n)
+        self._diagnostics_index = self.DeclareDiscreteState(len(FRANKA_ARM_DIAGNOSTICS))
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=0.0,
+                                                update=self._update)
+        self.DeclareVectorOutputPort(name="actuation", size=n, calc=self._calc_actuation)
+        self.DeclareStateOutputPort("diagnostics", self._diagnostics_index)
+
+    def _initialize(self, context, state):
+        state.set_value(self._hold_index, self._state.Eval(context)[: self._n])
+
+    def _update(self, context, state):
+        d = context.get_discrete_state(self._diagnostics_index).get_value().copy()
+        age = float(self._command_age.Eval(context)[0])
+        d[3] = age
+        if d[0] == _WAITING and age <= self._timeout:
+            d[0] = _COMMANDED
+        elif d[0] == _COMMANDED and not age <= self._timeout:
+            d[0], d[1] = _BRAKED, d[1] + 1
+        if d[0] == _BRAKED:
+            x = self._state.Eval(context)
+            if np.max(np.abs(x[self._n:])) > BRAKE_LOCK_SPEED:  # locks where it comes to rest
+                state.set_value(self._hold_index, x[: self._n])
+        if d[0] == _COMMANDED and np.any(np.abs(self._raw_torque(context)) > self._tau_max):
+            d[2] += 1
+        state.set_value(self._diagnostics_index, d)
+
+    def _raw_torque(self, context) -> np.ndarray:
+        command = self._command.Eval(context)
+        if self._gravity_included:
+            return command
+        q = self._state.Eval(context)[: self._n]
+        return command + gravity_only(self._model, q, self._g)
+
+    def _calc_actuation(self, context, output):
+        mode = context.get_discrete_state(self._diagnostics_index).get_value()[0]
+        x = self._state.Eval(context)
+        if mode == _COMMANDED:
+            tau = self._raw_torque(context)
+        else:
+            hold = context.get_discrete_state(self._hold_index).get_value()
+            q, v = x[: self._n], x[self._n:]
+            tau = (self._kp * (hold - q) - BRAKE_DAMPING * self._kd * v
+                   + gravity_only(self._model, q, self._g))
+        tau = np.where(np.isfinite(tau), tau, 0.0)
+        output.SetFromVector(np.clip(tau, -self._tau_max, self._tau_max))
+
+
+class WithStaticObstacles(LeafSystem):
+    """The scenario's static obstacles (known to the controller) merged with sensed ones.
+
+    .. pydrake_system::
+
+        name: WithStaticObstacles
+        input_ports:
+        - obstacles
+        output_ports:
+        - obstacles
+    """
+
+    def __init__(self, *, static: ObstacleSet):
+        super().__init__()
+        self._static = static
+        self._sensed = self.DeclareAbstractInputPort(
+            name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
+        self.DeclareAbstractOutputPort(
+            name="obstacles", alloc=lambda: AbstractValue.Make(ObstacleSet.empty()),
+            calc=lambda c, o: o.set_value(ObstacleSet.merged([self._static,
+                                                               self._sensed.Eval(c)])))

@@ -1,0 +1,203 @@
+"""The LCM seam's systems, each alone in a diagram on an in-process memq:// bus."""
+
+import numpy as np
+import pytest
+from drake import lcmt_panda_command
+from pydrake.lcm import DrakeLcm
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from erg_drake.control.pd_gravity import PdGravityController
+from erg_drake.lcm_io import messages
+from erg_drake.lcm_io.systems import (
+    BRAKE_DAMPING,
+    TORQUE_MODE,
+    VELOCITY_MODE,
+    CommandInbox,
+    CommandOutbox,
+    FrankaArm,
+    GravityRemoved,
+    ObstacleInbox,
+    StatusInbox,
+)
+from erg_drake.model.robot import make_panda_plant, panda_limits
+from erg_drake.obstacles.geometry import ObstacleSet
+from lcm_bytes import status_bytes  # tests/lcm_bytes.py, shared with test_lcm_run.py
+
+N = 7
+STEP = 0.001
+Q0 = np.array([0.1, -0.4, 0.2, -2.0, 0.1, 1.8, 0.7])
+
+
+def alone(system, lcm):
+    builder = DiagramBuilder()
+    builder.AddSystem(system)
+    simulator = Simulator(builder.Build())
+    simulator.Initialize()
+    return simulator, system.GetMyContextFromRoot(simulator.get_mutable_context())
+
+
+def test_status_inbox_takes_valid_status_and_counts_the_rest():
+    lcm = DrakeLcm("memq://")
+    inbox = StatusInbox(lcm=lcm, channel="S", period=STEP, max_status_age=0.005)
+    simulator, context = alone(inbox, lcm)
+    assert np.isnan(inbox.GetOutputPort("state").Eval(context)).all()  # nothing yet
+    v = np.linspace(-0.1, 0.1, N)
+    lcm.Publish("S", status_bytes(1000, Q0, v))
+    lcm.Publish("S", b"\x00" * 40)                                   # does not decode
+    lcm.Publish("S", status_bytes(2000, Q0, v)[:-3])                 # truncated
+    lcm.Publish("S", status_bytes(2000, np.full(N, np.nan), v))      # NaN position
+    lcm.Publish("S", status_bytes(3000, Q0, v, num_joints=6)[:-1])   # wrong size
+    lcm.Publish("S", status_bytes(500, Q0 + 1, v))                   # older than the newest
+    simulator.AdvanceTo(0.0015)
+    np.testing.assert_array_equal(inbox.GetOutputPort("state").Eval(context), np.r_[Q0, v])
+    np.testing.assert_array_equal(inbox.GetOutputPort("counts").Eval(context), [1, 4, 1])
+    assert inbox.GetOutputPort("status_age").Eval(context)[0] == pytest.approx(0.0015)
+    simulator.AdvanceTo(0.0062)  # no status for more than max_status_age: no state
+    assert np.isnan(inbox.GetOutputPort("state").Eval(context)).all()
+    lcm.Publish("S", status_bytes(7000, Q0 - 0.1, v))
+    simulator.AdvanceTo(0.0072)
+    np.testing.assert_array_equal(inbox.GetOutputPort("state").Eval(context)[:N], Q0 - 0.1)
+
+
+def test_command_inbox_takes_only_its_mode():
+    lcm = DrakeLcm("memq://")
+    inbox = CommandInbox(lcm=lcm, channel="C", period=STEP, control_mode=TORQUE_MODE)
+    simulator, context = alone(inbox, lcm)
+    lcm.Publish("C", messages.make_command(utime=10, control_mode=VELOCITY_MODE,
+                                           values=np.ones(N)))
+    lcm.Publish("C", messages.make_command(utime=20, control_mode=TORQUE_MODE,
+                                           values=np.arange(N, dtype=float)))
+    simulator.AdvanceTo(0.0012)
+    np.testing.assert_array_equal(inbox.GetOutputPort("command").Eval(context), np.arange(N))
+    np.testing.assert_array_equal(inbox.GetOutputPort("counts").Eval(context), [1, 1, 0])
+
+
+def test_obstacle_inbox_ages_by_the_measurement_time():
+    lcm = DrakeLcm("memq://")
+    inbox = ObstacleInbox(lcm=lcm, channel="O", period=0.01)
+    simulator, context = alone(inbox, lcm)
+    assert inbox.GetOutputPort("obstacle_age").Eval(context)[0] == np.inf
+    people = ObstacleSet(np.zeros((0, 4)), [[0.5, 0.1, 0.9, 0.12]], np.zeros((0, 7)), ("head",))
+    simulator.AdvanceTo(0.02)
+    lcm.Publish("O", messages.encode_obstacles(people, utime=15_000))  # measured at 15 ms
+    simulator.AdvanceTo(0.035)
+    got = inbox.GetOutputPort("obstacles").Eval(context)
+    np.testing.assert_array_equal(got.spheres, people.spheres)
+    assert got.sphere_regions == ("head",)
+    assert inbox.GetOutputPort("obstacle_age").Eval(context)[0] == pytest.approx(0.02)
+
+
+def received(lcm, channel):
+    got = []
+    lcm.Subscribe(channel=channel, handler=got.append)
+    return got
+
+
+@pytest.mark.parametrize("case", ["valid", "nan", "stale"])
+def test_command_outbox_never_sends_nan_or_stale_commands(case):
+    lcm = DrakeLcm("memq://")
+    outbox = CommandOutbox(lcm=lcm, channel="C", period=STEP, control_mode=TORQUE_MODE,
+                           max_status_age=0.005)
+    got = received(lcm, "C")
+    builder = DiagramBuilder()
+    builder.AddSystem(outbox)
+    simulator = Simulator(builder.Build())
+    context = outbox.GetMyContextFromRoot(simulator.get_mutable_context())
+    command = np.arange(N, dtype=float)
+    if case == "nan":
+        command[3] = np.nan
+    outbox.GetInputPort("command").FixValue(context, command)
+    outbox.GetInputPort("status_age").FixValue(context, [0.006 if case == "stale" else 0.001])
+    simulator.AdvanceTo(0.0105)
+    lcm.HandleSubscriptions(0)
+    counts = outbox.GetOutputPort("counts").Eval(context)
+    if case == "valid":
+        assert len(got) == 11 and counts[0] == 11
+        decoded = lcmt_panda_command.decode(got[-1])
+        assert decoded.utime == 10_000 and decoded.control_mode_expected == TORQUE_MODE
+        np.testing.assert_array_equal(decoded.joint_torque, command)
+    else:
+        assert got == [] and counts[1 if case == "nan" else 2] == 11
+
+
+def test_torque_mode_commands_carry_no_gravity():
+    """PD+g's τ minus g(q) is K_P (q_v − q) − K_D q̇ (seed 000 eq. 9 without its g)."""
+    plant = make_panda_plant()
+    kp, kd = np.full(N, 400.0), np.full(N, 40.0)
+    builder = DiagramBuilder()
+    pd = builder.AddSystem(PdGravityController(controller_plant=plant, kp=kp, kd=kd))
+    removed = builder.AddSystem(GravityRemoved(controller_plant=plant))
+    builder.Connect(pd.GetOutputPort("actuation"), removed.GetInputPort("actuation"))
+    builder.ExportInput(pd.get_state_input_port(), "state_pd")
+    builder.ExportInput(removed.GetInputPort("state"), "state")
+    builder.ExportInput(pd.get_q_applied_input_port(), "q_applied")
+    builder.ExportOutput(removed.GetOutputPort("torque"), "torque")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x = np.r_[Q0 + rng.normal(0, 0.3, N), rng.normal(0, 0.5, N)]
+        q_v = Q0 + rng.normal(0, 0.2, N)
+        diagram.GetInputPort("state_pd").FixValue(context, x)
+        diagram.GetInputPort("state").FixValue(context, x)
+        diagram.GetInputPort("q_applied").FixValue(context, q_v)
+        np.testing.assert_allclose(diagram.GetOutputPort("torque").Eval(context),
+                                   kp * (q_v - x[:N]) - kd * x[N:], atol=1e-9)
+
+
+def drake_gravity(plant, q):
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    return -plant.CalcGravityGeneralizedForces(context)
+
+
+def test_franka_arm_holds_then_adds_gravity_then_brakes_latched():
+    plant = make_panda_plant()
+    tau_max = panda_limits(plant).tau_max
+    arm = FrankaArm(robot_plant=plant, tau_max=tau_max, kp=np.full(N, 400.0),
+                    kd=np.full(N, 40.0), period=STEP, command_timeout=0.01)
+    builder = DiagramBuilder()
+    builder.AddSystem(arm)
+    simulator = Simulator(builder.Build())
+    context = arm.GetMyContextFromRoot(simulator.get_mutable_context())
+    x = np.r_[Q0, np.zeros(N)]
+    arm.GetInputPort("state").FixValue(context, x)
+    arm.GetInputPort("command").FixValue(context, np.full(N, np.nan))
+    arm.GetInputPort("command_age").FixValue(context, [np.inf])
+    simulator.Initialize()
+    simulator.AdvanceTo(0.0025)
+    mode = lambda: arm.GetOutputPort("diagnostics").Eval(context)[0]  # noqa: E731
+    assert mode() == 0  # waiting: holds where it started, against gravity
+    np.testing.assert_allclose(arm.GetOutputPort("actuation").Eval(context),
+                               drake_gravity(plant, Q0), atol=1e-9)
+    command = np.linspace(-2.0, 2.0, N)
+    arm.GetInputPort("command").FixValue(context, command)
+    arm.GetInputPort("command_age").FixValue(context, [0.0])
+    simulator.AdvanceTo(0.0045)
+    assert mode() == 1
+    np.testing.assert_allclose(arm.GetOutputPort("actuation").Eval(context),
+                               command + drake_gravity(plant, Q0), atol=1e-9)
+    arm.GetInputPort("command").FixValue(context, np.full(N, 1e4))  # clipped to τ_max
+    simulator.AdvanceTo(0.0055)
+    np.testing.assert_allclose(arm.GetOutputPort("actuation").Eval(context), tau_max)
+    assert arm.GetOutputPort("diagnostics").Eval(context)[2] >= 1
+    moved = np.r_[Q0 + 0.05, np.full(N, 0.3)]
+    arm.GetInputPort("state").FixValue(context, moved)
+    arm.GetInputPort("command_age").FixValue(context, [0.0105])  # past the timeout
+    simulator.AdvanceTo(0.0065)
+    assert mode() == 2 and arm.GetOutputPort("diagnostics").Eval(context)[1] == 1
+    arm.GetInputPort("command_age").FixValue(context, [0.0])  # commands again: still braked
+    simulator.AdvanceTo(0.0085)
+    assert mode() == 2
+    np.testing.assert_allclose(  # moving: damps q̇ where it is (the lock follows q)
+        arm.GetOutputPort("actuation").Eval(context),
+        np.clip(-BRAKE_DAMPING * 40.0 * moved[N:] + drake_gravity(plant, moved[:N]),
+                -tau_max, tau_max), atol=1e-9)
+    rest = np.r_[Q0 + 0.07, np.zeros(N)]  # at rest a little further on: held where it locked
+    arm.GetInputPort("state").FixValue(context, rest)
+    simulator.AdvanceTo(0.0105)
+    np.testing.assert_allclose(
+        arm.GetOutputPort("actuation").Eval(context),
+        np.clip(400.0 * (moved[:N] - rest[:N]) + drake_gravity(plant, rest[:N]),
+                -tau_max, tau_max), atol=1e-9)
