@@ -54,8 +54,10 @@ SIDES = ("robot", "people", "controller")
 
 
 def build_lcm_diagram(scenario: Scenario, lcm: DrakeLcmInterface, sides=SIDES,
-                      meshcat: Meshcat | None = None) -> Diagram:
-    """The scenario's `sides` (a subset of SIDES), joined only by `lcm`'s messages.
+                      meshcat: Meshcat | None = None, clock: str = "sim") -> Diagram:
+    """The scenario's `sides` (a subset of SIDES), joined only by `lcm`'s messages, with
+    utimes on `clock` (erg_drake.lcm_io.systems.CLOCKS: "wall" to talk to other processes
+    or drake-franka-driver).
 
     A Meshcat recording needs the robot side (its SceneGraph).
     """
@@ -64,11 +66,12 @@ def build_lcm_diagram(scenario: Scenario, lcm: DrakeLcmInterface, sides=SIDES,
         raise ValueError(f"sides must be a non-empty subset of {SIDES}, got {sorted(sides)}")
     builder = DiagramBuilder()
     builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
-    robot = _add_robot_side(builder, scenario, lcm) if "robot" in sides else None
+    robot = _add_robot_side(builder, scenario, lcm, clock) if "robot" in sides else None
     world = None
     if "people" in sides or robot is not None:
-        world = _add_people(builder, scenario, lcm, publish="people" in sides)
-    controller = _add_controller_side(builder, scenario, lcm) if "controller" in sides else None
+        world = _add_people(builder, scenario, lcm, publish="people" in sides, clock=clock)
+    controller = (_add_controller_side(builder, scenario, lcm, clock)
+                  if "controller" in sides else None)
     if meshcat is not None:
         if robot is None:
             raise ValueError("a recording needs the robot side")
@@ -83,7 +86,8 @@ def build_lcm_diagram(scenario: Scenario, lcm: DrakeLcmInterface, sides=SIDES,
     return diagram
 
 
-def _add_robot_side(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterface):
+def _add_robot_side(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterface,
+                    clock: str):
     """The plant behind CommandInbox → FrankaArm, publishing lcmt_panda_status at 1 kHz."""
     m, step = scenario.lcm, scenario.plant.time_step
     mode = CONTROL_MODES[m.control_mode]
@@ -93,7 +97,8 @@ def _add_robot_side(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmIn
     robot_model = controller_plant_for(scenario)
     # Half a period after the status (erg_drake.lcm_io.systems: the seam's timing).
     inbox = builder.AddNamedSystem(names.COMMAND_INBOX, CommandInbox(
-        lcm=lcm, channel=m.command_channel, period=step, control_mode=mode, offset=step / 2))
+        lcm=lcm, channel=m.command_channel, period=step, control_mode=mode, offset=step / 2,
+        clock=clock))
     command = inbox.GetOutputPort("command")
     if mode == VELOCITY_MODE:  # libfranka's joint-velocity interface, run by the robot
         command = add_velocity_interface(builder, scenario, robot_model, true_state, command)
@@ -128,7 +133,7 @@ def _add_robot_side(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmIn
 
 
 def _add_people(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterface,
-                publish: bool):
+                publish: bool, clock: str):
     """The scenario's obstacles and people (the truth, logged); with `publish`, the people
     are sent every lcm.obstacles_period."""
     source = _add_obstacle_source(builder, scenario, ObstacleSet.from_config(scenario.obstacles))
@@ -138,24 +143,27 @@ def _add_people(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterf
         _log(builder, source.GetOutputPort("obstacles_vector"), names.LOG_OBSTACLES, period)
     if publish and scenario.humans:
         outbox = builder.AddNamedSystem(names.OBSTACLE_OUTBOX, ObstacleOutbox(
-            lcm=lcm, channel=scenario.lcm.obstacles_channel, period=scenario.lcm.obstacles_period))
+            lcm=lcm, channel=scenario.lcm.obstacles_channel, period=scenario.lcm.obstacles_period,
+            clock=clock))
         builder.Connect(source.GetOutputPort("obstacles"), outbox.GetInputPort("obstacles"))
     return source
 
 
-def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterface):
+def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterface,
+                         clock: str):
     """StatusInbox → the scenario's controller → CommandOutbox (τ without g, or q̇)."""
     m, step = scenario.lcm, scenario.plant.time_step
     mode = CONTROL_MODES[m.control_mode]
     controller_plant = controller_plant_for(scenario)
     status = builder.AddNamedSystem(names.STATUS_INBOX, StatusInbox(
-        lcm=lcm, channel=m.status_channel, period=step, max_status_age=m.max_status_age))
+        lcm=lcm, channel=m.status_channel, period=step, max_status_age=m.max_status_age,
+        clock=clock))
     state = status.GetOutputPort("state")
     static = ObstacleSet.from_config(scenario.obstacles)
     merged = builder.AddNamedSystem("obstacles_for_controller", WithStaticObstacles(static=static))
     if scenario.humans:  # people expected: their data are required (no data = stale data)
         inbox = builder.AddNamedSystem(names.OBSTACLE_INBOX, ObstacleInbox(
-            lcm=lcm, channel=m.obstacles_channel, period=m.obstacles_period))
+            lcm=lcm, channel=m.obstacles_channel, period=m.obstacles_period, clock=clock))
         builder.Connect(aged_obstacles(builder, scenario, inbox.GetOutputPort("obstacles"),
                                        inbox.GetOutputPort("obstacle_age")),
                         merged.GetInputPort("obstacles"))
@@ -179,7 +187,7 @@ def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: Drake
         command = without_g.GetOutputPort("torque")
     outbox = builder.AddNamedSystem(names.COMMAND_OUTBOX, CommandOutbox(
         lcm=lcm, channel=m.command_channel, period=step, control_mode=mode,
-        max_status_age=m.max_status_age, offset=step / 2))
+        max_status_age=m.max_status_age, offset=step / 2, clock=clock))
     builder.Connect(command, outbox.GetInputPort("command"))
     builder.Connect(status.GetOutputPort("status_age"), outbox.GetInputPort("status_age"))
     if ports.q_applied is not None:

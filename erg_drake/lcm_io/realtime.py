@@ -69,15 +69,16 @@ class Timing:
 
 
 def run_realtime(scenario: Scenario, sides, *, url: str, duration: float | None = None,
-                 rate: float = 1.0, log: str | Path | None = None,
-                 stream=None) -> tuple[dict, Timing]:
+                 rate: float = 1.0, log: str | Path | None = None, stream=None,
+                 clock: str = "wall") -> tuple[dict, Timing]:
     """Runs `sides` of the scenario (erg_drake.lcm_io.diagram.SIDES) on `url` at `rate`
-    × real time for `duration` (default the scenario's; Ctrl-C stops early, cleanly).
+    × real time for `duration` (default the scenario's; Ctrl-C stops early, cleanly), with
+    message utimes on the wall clock (`clock`).
     Returns the loggers' samples {name: (t, data)} and the Timing; with `log`, writes
     both (and the scenario) to that .npz."""
     stream = sys.stderr if stream is None else stream
     duration = scenario.duration if duration is None else duration
-    diagram = build_lcm_diagram(scenario, DrakeLcm(url), sides=sides)
+    diagram = build_lcm_diagram(scenario, DrakeLcm(url), sides=sides, clock=clock)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(rate)
     timing = Timing(rate=rate)

@@ -21,6 +21,8 @@ command that is not finite or was computed from stale status.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.lcm import DrakeLcmInterface
@@ -38,7 +40,21 @@ INBOX_COUNTS = ("received", "malformed", "out_of_order")
 """The `counts` output of every inbox, cumulative: valid messages taken, messages that did
 not decode or validate, and valid ones not newer (utime) than the newest taken."""
 
-_RECEIVED, _MALFORMED, _OUT_OF_ORDER, _RECEIVE_TIME, _UTIME = range(5)
+_RECEIVED, _MALFORMED, _OUT_OF_ORDER, _RECEIVE_TIME, _UTIME, _LATENCY = range(6)
+
+CLOCKS = ("sim", "wall")
+"""What a message's utime counts: the simulator's time (one diagram, run --lcm) or the wall
+clock, µs since the epoch (serve / sim-robot / people, and drake-franka-driver, which drops
+commands more than --expire_sec from its own clock)."""
+
+MAX_FUTURE = 1.0
+"""[s] a message whose utime is further ahead of the receiver's clock is malformed: taken,
+it would hold every later, valid message out as out of order."""
+
+
+def clock_seconds(context, clock: str) -> float:
+    """The sender's or receiver's time on `clock` [s]."""
+    return time.time() if clock == "wall" else context.get_time()
 
 
 class _Inbox(LeafSystem):
@@ -49,8 +65,12 @@ class _Inbox(LeafSystem):
     Python value is deep-copied with the state at every such update)."""
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
-                 payload_size: int | None = None, default=None, offset: float = 0.0):
+                 payload_size: int | None = None, default=None, offset: float = 0.0,
+                 clock: str = "sim"):
         super().__init__()
+        if clock not in CLOCKS:
+            raise ValueError(f"clock must be one of {CLOCKS}, got {clock!r}")
+        self._clock = clock
         self._queue: list[bytes] = []
         self._lcm = lcm
         lcm.Subscribe(channel=channel, handler=self._queue.append)
@@ -60,7 +80,8 @@ class _Inbox(LeafSystem):
             self._payload_index = self.DeclareDiscreteState(np.full(payload_size, np.nan))
         else:
             self._payload_index = self.DeclareAbstractState(AbstractValue.Make(default))
-        self._book_index = self.DeclareDiscreteState(np.array([0, 0, 0, -np.inf, -np.inf]))
+        self._book_index = self.DeclareDiscreteState(
+            np.array([0, 0, 0, -np.inf, -np.inf, np.inf]))
         if self._vector:
             self.DeclarePeriodicDiscreteUpdateEvent(
                 period_sec=period, offset_sec=offset, update=self._drain)
@@ -89,10 +110,14 @@ class _Inbox(LeafSystem):
         discrete = state if self._vector else state.get_mutable_discrete_state()
         book = discrete.get_mutable_vector(self._book_index).get_mutable_value()
         payload = None
+        now = clock_seconds(context, self._clock)
         for data in pending:
             try:
                 candidate, utime = self._decode(data)
             except messages.MessageError:
+                book[_MALFORMED] += 1
+                continue
+            if utime * 1e-6 > now + MAX_FUTURE:
                 book[_MALFORMED] += 1
                 continue
             if not utime > book[_UTIME]:
@@ -103,6 +128,7 @@ class _Inbox(LeafSystem):
         if payload is None:
             return
         book[_RECEIVE_TIME] = context.get_time()
+        book[_LATENCY] = now - book[_UTIME] * 1e-6  # sender's clock to here, at receipt
         if self._vector:
             discrete.get_mutable_vector(self._payload_index).SetFromVector(payload)
         else:
@@ -143,9 +169,10 @@ class StatusInbox(_Inbox):
     """
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
-                 max_status_age: float, num_joints: int = 7):
+                 max_status_age: float, num_joints: int = 7, clock: str = "sim"):
         self._n = num_joints
-        super().__init__(lcm=lcm, channel=channel, period=period, payload_size=2 * num_joints)
+        super().__init__(lcm=lcm, channel=channel, period=period, payload_size=2 * num_joints,
+                         clock=clock)
         self._max_age = float(max_status_age)
         self.DeclareVectorOutputPort(name="state", size=2 * num_joints, calc=self._calc_state)
         self.DeclareVectorOutputPort(name="status_age", size=1,
@@ -178,10 +205,11 @@ class CommandInbox(_Inbox):
     """
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
-                 control_mode: int, num_joints: int = 7, offset: float = 0.0):
+                 control_mode: int, num_joints: int = 7, offset: float = 0.0,
+                 clock: str = "sim"):
         self._n, self._mode = num_joints, int(control_mode)
         super().__init__(lcm=lcm, channel=channel, period=period, payload_size=num_joints,
-                         offset=offset)
+                         offset=offset, clock=clock)
         self.DeclareVectorOutputPort(name="command", size=num_joints,
                                      calc=lambda c, o: o.SetFromVector(self._payload(c)))
         self.DeclareVectorOutputPort(name="command_age", size=1,
@@ -204,14 +232,17 @@ class ObstacleInbox(_Inbox):
         - obstacle_age
         - counts
 
-    `obstacles` is the newest valid set; `obstacle_age` [s] is the controller's time minus
-    the message's utime (when the primitives were measured, on a clock shared with the
-    sender), inf before the first: erg_drake.obstacles.sensing.AgedObstacles grows the set
-    by that age, and beyond its max age the controllers act as on no data.
+    `obstacles` is the newest valid set; `obstacle_age` [s] is the time since its utime
+    (when the primitives were measured, on `clock`, shared with the sender): the latency
+    measured at receipt plus the time since. inf before the first.
+    erg_drake.obstacles.sensing.AgedObstacles grows the set by that age, and beyond its max
+    age the controllers act as on no data.
     """
 
-    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float):
-        super().__init__(lcm=lcm, channel=channel, period=period, default=ObstacleSet.empty())
+    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
+                 clock: str = "sim"):
+        super().__init__(lcm=lcm, channel=channel, period=period, default=ObstacleSet.empty(),
+                         clock=clock)
         self.DeclareAbstractOutputPort(
             name="obstacles", alloc=lambda: AbstractValue.Make(ObstacleSet.empty()),
             calc=lambda c, o: o.set_value(self._payload(c)))
@@ -221,8 +252,9 @@ class ObstacleInbox(_Inbox):
         return messages.decode_obstacles(data)
 
     def _calc_age(self, context, output):
-        utime = self._book(context)[_UTIME]
-        output.SetFromVector([context.get_time() - utime * 1e-6])
+        book = self._book(context)
+        since = context.get_time() - book[_RECEIVE_TIME]
+        output.SetFromVector([max(book[_LATENCY], 0.0) + since])
 
 
 class CommandOutbox(LeafSystem):
@@ -246,9 +278,9 @@ class CommandOutbox(LeafSystem):
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
                  control_mode: int, max_status_age: float, num_joints: int = 7,
-                 offset: float = 0.0):
+                 offset: float = 0.0, clock: str = "sim"):
         super().__init__()
-        self._lcm, self._channel, self._mode = lcm, channel, int(control_mode)
+        self._lcm, self._channel, self._mode, self._clock = lcm, channel, int(control_mode), clock
         self._max_age = float(max_status_age)
         self._command = self.DeclareVectorInputPort(name="command", size=num_joints)
         self._status_age = self.DeclareVectorInputPort(name="status_age", size=1)
@@ -278,7 +310,8 @@ class CommandOutbox(LeafSystem):
         verdict, command = self._verdict(context)
         if verdict == 0:
             self._lcm.Publish(channel=self._channel, buffer=messages.make_command(
-                utime=int(round(context.get_time() * 1e6)), control_mode=self._mode,
+                utime=int(round(clock_seconds(context, self._clock) * 1e6)),
+                control_mode=self._mode,
                 values=command))
 
 
@@ -292,12 +325,14 @@ class ObstacleOutbox(LeafSystem):
         - obstacles
 
     Only the people's rows are sent (the controller knows the scenario's static obstacles
-    itself); utime is the time of the publish, when the source's primitives hold.
+    itself); utime is the time of the publish on `clock`, when the source's primitives
+    hold. A set that cannot be encoded (not finite) is not sent.
     """
 
-    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float):
+    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
+                 clock: str = "sim"):
         super().__init__()
-        self._lcm, self._channel = lcm, channel
+        self._lcm, self._channel, self._clock = lcm, channel, clock
         self._obstacles = self.DeclareAbstractInputPort(
             name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
         self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0,
@@ -305,8 +340,12 @@ class ObstacleOutbox(LeafSystem):
 
     def _publish(self, context):
         _, people = self._obstacles.Eval(context).split_people()
-        self._lcm.Publish(channel=self._channel, buffer=messages.encode_obstacles(
-            people, utime=int(round(context.get_time() * 1e6))))
+        try:
+            data = messages.encode_obstacles(
+                people, utime=int(round(clock_seconds(context, self._clock) * 1e6)))
+        except messages.MessageError:  # not finite: send nothing, the receiver's data age
+            return
+        self._lcm.Publish(channel=self._channel, buffer=data)
 
 
 class GravityRemoved(LeafSystem):
