@@ -145,7 +145,7 @@ def test_serve_and_sim_robot_run_at_real_time(tmp_path, capsys):
     assert main(["sim-robot", "pd_steps", "--duration", "0.3", "--log",
                  str(tmp_path / "robot.npz")]) == 0
     out = capsys.readouterr().out
-    assert "overruns > 1 ms" in out and "step interval p50" in out
+    assert "overruns > 1 ms" in out and "tick interval p50" in out
     record = np.load(tmp_path / "robot.npz")
     wall, sim = record["timing_wall_t"], record["timing_sim_t"]
     assert sim[-1] == pytest.approx(0.3) and wall[-1] >= 0.29  # paced, not as fast as it can

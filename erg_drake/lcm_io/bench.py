@@ -11,9 +11,8 @@ import time
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import EventStatus
 
-from erg_drake.lcm_io.realtime import Timing, print_timing, run_realtime
+from erg_drake.lcm_io.realtime import Timing, print_timing, run_realtime, tick_monitor
 from erg_drake.lcm_io.diagram import SIDES
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
@@ -28,13 +27,7 @@ def _direct_timing(scenario, duration: float) -> Timing:
     simulator = Simulator(build_diagram(scenario))
     simulator.set_target_realtime_rate(1.0)
     timing = Timing()
-
-    def monitor(context):
-        timing.sim_t.append(context.get_time())
-        timing.wall_t.append(time.perf_counter())
-        return EventStatus.Succeeded()
-
-    simulator.set_monitor(monitor)
+    simulator.set_monitor(tick_monitor(timing, scenario.plant.time_step))
     simulator.Initialize()
     simulator.ResetStatistics()
     timing.sim_t.append(0.0)
@@ -53,6 +46,6 @@ def main() -> int:
         print_timing(f"{name} over LCM ({mode} mode), rate 1", seam)
         ratio = np.percentile(seam.intervals(), 99) / np.percentile(direct.intervals(), 99)
         age = sinks["log_lcm_status"][1][1:, 0] * 1e3
-        print(f"{name}: p99 step interval LCM / direct {ratio:.2f}x; status age at the "
+        print(f"{name}: p99 tick interval LCM / direct {ratio:.2f}x; status age at the "
               f"controller median {np.median(age):.2f} ms, max {age.max():.2f} ms")
     return 0

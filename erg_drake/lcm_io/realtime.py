@@ -1,11 +1,12 @@
 """`erg-drake serve`, `sim-robot` and `people`: one side of the LCM seam at real-time rate,
 with its deadline overruns and step jitter measured on the wall clock.
 
-A step ends every plant period (1 ms, every side has 1 kHz events). After each step the
-simulator's monitor records the wall time; the lag of a step is its wall time minus its
+A tick is a step that ends on a multiple of the plant period (1 ms; every side has 1 kHz
+events, and LCM arrivals or half-period events add steps between). After each tick the
+simulator's monitor records the wall time; the lag of a tick is its wall time minus its
 real-time deadline (start + t / rate). An overrun of period P is a step whose lag exceeds
 P: 1 ms (the control and status period) and 10 ms (the ERG period). Jitter is the spread
-of the wall intervals between consecutive steps around the period.
+of the wall intervals between consecutive ticks around the period.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ OVERRUN_PERIODS = (0.001, 0.01)  # [s]
 
 @dataclass
 class Timing:
-    """Wall-clock record of a real-time run: per step, sim time [s] and wall time [s]."""
+    """Wall-clock record of a real-time run: per tick, sim time [s] and wall time [s]."""
 
     sim_t: list = field(default_factory=list)
     wall_t: list = field(default_factory=list)
@@ -59,13 +60,27 @@ class Timing:
         lags = self.lags() * 1e3
         if not len(dt):
             return {}
-        out = {"steps": float(len(dt) + 1), "max_lag_ms": float(lags.max())}
+        out = {"ticks": float(len(dt) + 1), "max_lag_ms": float(lags.max())}
         for p in (50, 90, 99, 99.9):
             out[f"interval_p{p:g}_ms"] = float(np.percentile(dt, p))
         out["interval_max_ms"] = float(dt.max())
         for period in OVERRUN_PERIODS:
             out[f"overruns_{period * 1e3:g}ms"] = float(self.overruns(period))
         return out
+
+
+def tick_monitor(timing: Timing, period: float):
+    """A Simulator monitor recording the wall time of the steps that end on a multiple of
+    `period` (the 1 kHz ticks; LCM arrivals and half-period events add other steps)."""
+
+    def monitor(context):
+        ticks = context.get_time() / period
+        if abs(ticks - round(ticks)) < 1e-6:
+            timing.sim_t.append(context.get_time())
+            timing.wall_t.append(time.perf_counter())
+        return EventStatus.Succeeded()
+
+    return monitor
 
 
 def run_realtime(scenario: Scenario, sides, *, url: str, duration: float | None = None,
@@ -83,12 +98,7 @@ def run_realtime(scenario: Scenario, sides, *, url: str, duration: float | None 
     simulator.set_target_realtime_rate(rate)
     timing = Timing(rate=rate)
 
-    def monitor(context):
-        timing.sim_t.append(context.get_time())
-        timing.wall_t.append(time.perf_counter())
-        return EventStatus.Succeeded()
-
-    simulator.set_monitor(monitor)
+    simulator.set_monitor(tick_monitor(timing, scenario.plant.time_step))
     simulator.Initialize()
     # Real-time pacing (and the lags) count from here, not from before Initialize's work.
     simulator.ResetStatistics()
@@ -118,7 +128,7 @@ def print_timing(label: str, timing: Timing, stream=None) -> None:
     if not s:
         print(f"{label}: no steps", file=stream)
         return
-    print(f"{label}: {s['steps']:.0f} steps; step interval p50 {s['interval_p50_ms']:.3f} ms, "
+    print(f"{label}: {s['ticks']:.0f} ticks; tick interval p50 {s['interval_p50_ms']:.3f} ms, "
           f"p90 {s['interval_p90_ms']:.3f}, p99 {s['interval_p99_ms']:.3f}, "
           f"p99.9 {s['interval_p99.9_ms']:.3f}, max {s['interval_max_ms']:.3f} ms; "
           f"overruns > 1 ms: {s['overruns_1ms']:.0f}, > 10 ms: {s['overruns_10ms']:.0f} "
