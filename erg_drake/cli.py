@@ -4,6 +4,7 @@
   erg-drake serve SCENARIO [--lcm URL] [--duration S] [--log OUT.npz] [--rate R]
   erg-drake sim-robot SCENARIO [--lcm URL] [--duration S] [--log OUT.npz] [--rate R]
   erg-drake people SCENARIO [--lcm URL] [--duration S] [--rate R]
+  erg-drake live SCENARIO [--html OUT.html] [--log OUT.npz] [--duration S] [--port P]
   erg-drake check LOG.npz
   erg-drake plot LOG.npz [...] --out DIR [--timing]
   erg-drake sweep SPEC.yaml --out DIR [--workers N] [--scheduler ADDRESS] [--limit N] [--save-worst N --by METRIC]
@@ -18,6 +19,8 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+
+from pydrake.geometry import Meshcat, MeshcatParams
 
 from erg_drake import bench
 from erg_drake.errors import InputError
@@ -87,6 +90,34 @@ def _side(sides, args) -> int:
     return 0
 
 
+def _live(args) -> int:
+    """The scenario at real-time rate in a live Meshcat, until its Stop button."""
+    try:
+        path, scenario = _load(args)
+    except InputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    meshcat = Meshcat(MeshcatParams(port=args.port)) if args.port else Meshcat()
+    print(f"live: {scenario.name} at {meshcat.web_url()} (open it in a browser; the controls "
+          f"are top right; press Stop there, or Ctrl-C, to end)", flush=True)
+    try:
+        result = run_scenario(scenario, duration=args.duration, html=args.html, log=args.log,
+                              quiet=True, live=meshcat)
+    except KeyboardInterrupt:
+        print("interrupted: nothing saved", file=sys.stderr)
+        return 130
+    except ReflexError as e:
+        print(f"error: {path}: {e}", file=sys.stderr)
+        return 3
+    print(f"{scenario.name}: stopped by {result.extra['stopped_by']} at "
+          f"{result.sim_time_s:.2f} s (real-time factor {result.realtime_factor:.2f})")
+    if result.log_path:
+        print(f"log: {result.log_path}")
+    if result.html_path:
+        print(f"recording: {result.html_path} ({result.html_bytes / 1e6:.1f} MB)")
+    return 0
+
+
 def _bench(args) -> int:
 
     return bench.main(args.what, profile=args.profile)
@@ -147,6 +178,15 @@ def make_parser() -> argparse.ArgumentParser:
         else:
             p.set_defaults(log=None)
         p.set_defaults(func=lambda a, side=side: _side(side, a))
+
+    live = sub.add_parser("live", help="run a scenario at real-time rate in a live Meshcat: "
+                                       "references and people under the mouse")
+    live.add_argument("scenario", help="scenario YAML file, or a shipped scenario's name")
+    live.add_argument("--html", help="on Stop, save the recording to this HTML file")
+    live.add_argument("--log", help="on Stop, save the run log to this .npz file")
+    live.add_argument("--duration", type=float, help="stop after this simulated time [s]")
+    live.add_argument("--port", type=int, help="Meshcat's port (default: the first free from 7000)")
+    live.set_defaults(func=_live)
 
     check = sub.add_parser("check", help="verify a run log against the controller's promises")
     check.add_argument("log", help="run log (.npz) written by erg-drake run --log")

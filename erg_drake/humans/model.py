@@ -155,6 +155,12 @@ class KeyPointSample:
         """The worst status over all key points, (...)."""
         return np.max(np.stack([np.asarray(s) for s in self.status.values()]), axis=0)
 
+    def shifted(self, offset) -> "KeyPointSample":
+        """The same sample with every key point translated by `offset` [m]."""
+        offset = np.asarray(offset, float)
+        return dc.replace(self, points={k: np.asarray(v, float) + offset
+                                        for k, v in self.points.items()})
+
 
 def _radius(model: HumanModel, field: str) -> float:
     return float(getattr(model, field))

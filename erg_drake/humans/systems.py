@@ -44,10 +44,14 @@ class HumanObstacleSource(LeafSystem):
 
     A lost key point makes its primitives conservative (erg_drake.humans.model), so a
     person is never dropped and the row count never changes.
+
+    With `controllable` (erg-drake live), two input ports drive the people instead of the
+    simulator's clock: `motion_time` [s], the time at which every motion is sampled, and
+    `offset` [m], a translation of every person's key points.
     """
 
     def __init__(self, *, motion=None, model: HumanModel = HumanModel(), people=None,
-                 static_obstacles: ObstacleSet | None = None):
+                 static_obstacles: ObstacleSet | None = None, controllable: bool = False):
         super().__init__()
         if (motion is None) == (people is None):
             raise ValueError("give either motion (one person) or people (a list of (motion, model))")
@@ -57,11 +61,17 @@ class HumanObstacleSource(LeafSystem):
         self._static = ObstacleSet.empty() if static_obstacles is None else static_obstacles
         self._names = tuple(n for m, _ in self._people for n in m.key_point_names)
         self._layouts = [human_layout(tuple(m.key_point_names)) for m, _ in self._people]
+        self._motion_time = self._offset = None
+        sample_prerequisites = {self.time_ticket()}
+        if controllable:  # live: the motions' clock and a shift of every person, as inputs
+            self._motion_time = self.DeclareVectorInputPort(name="motion_time", size=1)
+            self._offset = self.DeclareVectorInputPort(name="offset", size=3)
+            sample_prerequisites = {self._motion_time.ticket(), self._offset.ticket()}
         self._sample = self.DeclareCacheEntry(
             description="every person's key point sample",
             value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(None),
                                          calc=self._calc_sample),
-            prerequisites_of_calc={self.time_ticket()})
+            prerequisites_of_calc=sample_prerequisites)
         sample_ticket = {self._sample.ticket()}
         self._human_cache = self.DeclareCacheEntry(
             description="human obstacles",
@@ -163,8 +173,12 @@ class HumanObstacleSource(LeafSystem):
         return self._key_points_port
 
     def _calc_sample(self, context, value):
-        t = context.get_time()
-        value.set_value([motion.sample(t) for motion, _ in self._people])
+        if self._motion_time is None:
+            value.set_value([motion.sample(context.get_time()) for motion, _ in self._people])
+            return
+        t = float(self._motion_time.Eval(context)[0])
+        offset = np.asarray(self._offset.Eval(context), float)
+        value.set_value([motion.sample(t).shifted(offset) for motion, _ in self._people])
 
     def _calc_human(self, context, value):
         people = []

@@ -36,8 +36,10 @@ from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.obstacles.sensing import AgedObstacles, ObstacleSensor
 from erg_drake.obstacles.sources import StaticObstacleSource
 from erg_drake.references.ik import InverseKinematicsSystem
-from erg_drake.references.pose import PoseReferenceSource, PoseVisualizer, pose_vector
+from erg_drake.references.pose import (
+    PoseReferenceSource, PoseVisualizer, pose_from_vector, pose_vector)
 from erg_drake.scenario.schema import Scenario
+from erg_drake.sim import live as live_controls
 from erg_drake.sim import names, visualization
 from erg_drake.sim.faults import JointFriction, MeasurementNoise
 
@@ -298,29 +300,74 @@ CONTROLLER_BUILDERS = {"pd": _add_pd, "erg": _add_erg, "braking_qp": _add_brakin
 # The diagram.
 
 
-def _add_obstacle_source(builder, scenario: Scenario, static: ObstacleSet):
+def _add_obstacle_source(builder, scenario: Scenario, static: ObstacleSet,
+                         live_meshcat: Meshcat | None = None):
     if scenario.humans:
         people = [(make_motion(h), human_model(h)) for h in scenario.humans]
-        return builder.AddNamedSystem(names.OBSTACLES, HumanObstacleSource(
-            people=people, static_obstacles=static))
+        source = builder.AddNamedSystem(names.OBSTACLES, HumanObstacleSource(
+            people=people, static_obstacles=static, controllable=live_meshcat is not None))
+        if live_meshcat is not None:  # the people under the user's hand
+            control = builder.AddNamedSystem("person_control", live_controls.LivePersonControl(
+                meshcat=live_meshcat,
+                approach_starts=[a.t_start for a in scenario.humans[0].approaches]))
+            builder.Connect(control.GetOutputPort("motion_time"),
+                            source.GetInputPort("motion_time"))
+            builder.Connect(control.GetOutputPort("offset"), source.GetInputPort("offset"))
+        return source
     return builder.AddNamedSystem(names.OBSTACLES, StaticObstacleSource(obstacles=static))
 
 
-def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
-    """The scenario's diagram; Meshcat visualization (robot, ghost, obstacles) if given."""
+def _add_live_references(builder, scenario: Scenario, meshcat: Meshcat) -> _References:
+    """Joint sliders for a joint-reference scenario; pose sliders through the IK for an
+    end-effector one (its first pose, or the plate's, to start from)."""
+    if not uses_pose_reference(scenario):
+        limits = panda_limits(make_panda_plant())
+        sliders = builder.AddNamedSystem(names.REFERENCES, live_controls.SliderJointReference(
+            meshcat=meshcat, q_initial=scenario.robot.initial_q, lower=limits.q_min,
+            upper=limits.q_max))
+        return _References(sliders.GetOutputPort("q_reference"))
+    if scenario.plate is not None:
+        w = scenario.plate.waypoints[0]
+        start = RigidTransform(RollPitchYaw(np.radians(w.rpy_deg)), w.xyz)
+    else:
+        start = pose_from_vector(_pose_steps(scenario).value(0.0).ravel())
+    pose = builder.AddNamedSystem("pose_sliders", live_controls.SliderPoseReference(
+        meshcat=meshcat, initial=start)).GetOutputPort("pose")
+    ik = builder.AddNamedSystem(names.REFERENCES, InverseKinematicsSystem(
+        plant=make_panda_plant(), q_initial=scenario.robot.initial_q, period=scenario.ik_period))
+    builder.Connect(pose, ik.get_pose_input_port())
+    _log(builder, pose, names.LOG_EE_TARGET, scenario.ik_period)
+    _log(builder, ik.GetOutputPort("diagnostics"), names.LOG_IK_DIAGNOSTICS, scenario.ik_period)
+    return _References(ik.GetOutputPort("q_reference"), pose)
+
+
+def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
+                  live: bool = False) -> Diagram:
+    """The scenario's diagram; Meshcat visualization (robot, ghost, obstacles) if given.
+
+    With `live` (erg-drake live, needs `meshcat`), the references and the people come from
+    Meshcat's controls and the ERG's Δ is shown there (erg_drake.sim.live).
+    """
+    if live and meshcat is None:
+        raise ValueError("a live diagram needs a Meshcat")
     builder = DiagramBuilder()
     plant, scene_graph, arm = add_plant(builder, scenario)
     true_state = plant.get_state_output_port(arm)
 
-    references = _add_references(builder, scenario)
+    references = (_add_live_references(builder, scenario, meshcat) if live
+                  else _add_references(builder, scenario))
     static = ObstacleSet.from_config(scenario.obstacles)
-    obstacles = _add_obstacle_source(builder, scenario, static)
+    obstacles = _add_obstacle_source(builder, scenario, static, meshcat if live else None)
     wiring = _Wiring(builder=builder, scenario=scenario, controller_plant=controller_plant_for(scenario),
                      state=_measured_state(builder, scenario, true_state),
                      references=references,
                      obstacles=_sensed_obstacles(builder, scenario, obstacles),
                      true_obstacles=obstacles.GetOutputPort("obstacles"))
     controller = CONTROLLER_BUILDERS[scenario.controller.type](wiring)
+    if live and scenario.controller.type == "erg":
+        panel = builder.AddNamedSystem("governor_panel", live_controls.GovernorPanel(meshcat=meshcat))
+        builder.Connect(builder.GetSubsystemByName(names.GOVERNOR).GetOutputPort("diagnostics"),
+                        panel.GetInputPort("diagnostics"))
     builder.Connect(_plant_actuation(builder, scenario, controller.actuation, true_state),
                     plant.get_actuation_input_port(arm))
 
@@ -442,7 +489,12 @@ def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, stati
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
     visualizer.set_name(names.VISUALIZER)
     visualization.draw_obstacles(meshcat, static)
-    visualization.set_default_camera(meshcat)
+    people_points = []
+    if isinstance(obstacle_source, HumanObstacleSource):  # the people at t = 0 in view too
+        for motion, _ in obstacle_source.people:
+            people_points += [np.asarray(p, float).reshape(3)
+                              for p in motion.sample(0.0).points.values()]
+    visualization.set_default_camera(meshcat, people_points)
     if scenario.visualization.body_capsules:
         capsules = builder.AddNamedSystem("body_capsules", visualization.BodyCapsuleVisualizer(
             meshcat=meshcat, body=body_for(scenario), publish_period=period))
@@ -450,8 +502,7 @@ def _add_visualization(builder, scenario, scene_graph, meshcat, q_applied, stati
     counts = obstacle_source.obstacle_counts
     if any(counts):
         lines = builder.AddNamedSystem("clearance_lines", visualization.ClearanceVisualizer(
-            meshcat=meshcat, body=body_for(scenario), obstacle_counts=counts,
-            publish_period=period))
+            meshcat=meshcat, body=body_for(scenario), publish_period=period))
         builder.Connect(state_port, lines.GetInputPort("state"))
         builder.Connect(obstacle_source.GetOutputPort("obstacles"), lines.GetInputPort("obstacles"))
     if isinstance(obstacle_source, HumanObstacleSource):

@@ -12,6 +12,7 @@ frames, whose origins are the segment end points); scenario_yaml.
 
 from __future__ import annotations
 
+import math
 import shutil
 import sys
 import time
@@ -43,6 +44,7 @@ from erg_drake.scenario.load import dump_scenario, load_scenario_text
 from erg_drake.scenario.schema import Scenario
 from erg_drake.sim import names
 from erg_drake.sim.diagram import build_diagram
+from erg_drake.sim.live import STOP_BUTTON, StopWatch
 
 LOG_CHUNK_SECONDS = 5.0  # [s] of simulated time between drains of the loggers
 PROGRESS_MIN_DURATION = 3.0  # [s] of simulated time before a progress line is shown
@@ -54,6 +56,21 @@ class ReflexError(RuntimeError):
 
 class WallTimeout(RuntimeError):
     """A run took longer than its wall-clock limit (checked between simulation chunks)."""
+
+
+def _first_of(monitors):
+    """One Simulator monitor running `monitors` in order; the first that does not succeed
+    (or do nothing) decides."""
+
+    def monitor(context):
+        for m in monitors:
+            status = m(context)
+            if status.severity() not in (EventStatus.Severity.kDidNothing,
+                                         EventStatus.Severity.kSucceeded):
+                return status
+        return EventStatus.DidNothing()
+
+    return monitor
 
 
 def _reflex_monitor(diagram, scenario, trips: list):
@@ -373,6 +390,8 @@ def run_scenario(
     stream: TextIO | None = None,
     wall_timeout: float | None = None,
     lcm_url: str | None = None,
+    live: Meshcat | None = None,
+    live_wall_limit: float | None = None,
 ) -> RunResult:
     """Simulates the scenario; writes the log and the HTML recording only on success.
 
@@ -382,26 +401,43 @@ def run_scenario(
     With `wall_timeout` [s], raises WallTimeout once the simulation has taken longer (it
     is checked after each chunk of at most 5 simulated seconds; nothing is written).
     """
-    duration = scenario.duration if duration is None else duration
     stream = sys.stderr if stream is None else stream
-    meshcat = Meshcat() if html is not None else None
-    if lcm_url is None:
-        diagram = build_diagram(scenario, meshcat=meshcat)
-    else:  # controller, robot and people joined only by LCM messages
-        diagram = build_lcm_diagram(scenario, DrakeLcm(lcm_url), meshcat=meshcat)
+    if live is not None:  # until Stop (or `duration`), at real-time rate
+        duration = math.inf if duration is None else duration
+        meshcat = live
+        meshcat.AddButton(STOP_BUTTON)
+        diagram = build_diagram(scenario, meshcat=meshcat, live=True)
+    else:
+        duration = scenario.duration if duration is None else duration
+        meshcat = Meshcat() if html is not None else None
+        if lcm_url is None:
+            diagram = build_diagram(scenario, meshcat=meshcat)
+        else:  # controller, robot and people joined only by LCM messages
+            diagram = build_lcm_diagram(scenario, DrakeLcm(lcm_url), meshcat=meshcat)
     simulator = Simulator(diagram)
     ApplySimulatorConfig(scenario.simulator, simulator)
     trips: list[str] = []
+    monitors = []
     if scenario.robot.reflex:
-        simulator.set_monitor(_reflex_monitor(diagram, scenario, trips))
+        monitors.append(_reflex_monitor(diagram, scenario, trips))
+    stop = None
+    if live is not None:
+        simulator.set_target_realtime_rate(1.0)
+        stop = StopWatch(meshcat=meshcat, wall_limit=live_wall_limit)
+        monitors.append(stop.monitor)
+    if monitors:
+        simulator.set_monitor(_first_of(monitors))
     visualizer = None
-    if meshcat is not None:
+    if meshcat is not None and html is not None:
         visualizer = diagram.GetSubsystemByName(names.VISUALIZER)
-        visualizer.StartRecording(set_transforms_while_recording=False)
+        # Live, the page keeps following the run while it is recorded.
+        visualizer.StartRecording(set_transforms_while_recording=live is not None)
     start = time.perf_counter()
+    if stop is not None:
+        stop.started = start
     simulator.Initialize()
-    show_progress = not quiet and duration >= PROGRESS_MIN_DURATION
-    chunk = min(max(duration / 20, 0.1), LOG_CHUNK_SECONDS)
+    show_progress = not quiet and duration >= PROGRESS_MIN_DURATION and live is None
+    chunk = 0.1 if live is not None else min(max(duration / 20, 0.1), LOG_CHUNK_SECONDS)
     # Long runs drain their loggers every LOG_CHUNK_SECONDS: with a log path each chunk is
     # written at once to LOG.parts/ (a killed run leaves a readable log, `load_log`), and
     # memory stays flat; without one the chunks stay in memory.
@@ -412,6 +448,8 @@ def run_scenario(
     while t < duration - 1e-12 and not trips:
         t = min(t + chunk, duration)
         simulator.AdvanceTo(t)
+        if stop is not None and stop.stopped_by:
+            break
         if wall_timeout is not None and time.perf_counter() - start > wall_timeout:
             if parts is not None and parts.exists():
                 shutil.rmtree(parts)
@@ -433,6 +471,8 @@ def run_scenario(
     sinks = merge_chunks(_read_parts(parts) + chunks if parts is not None else chunks)
     result = RunResult(log=collect_log(diagram, context, scenario, sinks=sinks), wall_time_s=wall,
                        sim_time_s=context.get_time())
+    if stop is not None:
+        result.extra["stopped_by"] = stop.stopped_by or "the duration"
     warnings = reference_warnings(scenario, result.log)
     if warnings:
         result.log["warnings"] = np.array(warnings)

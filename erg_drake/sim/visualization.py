@@ -51,45 +51,75 @@ def draw_obstacles(meshcat: Meshcat, obstacles: ObstacleSet, prefix: str = "obst
         meshcat.SetTransform(path, RigidTransform(rotation, (p0 + p1) / 2))
 
 
-def set_default_camera(meshcat: Meshcat) -> None:
-    """Looks at the Panda's workspace from the front left (+x, +y)."""
-    meshcat.SetCameraPose(camera_in_world=[0.9, 1.6, 1.0], target_in_world=[0.3, 0.0, 0.4])
+def set_default_camera(meshcat: Meshcat, points=()) -> None:
+    """Looks at the Panda's workspace and `points` (e.g. the people's key points, (K, 3)):
+    from the front left (+x, +y) with nothing else; with points, from the side of the line
+    robot → their centre, far enough back that the robot and every point are in view."""
+    workspace = np.array([[0.0, 0.0, 0.0], [0.6, 0.0, 1.0], [0.0, 0.6, 0.5], [0.0, -0.6, 0.5]])
+    points = np.asarray(points, float).reshape(-1, 3)
+    if not len(points):
+        meshcat.SetCameraPose(camera_in_world=[0.9, 1.6, 1.0], target_in_world=[0.3, 0.0, 0.4])
+        return
+    everything = np.vstack([workspace, points])
+    lo, hi = everything.min(axis=0), everything.max(axis=0)
+    target = (lo + hi) / 2
+    across = points.mean(axis=0)[:2]
+    side = np.array([-across[1], across[0]]) if np.linalg.norm(across) > 1e-6 else np.array([0, 1.0])
+    side = side / np.linalg.norm(side)
+    if side[1] < 0:  # the robot's front-left, as without people
+        side = -side
+    distance = 0.9 * float(np.linalg.norm(hi - lo)) + 0.8
+    camera = target + distance * np.array([0.35 * side[0] + 0.2, 0.35 * side[1] + 0.85, 0.45])
+    meshcat.SetCameraPose(camera_in_world=camera, target_in_world=target)
 
 
 LINE_RGBA = Rgba(0.0, 0.45, 1.0, 1.0)
 LINE_RADIUS = 0.006
 
 
-def closest_point_lines(points, body: Body, obstacles: ObstacleSet):
-    """For each obstacle, the shortest segment (a, b) from a body capsule to its surface.
+def capsule_clearance_lines(points, body: Body, obstacles: ObstacleSet):
+    """For each body capsule, the shortest segment (a, b) to its nearest obstacle.
 
-    Returns a list of (kind, index, a, b, clearance) with a on the robot, b on the obstacle.
+    Returns a list of (capsule index, a, b, clearance) with a on the capsule's surface and
+    b on the obstacle's; empty without obstacles.
     """
-    lines = []
-    r_points = body.point_radii
-    radii = body.radii
-    for j, (*c, d) in enumerate(obstacles.walls):
-        c = np.asarray(c)
-        clearance = d - points @ c - r_points
-        i = int(np.argmin(clearance))
-        a = points[i] + r_points[i] * c
-        lines.append(("wall", j, a, a + (clearance[i]) * c, float(clearance[i])))
     p0, p1 = body.capsule_ends(points)
-    for j, row in enumerate(obstacles.spheres):
+    radii = body.radii
+    n = len(radii)
+    best = np.full(n, np.inf)
+    a_out, b_out = np.zeros((n, 3)), np.zeros((n, 3))
+    for c0, c1, c2, d in obstacles.walls:
+        c = np.array([c0, c1, c2])
+        # The capsule's deepest end toward the wall (a segment's extreme is at an end).
+        ends = np.stack([p0, p1])                        # (2, n, 3)
+        gap = d - ends @ c - radii                       # (2, n)
+        k = np.argmin(gap, axis=0)
+        g = gap[k, np.arange(n)]
+        e = ends[k, np.arange(n)]
+        closer = g < best
+        best[closer] = g[closer]
+        a_out[closer] = e[closer] + radii[closer, None] * c
+        b_out[closer] = e[closer] + (radii[closer] + g[closer])[:, None] * c
+    for row in obstacles.spheres:
         centre, r = row[:3], row[3]
         _, p = closest_point_on_segment(p0, p1, centre)
         dist = np.linalg.norm(p - centre, axis=1)
-        i = int(np.argmin(dist - radii))
-        u = (p[i] - centre) / max(dist[i], 1e-12)
-        lines.append(("sphere", j, p[i] - radii[i] * u, centre + r * u, float(dist[i] - r - radii[i])))
-    for j, row in enumerate(obstacles.cylinders):
+        u = (p - centre) / np.maximum(dist, 1e-12)[:, None]
+        g = dist - r - radii
+        closer = g < best
+        best[closer] = g[closer]
+        a_out[closer] = (p - radii[:, None] * u)[closer]
+        b_out[closer] = (centre + r * u)[closer]
+    for row in obstacles.cylinders:
         _, _, p, t = closest_points_segments(p0, p1, row[:3], row[3:6])
         dist = np.linalg.norm(p - t, axis=1)
-        i = int(np.argmin(dist - radii))
-        u = (p[i] - t[i]) / max(dist[i], 1e-12)
-        lines.append(("cylinder", j, p[i] - radii[i] * u, t[i] + row[6] * u,
-                      float(dist[i] - row[6] - radii[i])))
-    return lines
+        u = (p - t) / np.maximum(dist, 1e-12)[:, None]
+        g = dist - row[6] - radii
+        closer = g < best
+        best[closer] = g[closer]
+        a_out[closer] = (p - radii[:, None] * u)[closer]
+        b_out[closer] = (t + row[6] * u)[closer]
+    return [(i, a_out[i], b_out[i], float(best[i])) for i in range(n) if np.isfinite(best[i])]
 
 
 class _BodyDrawing(LeafSystem):
@@ -122,7 +152,8 @@ class _BodyDrawing(LeafSystem):
 
 
 class ClearanceVisualizer(_BodyDrawing):
-    """Draws, for each obstacle, the shortest line between it and the robot's link capsules.
+    """Draws, for every capsule of the body the controller keeps off obstacles, the
+    shortest line to its nearest obstacle (what the DSM's clearance terms measure).
 
     .. pydrake_system::
 
@@ -135,23 +166,23 @@ class ClearanceVisualizer(_BodyDrawing):
     Meshcat recording they are recorded with everything else.
     """
 
-    def __init__(self, *, meshcat: Meshcat, body: Body, obstacle_counts, publish_period: float,
+    def __init__(self, *, meshcat: Meshcat, body: Body, publish_period: float,
                  prefix: str = "clearance"):
         super().__init__(meshcat=meshcat, body=body, publish_period=publish_period, prefix=prefix)
         self._obstacles_port = self.DeclareAbstractInputPort(
             name="obstacles", model_value=AbstractValue.Make(ObstacleSet.empty()))
-        for kind, count in zip(("wall", "sphere", "cylinder"), obstacle_counts):
-            for j in range(count):
-                # The pose goes on the node, the length on its child: a transform resets
-                # the scale of the node it is set on.
-                meshcat.SetObject(f"{prefix}/{kind}_{j}/shape", Cylinder(LINE_RADIUS, 1.0), LINE_RGBA)
+        for i in range(body.num_capsules):
+            # The pose goes on the node, the length on its child: a transform resets
+            # the scale of the node it is set on.
+            meshcat.SetObject(f"{prefix}/capsule_{i}/shape", Cylinder(LINE_RADIUS, 1.0),
+                              LINE_RGBA)
 
     def _draw(self, context, points, t):
         obstacles = self._obstacles_port.Eval(context)
         if not obstacles.is_finite():
             return
-        for kind, j, a, b, _ in closest_point_lines(points, self._body, obstacles):
-            path = f"{self._prefix}/{kind}_{j}"
+        for i, a, b, _ in capsule_clearance_lines(points, self._body, obstacles):
+            path = f"{self._prefix}/capsule_{i}"
             length = float(np.linalg.norm(b - a))
             rotation = rotation_z_to(b - a) if length > 1e-9 else RotationMatrix()
             self._meshcat.SetTransform(path, RigidTransform(rotation, (a + b) / 2), t)
