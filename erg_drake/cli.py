@@ -64,11 +64,15 @@ def _run(args) -> int:
     if not args.quiet:
         print(f"{scenario.name}: {result.sim_time_s:.2f} s simulated in "
               f"{result.wall_time_s:.2f} s (real-time factor {result.realtime_factor:.2f})")
-        if result.log_path:
-            print(f"log: {result.log_path}")
-        if result.html_path:
-            print(f"recording: {result.html_path} ({result.html_bytes / 1e6:.1f} MB)")
+        _print_written(result)
     return 0
+
+
+def _print_written(result) -> None:
+    if result.log_path:
+        print(f"log: {result.log_path}")
+    if result.html_path:
+        print(f"recording: {result.html_path} ({result.html_bytes / 1e6:.1f} MB)")
 
 
 def _side(sides, args) -> int:
@@ -111,10 +115,7 @@ def _live(args) -> int:
         return 3
     print(f"{scenario.name}: stopped by {result.extra['stopped_by']} at "
           f"{result.sim_time_s:.2f} s (real-time factor {result.realtime_factor:.2f})")
-    if result.log_path:
-        print(f"log: {result.log_path}")
-    if result.html_path:
-        print(f"recording: {result.html_path} ({result.html_bytes / 1e6:.1f} MB)")
+    _print_written(result)
     return 0
 
 
