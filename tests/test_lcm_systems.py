@@ -94,10 +94,11 @@ def received(lcm, channel):
     return got
 
 
-@pytest.mark.parametrize("case", ["valid", "nan", "stale"])
+@pytest.mark.parametrize("case", ["valid", "nan", "stale", "stale_velocity"])
 def test_command_outbox_never_sends_nan_or_stale_commands(case):
     lcm = DrakeLcm("memq://")
-    outbox = CommandOutbox(lcm=lcm, channel="C", period=STEP, control_mode=TORQUE_MODE,
+    mode = VELOCITY_MODE if case == "stale_velocity" else TORQUE_MODE
+    outbox = CommandOutbox(lcm=lcm, channel="C", period=STEP, control_mode=mode,
                            max_status_age=0.005)
     got = received(lcm, "C")
     builder = DiagramBuilder()
@@ -108,7 +109,8 @@ def test_command_outbox_never_sends_nan_or_stale_commands(case):
     if case == "nan":
         command[3] = np.nan
     outbox.GetInputPort("command").FixValue(context, command)
-    outbox.GetInputPort("status_age").FixValue(context, [0.006 if case == "stale" else 0.001])
+    outbox.GetInputPort("status_age").FixValue(
+        context, [0.006 if case.startswith("stale") else 0.001])
     simulator.AdvanceTo(0.0105)
     lcm.HandleSubscriptions(0)
     counts = outbox.GetOutputPort("counts").Eval(context)
@@ -117,6 +119,10 @@ def test_command_outbox_never_sends_nan_or_stale_commands(case):
         decoded = lcmt_panda_command.decode(got[-1])
         assert decoded.utime == 10_000 and decoded.control_mode_expected == TORQUE_MODE
         np.testing.assert_array_equal(decoded.joint_torque, command)
+    elif case == "stale_velocity":  # a stop needs no state: q̇ = 0 goes out
+        assert len(got) == 11 and counts[2] == 11
+        np.testing.assert_array_equal(
+            lcmt_panda_command.decode(got[-1]).joint_velocity, np.zeros(N))
     else:
         assert got == [] and counts[1 if case == "nan" else 2] == 11
 

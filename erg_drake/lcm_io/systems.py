@@ -270,10 +270,12 @@ class CommandOutbox(LeafSystem):
         - counts
 
     `command` is τ without g(q) (torque mode) or q̇ (velocity mode). A command that is not
-    finite, or computed while the status is older than `max_status_age`, is not sent: the
-    robot then keeps its last command until its own communication timeout brakes it
-    (Franka's communication reflex; sim-robot's FrankaArm). `counts` are cumulative
-    [sent, withheld (non-finite), withheld (stale status)].
+    finite is never sent. While the status is older than `max_status_age`, velocity mode
+    sends q̇ = 0 (a stop needs no state), torque mode sends nothing (no torque is safe
+    without the state): the robot's own expiry then acts (drake-franka-driver's
+    --expire_sec: gravity compensation and damping; sim-robot's FrankaArm: a latched
+    brake). `counts` are cumulative, one per tick: [sent, withheld (non-finite), stale
+    status (a stop sent in velocity mode, nothing in torque mode)].
     """
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
@@ -308,11 +310,12 @@ class CommandOutbox(LeafSystem):
 
     def _publish(self, context):
         verdict, command = self._verdict(context)
+        if verdict == 2 and self._mode == VELOCITY_MODE:
+            verdict, command = 0, np.zeros_like(command)
         if verdict == 0:
             self._lcm.Publish(channel=self._channel, buffer=messages.make_command(
                 utime=int(round(clock_seconds(context, self._clock) * 1e6)),
-                control_mode=self._mode,
-                values=command))
+                control_mode=self._mode, values=command))
 
 
 class ObstacleOutbox(LeafSystem):

@@ -480,8 +480,8 @@ class LcmConfig:
     none) or velocity (joint velocities; braking_qp only, its velocity interface then runs
     on the robot side)."""
     max_status_age: float = 0.005
-    """[s] older robot status counts as none: the controller withholds its commands (ERG:
-    q_v held) until status is back."""
+    """[s] older robot status counts as none until status is back: the ERG holds q_v, and
+    the controller sends q̇ = 0 in velocity mode, nothing in torque mode."""
     command_timeout: float = 0.01
     """[s] the robot side brakes (latched, like Franka's communication reflex) once the
     last valid command is older than this."""
