@@ -11,6 +11,7 @@ from erg_drake.control.pd_gravity import PdGravityController
 from erg_drake.lcm_io import messages
 from erg_drake.lcm_io.systems import (
     BRAKE_DAMPING,
+    MAX_QUEUE,
     TORQUE_MODE,
     VELOCITY_MODE,
     CommandInbox,
@@ -158,11 +159,42 @@ def drake_gravity(plant, q):
     return -plant.CalcGravityGeneralizedForces(context)
 
 
+def make_arm(plant, tau_max, gravity_included=False):
+    return FrankaArm(robot_plant=plant, tau_max=tau_max, kp=np.full(N, 400.0),
+                     kd=np.full(N, 40.0), period=STEP, command_timeout=0.01,
+                     gravity_included=gravity_included)
+
+
+@pytest.mark.parametrize("gravity_included", [False, True])
+def test_franka_arm_torque_beyond_the_limits(gravity_included):
+    """Torque mode: a command beyond τ_max trips the reflex (as on a Franka); velocity
+    mode (the robot's own loop): clipped and counted."""
+    plant = make_panda_plant()
+    tau_max = panda_limits(plant).tau_max
+    arm = make_arm(plant, tau_max, gravity_included)
+    builder = DiagramBuilder()
+    builder.AddSystem(arm)
+    simulator = Simulator(builder.Build())
+    context = arm.GetMyContextFromRoot(simulator.get_mutable_context())
+    arm.GetInputPort("state").FixValue(context, np.r_[Q0, np.zeros(N)])
+    arm.GetInputPort("command").FixValue(context, np.full(N, 1e4))
+    arm.GetInputPort("command_age").FixValue(context, [0.0])
+    simulator.Initialize()
+    simulator.AdvanceTo(0.0035)
+    d = arm.GetOutputPort("diagnostics").Eval(context)
+    if gravity_included:
+        assert d[0] == 1 and d[2] >= 2
+        np.testing.assert_allclose(arm.GetOutputPort("actuation").Eval(context), tau_max)
+    else:
+        assert d[0] == 2 and d[1] == 1 and d[4] == 2
+        np.testing.assert_allclose(arm.GetOutputPort("actuation").Eval(context),
+                                   drake_gravity(plant, Q0), atol=1e-9)  # braked, at rest
+
+
 def test_franka_arm_holds_then_adds_gravity_then_brakes_latched():
     plant = make_panda_plant()
     tau_max = panda_limits(plant).tau_max
-    arm = FrankaArm(robot_plant=plant, tau_max=tau_max, kp=np.full(N, 400.0),
-                    kd=np.full(N, 40.0), period=STEP, command_timeout=0.01)
+    arm = make_arm(plant, tau_max)
     builder = DiagramBuilder()
     builder.AddSystem(arm)
     simulator = Simulator(builder.Build())
@@ -184,15 +216,12 @@ def test_franka_arm_holds_then_adds_gravity_then_brakes_latched():
     assert mode() == 1
     np.testing.assert_allclose(arm.GetOutputPort("actuation").Eval(context),
                                command + drake_gravity(plant, Q0), atol=1e-9)
-    arm.GetInputPort("command").FixValue(context, np.full(N, 1e4))  # clipped to τ_max
-    simulator.AdvanceTo(0.0055)
-    np.testing.assert_allclose(arm.GetOutputPort("actuation").Eval(context), tau_max)
-    assert arm.GetOutputPort("diagnostics").Eval(context)[2] >= 1
     moved = np.r_[Q0 + 0.05, np.full(N, 0.3)]
     arm.GetInputPort("state").FixValue(context, moved)
     arm.GetInputPort("command_age").FixValue(context, [0.0105])  # past the timeout
-    simulator.AdvanceTo(0.0065)
-    assert mode() == 2 and arm.GetOutputPort("diagnostics").Eval(context)[1] == 1
+    simulator.AdvanceTo(0.0055)
+    d = arm.GetOutputPort("diagnostics").Eval(context)
+    assert mode() == 2 and d[1] == 1 and d[4] == 1  # the communication reflex
     arm.GetInputPort("command_age").FixValue(context, [0.0])  # commands again: still braked
     simulator.AdvanceTo(0.0085)
     assert mode() == 2
@@ -207,3 +236,61 @@ def test_franka_arm_holds_then_adds_gravity_then_brakes_latched():
         arm.GetOutputPort("actuation").Eval(context),
         np.clip(400.0 * (moved[:N] - rest[:N]) + drake_gravity(plant, rest[:N]),
                 -tau_max, tau_max), atol=1e-9)
+
+
+def test_status_is_aged_by_its_utime_and_must_be_a_pandas_state():
+    lcm = DrakeLcm("memq://")
+    limits = panda_limits(make_panda_plant())
+    inbox = StatusInbox(lcm=lcm, channel="S", period=STEP, max_status_age=0.003, limits=limits)
+    simulator, context = alone(inbox, lcm)
+    simulator.AdvanceTo(0.1)
+    v = np.zeros(N)
+    lcm.Publish("S", status_bytes(80_000, Q0, v))  # arrives now, sent 20 ms ago
+    simulator.AdvanceTo(0.1005)
+    assert inbox.GetOutputPort("status_age").Eval(context)[0] == pytest.approx(0.0205)
+    assert np.isnan(inbox.GetOutputPort("state").Eval(context)).all()  # late is old
+    lcm.Publish("S", status_bytes(100_600, Q0, v))
+    simulator.AdvanceTo(0.1015)
+    np.testing.assert_array_equal(inbox.GetOutputPort("state").Eval(context)[:N], Q0)
+    far = Q0.copy()
+    far[1] = limits.q_max[1] + 0.2
+    fast = v.copy()
+    fast[6] = 1.6 * limits.qd_max[6]
+    for q, qd in ((np.full(N, 1e300), v), (far, v), (Q0, fast)):
+        lcm.Publish("S", status_bytes(101_600, q, qd))
+    lcm.Publish("S", status_bytes(10_000_000, Q0 + 0.1, v))  # 9.9 s ahead of this clock
+    simulator.AdvanceTo(0.1025)
+    np.testing.assert_array_equal(inbox.GetOutputPort("counts").Eval(context), [2, 4, 0])
+    np.testing.assert_array_equal(inbox.GetOutputPort("state").Eval(context)[:N], Q0)
+
+
+def test_a_person_missing_from_a_message_is_no_data_not_no_person():
+    lcm = DrakeLcm("memq://")
+    expected = (("head",), ())  # sphere regions, cylinder regions of the people
+    inbox = ObstacleInbox(lcm=lcm, channel="O", period=0.01, expected_regions=expected)
+    simulator, context = alone(inbox, lcm)
+    person = ObstacleSet(np.zeros((0, 4)), [[0.5, 0.1, 0.9, 0.12]], np.zeros((0, 7)), ("head",))
+    nobody = ObstacleSet.empty()
+    simulator.AdvanceTo(0.02)
+    lcm.Publish("O", messages.encode_obstacles(person, utime=20_000))
+    simulator.AdvanceTo(0.035)
+    lcm.Publish("O", messages.encode_obstacles(nobody, utime=30_000))       # lost the person
+    lcm.Publish("O", messages.encode_obstacles(person, utime=55_000))  # 15 ms ahead at 40 ms
+    simulator.AdvanceTo(0.045)
+    got = inbox.GetOutputPort("obstacles").Eval(context)
+    np.testing.assert_array_equal(got.spheres, person.spheres)  # still the person, older
+    np.testing.assert_array_equal(inbox.GetOutputPort("counts").Eval(context), [1, 2, 0])
+    assert inbox.GetOutputPort("obstacle_age").Eval(context)[0] == pytest.approx(0.025)
+
+
+def test_a_flood_is_cut_at_the_queue_bound():
+    lcm = DrakeLcm("memq://")
+    inbox = CommandInbox(lcm=lcm, channel="C", period=STEP, control_mode=TORQUE_MODE)
+    simulator, context = alone(inbox, lcm)
+    for _ in range(MAX_QUEUE + 300):
+        lcm.Publish("C", b"junk")
+    lcm.Publish("C", messages.make_command(utime=5, control_mode=TORQUE_MODE, values=np.ones(N)))
+    simulator.AdvanceTo(0.0012)
+    np.testing.assert_array_equal(inbox.GetOutputPort("counts").Eval(context),
+                                  [1, MAX_QUEUE + 300, 0])
+    np.testing.assert_array_equal(inbox.GetOutputPort("command").Eval(context), np.ones(N))

@@ -10,17 +10,16 @@ and `erg-drake check` are the same; LOG_ACTUATION is the torque the robot side a
 
 from __future__ import annotations
 
-from drake import lcmt_panda_status
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat
 from pydrake.lcm import DrakeLcmInterface
-from pydrake.manipulation import PandaStatusSender
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.lcm import LcmInterfaceSystem, LcmPublisherSystem
+from pydrake.systems.lcm import LcmInterfaceSystem
 from pydrake.systems.primitives import ConstantValueSource, Demultiplexer, Multiplexer
 
 from erg_drake.lcm_io.systems import (
     CONTROL_MODES,
+    FRANKA_ARM_DIAGNOSTICS,
     VELOCITY_MODE,
     CommandInbox,
     CommandOutbox,
@@ -29,8 +28,11 @@ from erg_drake.lcm_io.systems import (
     ObstacleInbox,
     ObstacleOutbox,
     StatusInbox,
+    StatusOutbox,
     WithStaticObstacles,
 )
+from erg_drake.humans.config import human_model, make_motion
+from erg_drake.humans.systems import HumanObstacleSource
 from erg_drake.model.robot import panda_limits
 from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.scenario.schema import Scenario
@@ -70,7 +72,8 @@ def build_lcm_diagram(scenario: Scenario, lcm: DrakeLcmInterface, sides=SIDES,
     world = None
     if "people" in sides or robot is not None:
         world = _add_people(builder, scenario, lcm, publish="people" in sides, clock=clock)
-    controller = (_add_controller_side(builder, scenario, lcm, clock)
+    truth = world.GetOutputPort("obstacles") if world is not None else None
+    controller = (_add_controller_side(builder, scenario, lcm, clock, truth)
                   if "controller" in sides else None)
     if meshcat is not None:
         if robot is None:
@@ -113,17 +116,13 @@ def _add_robot_side(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmIn
     builder.Connect(_plant_actuation(builder, scenario, actuation, true_state),
                     plant.get_actuation_input_port(arm))
 
-    split = builder.AddSystem(Demultiplexer([7, 7]))
-    builder.Connect(true_state, split.get_input_port())
-    sender = builder.AddNamedSystem(names.STATUS_SENDER, PandaStatusSender(num_joints=7))
-    builder.Connect(split.get_output_port(0), sender.GetInputPort("position_measured"))
-    builder.Connect(split.get_output_port(1), sender.GetInputPort("velocity_measured"))
-    builder.Connect(actuation, sender.GetInputPort("torque_commanded"))
-    builder.Connect(actuation, sender.GetInputPort("torque_measured"))
-    publisher = builder.AddNamedSystem(names.STATUS_PUBLISHER, LcmPublisherSystem.Make(
-        channel=m.status_channel, lcm_type=lcmt_panda_status, lcm=lcm, publish_period=step,
-        use_cpp_serializer=True))
-    builder.Connect(sender.get_output_port(), publisher.get_input_port())
+    status = builder.AddNamedSystem(names.STATUS_OUTBOX, StatusOutbox(
+        lcm=lcm, channel=m.status_channel, period=step, control_mode=mode, clock=clock))
+    builder.Connect(true_state, status.GetInputPort("state"))
+    builder.Connect(actuation, status.GetInputPort("torque"))
+    mode_of = builder.AddSystem(Demultiplexer([1, len(FRANKA_ARM_DIAGNOSTICS) - 1]))
+    builder.Connect(franka.GetOutputPort("diagnostics"), mode_of.get_input_port())
+    builder.Connect(mode_of.get_output_port(0), status.GetInputPort("robot_mode"))
 
     _log(builder, true_state, names.LOG_STATE, step)
     _log(builder, actuation, names.LOG_ACTUATION, step)
@@ -150,20 +149,23 @@ def _add_people(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterf
 
 
 def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterface,
-                         clock: str):
+                         clock: str, truth=None):
     """StatusInbox → the scenario's controller → CommandOutbox (τ without g, or q̇)."""
     m, step = scenario.lcm, scenario.plant.time_step
     mode = CONTROL_MODES[m.control_mode]
     controller_plant = controller_plant_for(scenario)
     status = builder.AddNamedSystem(names.STATUS_INBOX, StatusInbox(
         lcm=lcm, channel=m.status_channel, period=step, max_status_age=m.max_status_age,
-        clock=clock))
+        clock=clock, limits=panda_limits(controller_plant)))
     state = status.GetOutputPort("state")
     static = ObstacleSet.from_config(scenario.obstacles)
     merged = builder.AddNamedSystem("obstacles_for_controller", WithStaticObstacles(static=static))
     if scenario.humans:  # people expected: their data are required (no data = stale data)
+        people = HumanObstacleSource(  # not added: what the scenario's people look like
+            people=[(make_motion(h), human_model(h)) for h in scenario.humans])
         inbox = builder.AddNamedSystem(names.OBSTACLE_INBOX, ObstacleInbox(
-            lcm=lcm, channel=m.obstacles_channel, period=m.obstacles_period, clock=clock))
+            lcm=lcm, channel=m.obstacles_channel, period=m.obstacles_period, clock=clock,
+            expected_regions=people.obstacle_regions))
         builder.Connect(aged_obstacles(builder, scenario, inbox.GetOutputPort("obstacles"),
                                        inbox.GetOutputPort("obstacle_age")),
                         merged.GetInputPort("obstacles"))
@@ -175,7 +177,9 @@ def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: Drake
     references = _add_references(builder, scenario)
     ports = CONTROLLER_BUILDERS[scenario.controller.type](_Wiring(
         builder=builder, scenario=scenario, controller_plant=controller_plant, state=state,
-        references=references, obstacles=obstacles, true_obstacles=obstacles,
+        references=references, obstacles=obstacles,
+        # In one diagram the people's truth is logged beside what arrived (an observer).
+        true_obstacles=obstacles if truth is None else truth, sensed_differs=truth is not None,
         velocity_interface=mode != VELOCITY_MODE))
     if mode == VELOCITY_MODE:
         command = ports.velocity_command

@@ -3,20 +3,27 @@
 Receiving is done here, not by pydrake's PandaStatusReceiver / PandaCommandReceiver behind
 an LcmSubscriberSystem: that subscriber aborts the process on a message that does not
 decode (serializer.h: `consumed == message_length`), and the seam must count malformed or
-out-of-order messages and go on. Each inbox subscribes to raw bytes; DrakeLcm hands them
-over while the simulator polls (LcmInterfaceSystem), and the inbox's periodic unrestricted
-update validates them (erg_drake.lcm_io.messages) into Drake state. The byte queue between
-the poll and that update is the I/O boundary, like the subscriber's own receive buffer:
-nothing else lives outside the context. The inbox polls DrakeLcm itself when it
-updates. Timing in one diagram (run --lcm): the robot publishes x(t_k) at the end of the
-step that reaches t_k; the controller takes it at t_k and publishes τ(x_k) half a period
-later; the robot takes that before its plant step at t_k+1. So τ(x_k) acts over
-[t_k+1, t_k+2], one period later than in a direct diagram, as on a 1 kHz robot whose
-controller answers within the cycle. Vector inboxes update as discrete events (the
-unrestricted update of an abstract payload clones the whole diagram state, SceneGraph's
-included: ~130 µs per 1 kHz tick). Sending on the robot side uses pydrake's
-PandaStatusSender; the controller's commands go through CommandOutbox, which withholds a
-command that is not finite or was computed from stale status.
+out-of-order messages and go on. Each inbox subscribes to raw bytes, polls DrakeLcm in its
+own periodic update and validates what arrived (erg_drake.lcm_io.messages) into Drake
+state; the byte queue between the poll and that update is the I/O boundary, like the
+subscriber's own receive buffer: nothing else lives outside the context. Vector inboxes
+update as discrete events (an unrestricted update clones the whole diagram state,
+SceneGraph's included: ~130 µs per 1 kHz tick); the obstacle inbox, whose payload is an
+ObstacleSet, as an unrestricted one at the obstacles' rate.
+
+Sending: StatusOutbox on the robot side (pydrake's PandaStatusSender builds the same
+message but stamps the simulator's time; the driver stamps the wall clock, and status is
+aged by it), CommandOutbox on the controller side (never a non-finite command, nothing
+computed from stale status).
+
+Timing in one diagram (run --lcm): the robot publishes x(t_k) at the end of the step that
+reaches t_k; the controller takes it at t_k and publishes τ(x_k) half a period later; the
+robot takes that before its plant step at t_k+1. So τ(x_k) acts over [t_k+1, t_k+2], one
+period later than in a direct diagram, as on a 1 kHz robot whose controller answers
+within the cycle.
+
+What the seam does not defend against: a publisher that means harm. LCM has no
+authentication; a second sender with valid, newer messages is obeyed (README).
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from drake import lcmt_panda_status
 from pydrake.common.value import AbstractValue
 from pydrake.lcm import DrakeLcmInterface
 from pydrake.multibody.plant import MultibodyPlant
@@ -47,9 +55,14 @@ CLOCKS = ("sim", "wall")
 clock, µs since the epoch (serve / sim-robot / people, and drake-franka-driver, which drops
 commands more than --expire_sec from its own clock)."""
 
-MAX_FUTURE = 1.0
+MAX_FUTURE = 0.05
 """[s] a message whose utime is further ahead of the receiver's clock is malformed: taken,
-it would hold every later, valid message out as out of order."""
+it would hold every later, valid message out as out of order (a clock skew up to this is
+tolerated; obstacle data, measured before they are sent, get 5 ms)."""
+
+MAX_QUEUE = 200
+"""Messages an inbox takes per update; beyond them (a flood) they count as malformed and
+are dropped unread, so that one update's cost stays bounded."""
 
 
 def clock_seconds(context, clock: str) -> float:
@@ -66,11 +79,11 @@ class _Inbox(LeafSystem):
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
                  payload_size: int | None = None, default=None, offset: float = 0.0,
-                 clock: str = "sim"):
+                 clock: str = "sim", max_future: float = MAX_FUTURE):
         super().__init__()
         if clock not in CLOCKS:
             raise ValueError(f"clock must be one of {CLOCKS}, got {clock!r}")
-        self._clock = clock
+        self._clock, self._max_future = clock, float(max_future)
         self._queue: list[bytes] = []
         self._lcm = lcm
         lcm.Subscribe(channel=channel, handler=self._queue.append)
@@ -109,6 +122,9 @@ class _Inbox(LeafSystem):
         # `state` starts as a copy of the current state (Drake's update contract).
         discrete = state if self._vector else state.get_mutable_discrete_state()
         book = discrete.get_mutable_vector(self._book_index).get_mutable_value()
+        if len(pending) > MAX_QUEUE:  # the newest are kept: they carry the latest data
+            book[_MALFORMED] += len(pending) - MAX_QUEUE
+            pending = pending[-MAX_QUEUE:]
         payload = None
         now = clock_seconds(context, self._clock)
         for data in pending:
@@ -117,7 +133,7 @@ class _Inbox(LeafSystem):
             except messages.MessageError:
                 book[_MALFORMED] += 1
                 continue
-            if utime * 1e-6 > now + MAX_FUTURE:
+            if utime * 1e-6 > now + self._max_future:
                 book[_MALFORMED] += 1
                 continue
             if not utime > book[_UTIME]:
@@ -143,11 +159,17 @@ class _Inbox(LeafSystem):
         return context.get_abstract_state(self._payload_index).get_value()
 
     def _age(self, context) -> float:
-        """[s] since the newest valid message arrived (inf before the first)."""
-        return context.get_time() - self._book(context)[_RECEIVE_TIME]
+        """[s] since the newest valid message was sent, on the shared clock: the latency
+        measured at its receipt (never below 0) plus the time since (inf before the first)."""
+        book = self._book(context)
+        return max(book[_LATENCY], 0.0) + context.get_time() - book[_RECEIVE_TIME]
 
     def _calc_counts(self, context, output):
         output.SetFromVector(self._book(context)[:3])
+
+
+STATUS_RANGE_MARGIN = 0.1  # [rad] beyond the joint range: not a Panda's state
+STATUS_SPEED_FACTOR = 1.5  # × q̇_max: not a Panda's speed
 
 
 class StatusInbox(_Inbox):
@@ -162,17 +184,27 @@ class StatusInbox(_Inbox):
         - counts
 
     `state` is [q; q̇] of the newest valid status, or NaN once that is older than
-    `max_status_age` [s] (and before the first): every controller here treats a non-finite
+    `max_status_age` [s] (and before the first). Its age counts from the status's utime
+    (the robot's clock, which must agree with this one), so status that arrives late is
+    old even when it arrives steadily. With `limits` (PandaLimits), a status outside the
+    joint range by STATUS_RANGE_MARGIN or faster than STATUS_SPEED_FACTOR × q̇_max is
+    malformed. every controller here treats a non-finite
     state as no state (the ERG holds q_v, PD+g and the velocity interface output τ = 0, the
     braking QP commands q̇ = 0), and CommandOutbox sends nothing computed from it.
     `status_age` [s] is the time since that status arrived.
     """
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
-                 max_status_age: float, num_joints: int = 7, clock: str = "sim"):
+                 max_status_age: float, num_joints: int = 7, clock: str = "sim",
+                 limits=None):
         self._n = num_joints
         super().__init__(lcm=lcm, channel=channel, period=period, payload_size=2 * num_joints,
                          clock=clock)
+        self._plausible = None
+        if limits is not None:  # a state no Panda can be in is a malformed message
+            self._plausible = (np.asarray(limits.q_min) - STATUS_RANGE_MARGIN,
+                               np.asarray(limits.q_max) + STATUS_RANGE_MARGIN,
+                               STATUS_SPEED_FACTOR * np.asarray(limits.qd_max))
         self._max_age = float(max_status_age)
         self.DeclareVectorOutputPort(name="state", size=2 * num_joints, calc=self._calc_state)
         self.DeclareVectorOutputPort(name="status_age", size=1,
@@ -180,6 +212,12 @@ class StatusInbox(_Inbox):
 
     def _decode(self, data):
         utime, x = messages.status_state(data, num_joints=self._n)
+        if self._plausible is not None:
+            lo, hi, speed = self._plausible
+            q, v = x[: self._n], x[self._n:]
+            if np.any(q < lo) or np.any(q > hi) or np.any(np.abs(v) > speed):
+                raise messages.MessageError("lcmt_panda_status: a state outside the joint "
+                                            "range or speed limits")
         return x, utime
 
     def _calc_state(self, context, output):
@@ -221,6 +259,9 @@ class CommandInbox(_Inbox):
         return values, utime
 
 
+OBSTACLES_MAX_FUTURE = 0.005  # [s] obstacle data are measured before they are sent
+
+
 class ObstacleInbox(_Inbox):
     """Sensed obstacles and people from lcmt_erg_obstacles, on the controller side.
 
@@ -232,7 +273,10 @@ class ObstacleInbox(_Inbox):
         - obstacle_age
         - counts
 
-    `obstacles` is the newest valid set; `obstacle_age` [s] is the time since its utime
+    With `expected_regions` (the people's sphere and cylinder regions, in row order, as the
+    scenario's people give them), a message whose people rows differ (a person or a body
+    region missing) is malformed: a person expected is never taken as absent, their data
+    only get old. `obstacles` is the newest valid set; `obstacle_age` [s] is the time since its utime
     (when the primitives were measured, on `clock`, shared with the sender): the latency
     measured at receipt plus the time since. inf before the first.
     erg_drake.obstacles.sensing.AgedObstacles grows the set by that age, and beyond its max
@@ -240,21 +284,29 @@ class ObstacleInbox(_Inbox):
     """
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
-                 clock: str = "sim"):
+                 clock: str = "sim", expected_regions=None):
         super().__init__(lcm=lcm, channel=channel, period=period, default=ObstacleSet.empty(),
-                         clock=clock)
+                         clock=clock, max_future=OBSTACLES_MAX_FUTURE)
+        self._expected = (None if expected_regions is None
+                          else tuple(tuple(r) for r in expected_regions))
         self.DeclareAbstractOutputPort(
             name="obstacles", alloc=lambda: AbstractValue.Make(ObstacleSet.empty()),
             calc=lambda c, o: o.set_value(self._payload(c)))
         self.DeclareVectorOutputPort(name="obstacle_age", size=1, calc=self._calc_age)
 
     def _decode(self, data):
-        return messages.decode_obstacles(data)
+        obstacles, utime = messages.decode_obstacles(data)
+        if self._expected is not None:
+            _, people = obstacles.split_people()
+            got = (people.sphere_regions, people.cylinder_regions)
+            if got != self._expected:  # someone expected is missing: that is no data
+                raise messages.MessageError(
+                    f"lcmt_erg_obstacles: the people's rows {got} are not the expected "
+                    f"{self._expected}")
+        return obstacles, utime
 
     def _calc_age(self, context, output):
-        book = self._book(context)
-        since = context.get_time() - book[_RECEIVE_TIME]
-        output.SetFromVector([max(book[_LATENCY], 0.0) + since])
+        output.SetFromVector([self._age(context)])
 
 
 class CommandOutbox(LeafSystem):
@@ -388,10 +440,12 @@ class GravityRemoved(LeafSystem):
         output.SetFromVector(tau - gravity_only(self._model, x[: self._n], self._g))
 
 
-FRANKA_ARM_DIAGNOSTICS = ("mode", "reflex_trips", "torque_clips", "command_age")
+FRANKA_ARM_DIAGNOSTICS = ("mode", "reflex_trips", "torque_clips", "command_age",
+                          "reflex_cause")
 """FrankaArm's `diagnostics`: mode (0 waiting for the first command, holding its start
-position; 1 commanded; 2 braked by the communication reflex, latched), the reflex trips
-and the ticks with a torque clipped to τ_max (cumulative), and the command's age [s]."""
+position; 1 commanded; 2 braked by a reflex, latched), the reflex trips and the ticks with
+a torque clipped to τ_max (cumulative), the command's age [s], and what tripped the reflex
+(0 nothing, 1 the command timeout, 2 a torque command beyond τ_max)."""
 
 _WAITING, _COMMANDED, _BRAKED = 0.0, 1.0, 2.0
 BRAKE_DAMPING = 5.0  # × kd while holding or braked
@@ -413,9 +467,10 @@ class FrankaArm(LeafSystem):
         - diagnostics
 
     Torque mode (`gravity_included` false): τ = command + g(q) of the configured load
-    (`robot_plant`), as libfranka's torque interface. With `gravity_included` (velocity
-    mode: the command is already the velocity interface's τ) the command is applied as
-    is. Either way |τ_i| is clipped to `tau_max` (counted). Until the first command the arm
+    (`robot_plant`), as libfranka's torque interface; a τ beyond `tau_max` trips the
+    reflex below, as on a Franka. With `gravity_included` (velocity mode: the command is
+    already the robot's own velocity interface's τ) the command is applied with |τ_i|
+    clipped to `tau_max` (counted). Until the first command the arm
     holds its start position, and once a command is older than `command_timeout` [s] it
     brakes and stays braked (Franka's communication reflex). Holding and braking are PD+g
     at the gains `kp` and BRAKE_DAMPING × `kd` (stable at 1 kHz: K_D·dt/M < 2 on the
@@ -455,13 +510,16 @@ class FrankaArm(LeafSystem):
         if d[0] == _WAITING and age <= self._timeout:
             d[0] = _COMMANDED
         elif d[0] == _COMMANDED and not age <= self._timeout:
-            d[0], d[1] = _BRAKED, d[1] + 1
+            d[0], d[1], d[4] = _BRAKED, d[1] + 1, 1.0
+        if d[0] == _COMMANDED and np.any(np.abs(self._raw_torque(context)) > self._tau_max):
+            if self._gravity_included:  # the robot's own velocity loop: clipped
+                d[2] += 1
+            else:  # a torque command beyond the limits: Franka's reflex stops the arm
+                d[0], d[1], d[4] = _BRAKED, d[1] + 1, 2.0
         if d[0] == _BRAKED:
             x = self._state.Eval(context)
             if np.max(np.abs(x[self._n:])) > BRAKE_LOCK_SPEED:  # locks where it comes to rest
                 state.set_value(self._hold_index, x[: self._n])
-        if d[0] == _COMMANDED and np.any(np.abs(self._raw_torque(context)) > self._tau_max):
-            d[2] += 1
         state.set_value(self._diagnostics_index, d)
 
     def _raw_torque(self, context) -> np.ndarray:
@@ -506,3 +564,54 @@ class WithStaticObstacles(LeafSystem):
             name="obstacles", alloc=lambda: AbstractValue.Make(ObstacleSet.empty()),
             calc=lambda c, o: o.set_value(ObstacleSet.merged([self._static,
                                                                self._sensed.Eval(c)])))
+
+
+class StatusOutbox(LeafSystem):
+    """Publishes the robot side's lcmt_panda_status every period, as drake-franka-driver
+    does: utime on `clock` at the publish, measured q, q̇ and the applied τ.
+
+    .. pydrake_system::
+
+        name: StatusOutbox
+        input_ports:
+        - state
+        - torque
+        - robot_mode
+
+    `robot_mode` is FrankaArm's mode (its diagnostics' first entry): braked reports
+    lcmt_panda_status.kReflex, otherwise kMove. pydrake's PandaStatusSender builds the
+    same message but stamps it with the simulator's time only; the driver stamps the wall
+    clock, and receivers age status by it.
+    """
+
+    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
+                 control_mode: int, clock: str = "sim", num_joints: int = 7):
+        super().__init__()
+        if clock not in CLOCKS:
+            raise ValueError(f"clock must be one of {CLOCKS}, got {clock!r}")
+        self._lcm, self._channel, self._clock = lcm, channel, clock
+        self._n, self._mode = num_joints, int(control_mode)
+        self._state = self.DeclareVectorInputPort(name="state", size=2 * num_joints)
+        self._torque = self.DeclareVectorInputPort(name="torque", size=num_joints)
+        self._robot_mode = self.DeclareVectorInputPort(name="robot_mode", size=1)
+        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0,
+                                         publish=self._publish)
+        self.DeclareForcedPublishEvent(self._publish)
+
+    def _publish(self, context):
+        x, tau = self._state.Eval(context), self._torque.Eval(context)
+        n = self._n
+        msg = lcmt_panda_status()
+        msg.utime = int(round(clock_seconds(context, self._clock) * 1e6))
+        msg.robot_utime = int(round(context.get_time() * 1e6))
+        msg.num_joints = n
+        msg.joint_position, msg.joint_velocity = list(x[:n]), list(x[n:])
+        msg.joint_torque = msg.joint_torque_desired = list(tau)
+        for name in ("joint_position_desired", "joint_velocity_desired",
+                     "joint_acceleration_desired", "joint_torque_external"):
+            setattr(msg, name, [0.0] * n)
+        msg.control_command_success_rate = 1.0
+        braked = self._robot_mode.Eval(context)[0] == _BRAKED
+        msg.robot_mode = lcmt_panda_status.kReflex if braked else lcmt_panda_status.kMove
+        msg.control_mode = self._mode
+        self._lcm.Publish(channel=self._channel, buffer=msg.encode())

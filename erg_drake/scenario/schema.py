@@ -454,9 +454,10 @@ class FaultsConfig:
     obstacle_seed: int = 0
     obstacle_speed_bound: float = 2.0
     """[m/s] old data are inflated by this speed × age (for the ERG in modes ssm and pfl, by
-    the faster of it and erg.human_safety.speed); beyond obstacle_max_age the ERG brakes to
-    rest (its failsafe) and the braking QP's obstacles keep growing (it stops along its
-    braking capability)."""
+    the faster of it and erg.human_safety.speed; for the braking QP by braking.human_speed,
+    the person's speed its stopping distance assumes); beyond obstacle_max_age the ERG
+    brakes to rest (its failsafe) and the braking QP's obstacles keep growing (it stops
+    along its braking capability)."""
     obstacle_max_age: float = 0.2
     """[s] older data count as none; must exceed obstacle_latency + obstacle_period (the
     oldest a delivered capture gets before the next)."""
@@ -479,10 +480,10 @@ class LcmConfig:
     """torque (libfranka's torque interface, which adds g(q) itself: the command carries
     none) or velocity (joint velocities; braking_qp only, its velocity interface then runs
     on the robot side)."""
-    max_status_age: float = 0.005
+    max_status_age: float = 0.003
     """[s] older robot status counts as none until status is back: the ERG holds q_v, and
     the controller sends q̇ = 0 in velocity mode, nothing in torque mode."""
-    command_timeout: float = 0.01
+    command_timeout: float = 0.003
     """[s] the robot side brakes (latched, like Franka's communication reflex) once the
     last valid command is older than this."""
     obstacles_period: float = 0.01

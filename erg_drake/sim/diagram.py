@@ -186,6 +186,7 @@ class _Wiring:
     obstacles: OutputPort        # what the controller senses
     true_obstacles: OutputPort   # the truth (for logging beside a faulty sensor)
     velocity_interface: bool = True  # braking_qp: False when the robot runs it (LCM velocity mode)
+    sensed_differs: bool = False     # obstacles are not the truth (LCM): log the truth beside
 
 
 @dataclass
@@ -251,7 +252,7 @@ def _add_braking(w: _Wiring) -> ControllerPorts:
         return sensor
 
     sensor = add_sensor(names.SEPARATION, w.obstacles)
-    if scenario.faults.obstacle_period > 0:
+    if scenario.faults.obstacle_period > 0 or w.sensed_differs:
         truth = add_sensor(names.TRUE_SEPARATION, w.true_obstacles)
         _log(builder, truth.GetOutputPort("measured_distance"), names.LOG_TRUE_SEPARATION,
              b.period)
@@ -458,6 +459,8 @@ def aged_obstacles(builder: DiagramBuilder, scenario: Scenario, obstacles: Outpu
     speed = f.obstacle_speed_bound
     if scenario.controller.type == "erg" and scenario.erg.human_safety.mode != "paper":
         speed = max(speed, scenario.erg.human_safety.speed)  # the sets must contain the person
+    if scenario.controller.type == "braking_qp":  # the QP's own model of the person (eq. 4)
+        speed = scenario.braking.human_speed
     accuracy = 4.0 * f.obstacle_noise if f.obstacle_accuracy is None else f.obstacle_accuracy
     aged = builder.AddNamedSystem("aged_obstacles", AgedObstacles(
         speed=speed, max_age=f.obstacle_max_age, accuracy=accuracy,
