@@ -81,3 +81,19 @@ def test_no_module_is_a_grab_bag():
     """The three biggest modules were split by concern; none grows back past 650 lines."""
     sizes = {module_name(p): len(p.read_text().splitlines()) for p in PACKAGE.rglob("*.py")}
     assert max(sizes.values()) <= 650, sorted(sizes.items(), key=lambda kv: -kv[1])[:5]
+
+
+def test_every_subpackage_is_installed():
+    """pyproject lists packages by name: a new subpackage missing there works from the
+    checkout and fails once installed."""
+    import tomllib
+
+    import pytest
+
+    pyproject = PACKAGE.parent / "pyproject.toml"
+    if not pyproject.exists():
+        pytest.skip("the package is not run from its checkout")
+    listed = set(tomllib.loads(pyproject.read_text())
+                 ["tool"]["setuptools"]["packages"])
+    found = {module_name(p) for p in PACKAGE.rglob("__init__.py")}
+    assert found <= listed, sorted(found - listed)
