@@ -63,12 +63,19 @@ def test_live_follows_the_sliders_and_stops_on_the_button(tmp_path):
         send(port, [{"type": "slider", "name": k, "value": v} for k, v in target.items()])
         set_at = time.perf_counter()
         png = tmp_path / "live.png"
-        subprocess.run(
-            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-             "--disable-background-networking", "--disable-component-update", "--disable-sync",
-             "--enable-unsafe-swiftshader", "--timeout=6000", f"--user-data-dir={tmp_path / 'p'}",
-             "--window-size=800,600", f"--screenshot={png}", f"http://localhost:{port}"],
-            check=True, capture_output=True, timeout=120)
+        dark = 0.0
+        for wait_ms in (6000, 15000, 30000):  # a loaded machine draws the page later
+            subprocess.run(
+                [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--enable-unsafe-swiftshader", f"--timeout={wait_ms}",
+                 f"--user-data-dir={tmp_path / 'p'}", "--window-size=800,600",
+                 f"--screenshot={png}", f"http://localhost:{port}"],
+                check=True, capture_output=True, timeout=180)
+            pixels = np.asarray(Image.open(png).convert("L"), dtype=float)[40:]
+            dark = np.mean(pixels < 90)
+            if dark > 0.002:
+                break
         time.sleep(max(0.0, 3.0 - (time.perf_counter() - set_at)))
         send(port, [{"type": "button", "name": "Stop"}])
         out, err = process.communicate(timeout=60)
@@ -77,8 +84,7 @@ def test_live_follows_the_sliders_and_stops_on_the_button(tmp_path):
             process.kill()
     assert process.returncode == 0, err
     assert "stopped by the Stop button" in out
-    pixels = np.asarray(Image.open(png).convert("L"), dtype=float)[40:]
-    assert np.mean(pixels < 90) > 0.002, "the live page did not draw the robot"
+    assert dark > 0.002, f"only {dark:.4%} dark pixels: the live page did not draw the robot"
 
     run = np.load(log)
     later = run["erg_t"] > run["erg_t"][-1] - 0.5

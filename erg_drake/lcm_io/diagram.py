@@ -180,6 +180,7 @@ def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: Drake
         references=references, obstacles=obstacles,
         # In one diagram the people's truth is logged beside what arrived (an observer).
         true_obstacles=obstacles if truth is None else truth, sensed_differs=truth is not None,
+        aged=bool(scenario.humans),
         velocity_interface=mode != VELOCITY_MODE))
     if mode == VELOCITY_MODE:
         command = ports.velocity_command

@@ -454,10 +454,10 @@ class FaultsConfig:
     obstacle_seed: int = 0
     obstacle_speed_bound: float = 2.0
     """[m/s] old data are inflated by this speed × age (for the ERG in modes ssm and pfl, by
-    the faster of it and erg.human_safety.speed; for the braking QP by braking.human_speed,
-    the person's speed its stopping distance assumes); beyond obstacle_max_age the ERG
-    brakes to rest (its failsafe) and the braking QP's obstacles keep growing (it stops
-    along its braking capability)."""
+    the faster of it and erg.human_safety.speed), and the braking QP then assumes people
+    at least this fast (eq. 4); beyond obstacle_max_age the ERG brakes to rest (its
+    failsafe) and the braking QP's obstacles keep growing (it stops along its braking
+    capability)."""
     obstacle_max_age: float = 0.2
     """[s] older data count as none; must exceed obstacle_latency + obstacle_period (the
     oldest a delivered capture gets before the next)."""

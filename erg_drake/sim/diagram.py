@@ -187,6 +187,7 @@ class _Wiring:
     true_obstacles: OutputPort   # the truth (for logging beside a faulty sensor)
     velocity_interface: bool = True  # braking_qp: False when the robot runs it (LCM velocity mode)
     sensed_differs: bool = False     # obstacles are not the truth (LCM): log the truth beside
+    aged: bool = False               # obstacles come through aged_obstacles (LCM)
 
 
 @dataclass
@@ -235,8 +236,12 @@ def _add_braking(w: _Wiring) -> ControllerPorts:
     sensor on the true obstacles then records the true separation (LOG_TRUE_SEPARATION).
     """
     builder, scenario, b = w.builder, w.scenario, w.scenario.braking
+    human_speed = b.human_speed
+    if scenario.faults.obstacle_period > 0 or w.aged:
+        # Aged obstacles close in at the aging speed: eq. (4)'s t_col must assume it too.
+        human_speed = max(human_speed, aging_speed(scenario))
     params = BrakingControllerParams(
-        period=b.period, human_speed=b.human_speed, acquisition_time=b.acquisition_time,
+        period=b.period, human_speed=human_speed, acquisition_time=b.acquisition_time,
         response_time=b.response_time, kp=tuple(b.kp), k_reg=b.k_reg, omega_reg=b.omega_reg,
         time_scaling=b.time_scaling, headroom=b.headroom, range_horizon=b.range_horizon,
         capability=b.capability, robot_travel=b.robot_travel and b.separation == "capsules")
@@ -452,15 +457,20 @@ def _sensed_obstacles(builder, scenario, source):
                           sensor.GetOutputPort("obstacle_age"))
 
 
+def aging_speed(scenario: Scenario) -> float:
+    """[m/s] how fast old obstacle data grow: faults.obstacle_speed_bound, for the ERG in
+    modes ssm and pfl at least erg.human_safety.speed (the sets must contain the person)."""
+    speed = scenario.faults.obstacle_speed_bound
+    if scenario.controller.type == "erg" and scenario.erg.human_safety.mode != "paper":
+        speed = max(speed, scenario.erg.human_safety.speed)
+    return speed
+
+
 def aged_obstacles(builder: DiagramBuilder, scenario: Scenario, obstacles: OutputPort,
                    age: OutputPort) -> OutputPort:
     """Sensed obstacles made conservative for their age (AgedObstacles, faults.obstacle_*)."""
     f = scenario.faults
-    speed = f.obstacle_speed_bound
-    if scenario.controller.type == "erg" and scenario.erg.human_safety.mode != "paper":
-        speed = max(speed, scenario.erg.human_safety.speed)  # the sets must contain the person
-    if scenario.controller.type == "braking_qp":  # the QP's own model of the person (eq. 4)
-        speed = scenario.braking.human_speed
+    speed = aging_speed(scenario)
     accuracy = 4.0 * f.obstacle_noise if f.obstacle_accuracy is None else f.obstacle_accuracy
     aged = builder.AddNamedSystem("aged_obstacles", AgedObstacles(
         speed=speed, max_age=f.obstacle_max_age, accuracy=accuracy,
