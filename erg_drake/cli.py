@@ -78,7 +78,9 @@ def _print_written(result) -> None:
 def _side(sides, args) -> int:
     """serve / sim-robot / people: one side of the LCM seam at real-time rate."""
     try:
-        _, scenario = _load(args)
+        path, scenario = _load(args)
+        if sides == ("people",) and not scenario.humans:
+            raise InputError(str(path), "humans", "the scenario has no people to publish")
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -141,6 +141,11 @@ def test_the_sides_have_commands(capsys):
         assert "--lcm" in capsys.readouterr().out
 
 
+def test_people_needs_people(capsys):
+    assert main(["people", "pd_steps", "--duration", "0.1"]) == 2
+    assert "humans: the scenario has no people to publish" in capsys.readouterr().err
+
+
 def test_serve_and_sim_robot_run_at_real_time(tmp_path, capsys):
     assert main(["sim-robot", "pd_steps", "--duration", "0.3", "--log",
                  str(tmp_path / "robot.npz")]) == 0
