@@ -46,6 +46,10 @@ def main() -> int:
         print_timing(f"{name} over LCM ({mode} mode), rate 1", seam)
         ratio = np.percentile(seam.intervals(), 99) / np.percentile(direct.intervals(), 99)
         age = sinks["log_lcm_status"][1][1:, 0] * 1e3
+        outbox = sinks["log_lcm_outbox"][1][-1]
+        robot = sinks["log_lcm_robot"][1][-1]
         print(f"{name}: p99 tick interval LCM / direct {ratio:.2f}x; status age at the "
-              f"controller median {np.median(age):.2f} ms, max {age.max():.2f} ms")
+              f"controller median {np.median(age):.2f} ms, max {age.max():.2f} ms; ticks with "
+              f"stale status {outbox[2]:.0f} of {outbox.sum():.0f}; robot reflex trips "
+              f"{robot[1]:.0f}")
     return 0

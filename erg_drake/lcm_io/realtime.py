@@ -11,6 +11,7 @@ of the wall intervals between consecutive ticks around the period.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from dataclasses import dataclass, field
@@ -25,9 +26,10 @@ from erg_drake.files import atomic_write
 from erg_drake.lcm_io.diagram import build_lcm_diagram
 from erg_drake.scenario.load import dump_scenario
 from erg_drake.scenario.schema import Scenario
-from erg_drake.sim.runlog import drain_sinks
+from erg_drake.sim.runlog import drain_sinks, run_scenario
 
 OVERRUN_PERIODS = (0.001, 0.01)  # [s]
+WARM_UP = 0.1  # [s] of a direct run before a controller goes live
 
 
 @dataclass
@@ -93,6 +95,10 @@ def run_realtime(scenario: Scenario, sides, *, url: str, duration: float | None 
     both (and the scenario) to that .npz."""
     stream = sys.stderr if stream is None else stream
     duration = scenario.duration if duration is None else duration
+    if "controller" in sides:
+        # Compile and warm every kernel first (numba, numpy, the IK): a controller's first
+        # ticks would otherwise miss their deadlines by tens of ms and trip the robot.
+        run_scenario(dataclasses.replace(scenario, duration=WARM_UP), quiet=True)
     diagram = build_lcm_diagram(scenario, DrakeLcm(url), sides=sides, clock=clock)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(rate)
