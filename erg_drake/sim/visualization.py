@@ -68,7 +68,7 @@ def set_default_camera(meshcat: Meshcat, points=()) -> None:
     side = side / np.linalg.norm(side)
     if side[1] < 0:  # the robot's front-left, as without people
         side = -side
-    distance = 0.9 * float(np.linalg.norm(hi - lo)) + 0.8
+    distance = 0.55 * float(np.linalg.norm(hi - lo)) + 0.6
     camera = target + distance * np.array([0.35 * side[0] + 0.2, 0.35 * side[1] + 0.85, 0.45])
     meshcat.SetCameraPose(camera_in_world=camera, target_in_world=target)
 
