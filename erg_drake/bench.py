@@ -18,6 +18,8 @@ import numpy as np
 from erg_drake import bench_loop
 from erg_drake.braking import bench as braking_bench
 from erg_drake.lcm_io import bench as lcm_bench
+from erg_drake.erg.navigation_field import navigation_field
+from erg_drake.model.chain import point_jacobians
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
 from erg_drake.sim.diagram import controller_plant_for, make_governor
@@ -115,9 +117,43 @@ def _with(scenario, **erg):
     return s
 
 
+def profile_erg(file: str = "exp3_wall_with_dsm.yaml", samples: int = 200) -> list[tuple[str, float]]:
+    """(part, median µs) of the guarded update on a run's states: the DSM (its held-q_v
+    rollout and the margins), the navigation field (with the point Jacobians at q_v), the
+    rest (the failsafe guard's rollout and checks, the diagnostics), and the whole."""
+    scenario = _scenario(file, {})
+    states = _states(scenario, samples)
+    core = make_governor(scenario, controller_plant_for(scenario)).core
+    core.update(*states[0])
+    p = core.params
+
+    def median_us(f):
+        times = []
+        for state in states:
+            start = time.perf_counter()
+            f(*state)
+            times.append(time.perf_counter() - start)
+        return float(np.median(times)) * 1e6
+
+    def field(q, v, q_v, q_r, obstacles):
+        P, J = point_jacobians(core._chain, q_v)
+        navigation_field(q_v, q_r, P, J, p.margins.body, obstacles, p.navigation)
+
+    whole = median_us(core.update)
+    dsm = median_us(lambda q, v, q_v, q_r, obstacles: core.margins(q, v, q_v, obstacles, None))
+    nf = median_us(field)
+    return [("DSM: held-q_v rollout and margins", dsm), ("navigation field", nf),
+            ("failsafe guard and the rest", whole - dsm - nf), ("whole update", whole)]
+
+
 def main(what: str = "erg", profile: bool = False) -> int:
     if what == "erg":
         bench_erg()
+        if profile:
+            print("\nwhere exp. 3's guarded update goes (medians over 200 states, µs):")
+            print("| part | µs |\n|---|---|")
+            for part, us in profile_erg():
+                print(f"| {part} | {us:.0f} |")
         return 0
     if what == "braking":
         return braking_bench.main()

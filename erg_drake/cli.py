@@ -209,7 +209,8 @@ def make_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="time controller updates and closed loops")
     bench.add_argument("what", choices=["erg", "braking", "loop", "lcm"])
     bench.add_argument("--profile", action="store_true",
-                       help="loop: also where a run's time goes, per part of the diagram")
+                       help="erg: also where exp. 3's update goes; loop: where a run's time "
+                            "goes, per part of the diagram")
     bench.set_defaults(func=_bench)
     return parser
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-from erg_drake import bench_loop
+from erg_drake import bench, bench_loop
 
 
 def test_the_loop_profile_accounts_for_the_run_by_part():
@@ -12,6 +12,14 @@ def test_the_loop_profile_accounts_for_the_run_by_part():
     assert "PD+g" in parts
     assert all(seconds >= 0 for seconds in parts.values())
     assert [s for _, s in rows] == sorted((s for _, s in rows), reverse=True)
+
+
+def test_the_update_profile_names_its_parts():
+    rows = bench.profile_erg(samples=5)
+    assert [part for part, _ in rows] == [
+        "DSM: held-q_v rollout and margins", "navigation field",
+        "failsafe guard and the rest", "whole update"]
+    assert rows[0][1] > 0 and rows[1][1] > 0 and rows[3][1] > 0
 
 
 def test_pd_gravity_call_times_time_both_paths():
