@@ -7,12 +7,10 @@ process, the direct diagram paced the same way. Printed, never asserted.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from erg_drake.lcm_io.realtime import Timing, print_timing, run_realtime, tick_monitor
+from erg_drake.lcm_io.realtime import Timing, print_timing, run_realtime, start_paced
 from erg_drake.lcm_io.diagram import SIDES
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
@@ -25,13 +23,7 @@ SECONDS = 3.0
 
 def _direct_timing(scenario, duration: float) -> Timing:
     simulator = Simulator(build_diagram(scenario))
-    simulator.set_target_realtime_rate(1.0)
-    timing = Timing()
-    simulator.set_monitor(tick_monitor(timing, scenario.plant.time_step))
-    simulator.Initialize()
-    simulator.ResetStatistics()
-    timing.sim_t.append(0.0)
-    timing.wall_t.append(time.perf_counter())
+    timing = start_paced(simulator, 1.0, scenario.plant.time_step)
     simulator.AdvanceTo(duration)
     return timing
 

@@ -10,12 +10,11 @@ and `erg-drake check` are the same; LOG_ACTUATION is the torque the robot side a
 
 from __future__ import annotations
 
-from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat
 from pydrake.lcm import DrakeLcmInterface
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.lcm import LcmInterfaceSystem
-from pydrake.systems.primitives import ConstantValueSource, Demultiplexer, Multiplexer
+from pydrake.systems.primitives import Demultiplexer, Multiplexer
 
 from erg_drake.lcm_io.systems import (
     CONTROL_MODES,
@@ -35,11 +34,11 @@ from erg_drake.humans.config import human_model, make_motion
 from erg_drake.humans.systems import HumanObstacleSource
 from erg_drake.model.robot import panda_limits
 from erg_drake.obstacles.geometry import ObstacleSet
+from erg_drake.obstacles.sources import StaticObstacleSource
 from erg_drake.scenario.schema import Scenario
 from erg_drake.sim import names
 from erg_drake.sim.diagram import (
     CONTROLLER_BUILDERS,
-    MOVING_OBSTACLE_LOG_PERIOD,
     _add_obstacle_source,
     _add_references,
     _add_visualization,
@@ -50,6 +49,7 @@ from erg_drake.sim.diagram import (
     add_velocity_interface,
     aged_obstacles,
     controller_plant_for,
+    log_obstacles,
 )
 
 SIDES = ("robot", "people", "controller")
@@ -136,10 +136,7 @@ def _add_people(builder: DiagramBuilder, scenario: Scenario, lcm: DrakeLcmInterf
     """The scenario's obstacles and people (the truth, logged); with `publish`, the people
     are sent every lcm.obstacles_period."""
     source = _add_obstacle_source(builder, scenario, ObstacleSet.from_config(scenario.obstacles))
-    if any(source.obstacle_counts):
-        period = (MOVING_OBSTACLE_LOG_PERIOD if scenario.humans
-                  else scenario.visualization.publish_period)
-        _log(builder, source.GetOutputPort("obstacles_vector"), names.LOG_OBSTACLES, period)
+    log_obstacles(builder, scenario, source)
     if publish and scenario.humans:
         outbox = builder.AddNamedSystem(names.OBSTACLE_OUTBOX, ObstacleOutbox(
             lcm=lcm, channel=scenario.lcm.obstacles_channel, period=scenario.lcm.obstacles_period,
@@ -159,20 +156,21 @@ def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: Drake
         clock=clock, limits=panda_limits(controller_plant)))
     state = status.GetOutputPort("state")
     static = ObstacleSet.from_config(scenario.obstacles)
-    merged = builder.AddNamedSystem("obstacles_for_controller", WithStaticObstacles(static=static))
     if scenario.humans:  # people expected: their data are required (no data = stale data)
         people = HumanObstacleSource(  # not added: what the scenario's people look like
             people=[(make_motion(h), human_model(h)) for h in scenario.humans])
         inbox = builder.AddNamedSystem(names.OBSTACLE_INBOX, ObstacleInbox(
             lcm=lcm, channel=m.obstacles_channel, period=m.obstacles_period, clock=clock,
             expected_regions=people.obstacle_regions))
+        merged = builder.AddNamedSystem("obstacles_for_controller",
+                                        WithStaticObstacles(static=static))
         builder.Connect(aged_obstacles(builder, scenario, inbox.GetOutputPort("obstacles"),
                                        inbox.GetOutputPort("obstacle_age")),
                         merged.GetInputPort("obstacles"))
         _log(builder, inbox.GetOutputPort("counts"), names.LOG_LCM_OBSTACLES, step)
-    else:
-        empty = builder.AddSystem(ConstantValueSource(AbstractValue.Make(ObstacleSet.empty())))
-        builder.Connect(empty.get_output_port(), merged.GetInputPort("obstacles"))
+    else:  # the scenario's static obstacles, known to the controller
+        merged = builder.AddNamedSystem("obstacles_for_controller",
+                                        StaticObstacleSource(obstacles=static))
     obstacles = merged.GetOutputPort("obstacles")
     references = _add_references(builder, scenario)
     ports = CONTROLLER_BUILDERS[scenario.controller.type](_Wiring(

@@ -85,6 +85,19 @@ def tick_monitor(timing: Timing, period: float):
     return monitor
 
 
+def start_paced(simulator: Simulator, rate: float, period: float) -> Timing:
+    """Initializes `simulator` paced at `rate` × real time, its ticks timed from now."""
+    simulator.set_target_realtime_rate(rate)
+    timing = Timing(rate=rate)
+    simulator.set_monitor(tick_monitor(timing, period))
+    simulator.Initialize()
+    # Real-time pacing (and the lags) count from here, not from before Initialize's work.
+    simulator.ResetStatistics()
+    timing.sim_t.append(simulator.get_context().get_time())
+    timing.wall_t.append(time.perf_counter())
+    return timing
+
+
 def run_realtime(scenario: Scenario, sides, *, url: str, duration: float | None = None,
                  rate: float = 1.0, log: str | Path | None = None, stream=None,
                  clock: str = "wall") -> tuple[dict, Timing]:
@@ -101,15 +114,7 @@ def run_realtime(scenario: Scenario, sides, *, url: str, duration: float | None 
         run_scenario(dataclasses.replace(scenario, duration=WARM_UP), quiet=True)
     diagram = build_lcm_diagram(scenario, DrakeLcm(url), sides=sides, clock=clock)
     simulator = Simulator(diagram)
-    simulator.set_target_realtime_rate(rate)
-    timing = Timing(rate=rate)
-
-    simulator.set_monitor(tick_monitor(timing, scenario.plant.time_step))
-    simulator.Initialize()
-    # Real-time pacing (and the lags) count from here, not from before Initialize's work.
-    simulator.ResetStatistics()
-    timing.sim_t.append(simulator.get_context().get_time())
-    timing.wall_t.append(time.perf_counter())
+    timing = start_paced(simulator, rate, scenario.plant.time_step)
     try:
         simulator.AdvanceTo(duration)
     except KeyboardInterrupt:
@@ -132,7 +137,7 @@ def print_timing(label: str, timing: Timing, stream=None) -> None:
     stream = sys.stdout if stream is None else stream
     s = timing.summary()
     if not s:
-        print(f"{label}: no steps", file=stream)
+        print(f"{label}: no ticks", file=stream)
         return
     print(f"{label}: {s['ticks']:.0f} ticks; tick interval p50 {s['interval_p50_ms']:.3f} ms, "
           f"p90 {s['interval_p90_ms']:.3f}, p99 {s['interval_p99_ms']:.3f}, "

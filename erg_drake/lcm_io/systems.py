@@ -70,14 +70,20 @@ def clock_seconds(context, clock: str) -> float:
     return time.time() if clock == "wall" else context.get_time()
 
 
+def clock_utime(context, clock: str) -> int:
+    """A message's utime [µs] stamped now on `clock`."""
+    return int(round(clock_seconds(context, clock) * 1e6))
+
+
 class _Inbox(LeafSystem):
     """Base of the inboxes: the newest valid message of one channel and the book
-    [received, malformed, out_of_order, receive time [s], utime [µs]], in discrete state;
+    [received, malformed, out_of_order, receive time [s], utime [µs], latency [s]], in
+    discrete state, with the `counts` output and the age output named `age_port`;
     a vector payload (`payload_size`) is discrete state too, any other (`default`)
     abstract state. Discrete payloads keep the 1 kHz unrestricted update cheap (an abstract
     Python value is deep-copied with the state at every such update)."""
 
-    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
+    def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float, age_port: str,
                  payload_size: int | None = None, default=None, offset: float = 0.0,
                  clock: str = "sim", max_future: float = MAX_FUTURE):
         super().__init__()
@@ -103,6 +109,8 @@ class _Inbox(LeafSystem):
                 period_sec=period, offset_sec=offset, update=self._drain)
         self.DeclareVectorOutputPort(name="counts", size=len(INBOX_COUNTS),
                                      calc=self._calc_counts)
+        self.DeclareVectorOutputPort(name=age_port, size=1,
+                                     calc=lambda c, o: o.SetFromVector([self._age(c)]))
 
     @property
     def channel(self) -> str:
@@ -188,18 +196,18 @@ class StatusInbox(_Inbox):
     (the robot's clock, which must agree with this one), so status that arrives late is
     old even when it arrives steadily. With `limits` (PandaLimits), a status outside the
     joint range by STATUS_RANGE_MARGIN or faster than STATUS_SPEED_FACTOR × q̇_max is
-    malformed. every controller here treats a non-finite
-    state as no state (the ERG holds q_v, PD+g and the velocity interface output τ = 0, the
-    braking QP commands q̇ = 0), and CommandOutbox sends nothing computed from it.
-    `status_age` [s] is the time since that status arrived.
+    malformed. Every controller here treats a non-finite state as no state (the ERG holds
+    q_v, PD+g and the velocity interface output τ = 0, the braking QP commands q̇ = 0), and
+    CommandOutbox sends nothing computed from it. `status_age` [s] is the time since that
+    status was sent.
     """
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
                  max_status_age: float, num_joints: int = 7, clock: str = "sim",
                  limits=None):
         self._n = num_joints
-        super().__init__(lcm=lcm, channel=channel, period=period, payload_size=2 * num_joints,
-                         clock=clock)
+        super().__init__(lcm=lcm, channel=channel, period=period, age_port="status_age",
+                         payload_size=2 * num_joints, clock=clock)
         self._plausible = None
         if limits is not None:  # a state no Panda can be in is a malformed message
             self._plausible = (np.asarray(limits.q_min) - STATUS_RANGE_MARGIN,
@@ -207,8 +215,6 @@ class StatusInbox(_Inbox):
                                STATUS_SPEED_FACTOR * np.asarray(limits.qd_max))
         self._max_age = float(max_status_age)
         self.DeclareVectorOutputPort(name="state", size=2 * num_joints, calc=self._calc_state)
-        self.DeclareVectorOutputPort(name="status_age", size=1,
-                                     calc=lambda c, o: o.SetFromVector([self._age(c)]))
 
     def _decode(self, data):
         utime, x = messages.status_state(data, num_joints=self._n)
@@ -239,19 +245,17 @@ class CommandInbox(_Inbox):
         - counts
 
     `command` is the joint torque (torque mode) or velocity (velocity mode) of the newest
-    valid command of that mode, NaN before the first; `command_age` [s] since it arrived.
+    valid command of that mode, NaN before the first; `command_age` [s] since it was sent.
     """
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
                  control_mode: int, num_joints: int = 7, offset: float = 0.0,
                  clock: str = "sim"):
         self._n, self._mode = num_joints, int(control_mode)
-        super().__init__(lcm=lcm, channel=channel, period=period, payload_size=num_joints,
-                         offset=offset, clock=clock)
+        super().__init__(lcm=lcm, channel=channel, period=period, age_port="command_age",
+                         payload_size=num_joints, offset=offset, clock=clock)
         self.DeclareVectorOutputPort(name="command", size=num_joints,
                                      calc=lambda c, o: o.SetFromVector(self._payload(c)))
-        self.DeclareVectorOutputPort(name="command_age", size=1,
-                                     calc=lambda c, o: o.SetFromVector([self._age(c)]))
 
     def _decode(self, data):
         utime, values = messages.command_values(data, control_mode=self._mode,
@@ -285,14 +289,14 @@ class ObstacleInbox(_Inbox):
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
                  clock: str = "sim", expected_regions=None):
-        super().__init__(lcm=lcm, channel=channel, period=period, default=ObstacleSet.empty(),
-                         clock=clock, max_future=OBSTACLES_MAX_FUTURE)
+        super().__init__(lcm=lcm, channel=channel, period=period, age_port="obstacle_age",
+                         default=ObstacleSet.empty(), clock=clock,
+                         max_future=OBSTACLES_MAX_FUTURE)
         self._expected = (None if expected_regions is None
                           else tuple(tuple(r) for r in expected_regions))
         self.DeclareAbstractOutputPort(
             name="obstacles", alloc=lambda: AbstractValue.Make(ObstacleSet.empty()),
             calc=lambda c, o: o.set_value(self._payload(c)))
-        self.DeclareVectorOutputPort(name="obstacle_age", size=1, calc=self._calc_age)
 
     def _decode(self, data):
         obstacles, utime = messages.decode_obstacles(data)
@@ -304,9 +308,6 @@ class ObstacleInbox(_Inbox):
                     f"lcmt_erg_obstacles: the people's rows {got} are not the expected "
                     f"{self._expected}")
         return obstacles, utime
-
-    def _calc_age(self, context, output):
-        output.SetFromVector([self._age(context)])
 
 
 class CommandOutbox(LeafSystem):
@@ -366,7 +367,7 @@ class CommandOutbox(LeafSystem):
             verdict, command = 0, np.zeros_like(command)
         if verdict == 0:
             self._lcm.Publish(channel=self._channel, buffer=messages.make_command(
-                utime=int(round(clock_seconds(context, self._clock) * 1e6)),
+                utime=clock_utime(context, self._clock),
                 control_mode=self._mode, values=command))
 
 
@@ -397,7 +398,7 @@ class ObstacleOutbox(LeafSystem):
         _, people = self._obstacles.Eval(context).split_people()
         try:
             data = messages.encode_obstacles(
-                people, utime=int(round(clock_seconds(context, self._clock) * 1e6)))
+                people, utime=clock_utime(context, self._clock))
         except messages.MessageError:  # not finite: send nothing, the receiver's data age
             return
         self._lcm.Publish(channel=self._channel, buffer=data)
@@ -602,7 +603,7 @@ class StatusOutbox(LeafSystem):
         x, tau = self._state.Eval(context), self._torque.Eval(context)
         n = self._n
         msg = lcmt_panda_status()
-        msg.utime = int(round(clock_seconds(context, self._clock) * 1e6))
+        msg.utime = clock_utime(context, self._clock)
         msg.robot_utime = int(round(context.get_time() * 1e6))
         msg.num_joints = n
         msg.joint_position, msg.joint_velocity = list(x[:n]), list(x[n:])

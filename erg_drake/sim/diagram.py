@@ -101,12 +101,17 @@ def _add_references(builder, scenario: Scenario) -> _References:
     else:
         pose = builder.AddNamedSystem(
             "pose_references", TrajectorySource(_pose_steps(scenario))).get_output_port()
+    return _References(_add_ik(builder, scenario, pose), pose, plate_pose)
+
+
+def _add_ik(builder, scenario: Scenario, pose: OutputPort) -> OutputPort:
+    """The IK from an EE pose reference to q_r, with its loggers: its q_reference port."""
     ik = builder.AddNamedSystem(names.REFERENCES, InverseKinematicsSystem(
         plant=make_panda_plant(), q_initial=scenario.robot.initial_q, period=scenario.ik_period))
     builder.Connect(pose, ik.get_pose_input_port())
     _log(builder, pose, names.LOG_EE_TARGET, scenario.ik_period)
     _log(builder, ik.GetOutputPort("diagnostics"), names.LOG_IK_DIAGNOSTICS, scenario.ik_period)
-    return _References(ik.GetOutputPort("q_reference"), pose, plate_pose)
+    return ik.GetOutputPort("q_reference")
 
 
 def reference_trajectory(scenario: Scenario) -> PiecewisePolynomial:
@@ -186,8 +191,8 @@ class _Wiring:
     obstacles: OutputPort        # what the controller senses
     true_obstacles: OutputPort   # the truth (for logging beside a faulty sensor)
     velocity_interface: bool = True  # braking_qp: False when the robot runs it (LCM velocity mode)
-    sensed_differs: bool = False     # obstacles are not the truth (LCM): log the truth beside
-    aged: bool = False               # obstacles come through aged_obstacles (LCM)
+    sensed_differs: bool = False     # obstacles are not the truth: log the truth beside
+    aged: bool = False               # obstacles come through aged_obstacles
 
 
 @dataclass
@@ -237,7 +242,7 @@ def _add_braking(w: _Wiring) -> ControllerPorts:
     """
     builder, scenario, b = w.builder, w.scenario, w.scenario.braking
     human_speed = b.human_speed
-    if scenario.faults.obstacle_period > 0 or w.aged:
+    if w.aged:
         # Aged obstacles close in at the aging speed: eq. (4)'s t_col must assume it too.
         human_speed = max(human_speed, aging_speed(scenario))
     params = BrakingControllerParams(
@@ -257,7 +262,7 @@ def _add_braking(w: _Wiring) -> ControllerPorts:
         return sensor
 
     sensor = add_sensor(names.SEPARATION, w.obstacles)
-    if scenario.faults.obstacle_period > 0 or w.sensed_differs:
+    if w.sensed_differs:
         truth = add_sensor(names.TRUE_SEPARATION, w.true_obstacles)
         _log(builder, truth.GetOutputPort("measured_distance"), names.LOG_TRUE_SEPARATION,
              b.period)
@@ -339,12 +344,7 @@ def _add_live_references(builder, scenario: Scenario, meshcat: Meshcat) -> _Refe
         start = pose_from_vector(_pose_steps(scenario).value(0.0).ravel())
     pose = builder.AddNamedSystem("pose_sliders", live_controls.SliderPoseReference(
         meshcat=meshcat, initial=start)).GetOutputPort("pose")
-    ik = builder.AddNamedSystem(names.REFERENCES, InverseKinematicsSystem(
-        plant=make_panda_plant(), q_initial=scenario.robot.initial_q, period=scenario.ik_period))
-    builder.Connect(pose, ik.get_pose_input_port())
-    _log(builder, pose, names.LOG_EE_TARGET, scenario.ik_period)
-    _log(builder, ik.GetOutputPort("diagnostics"), names.LOG_IK_DIAGNOSTICS, scenario.ik_period)
-    return _References(ik.GetOutputPort("q_reference"), pose)
+    return _References(_add_ik(builder, scenario, pose), pose)
 
 
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
@@ -364,11 +364,13 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
                   else _add_references(builder, scenario))
     static = ObstacleSet.from_config(scenario.obstacles)
     obstacles = _add_obstacle_source(builder, scenario, static, meshcat if live else None)
+    faulty_sensing = scenario.faults.obstacle_period > 0  # _sensed_obstacles ages them
     wiring = _Wiring(builder=builder, scenario=scenario, controller_plant=controller_plant_for(scenario),
                      state=_measured_state(builder, scenario, true_state),
                      references=references,
                      obstacles=_sensed_obstacles(builder, scenario, obstacles),
-                     true_obstacles=obstacles.GetOutputPort("obstacles"))
+                     true_obstacles=obstacles.GetOutputPort("obstacles"),
+                     sensed_differs=faulty_sensing, aged=faulty_sensing)
     controller = CONTROLLER_BUILDERS[scenario.controller.type](wiring)
     if live and scenario.controller.type == "erg":
         panel = builder.AddNamedSystem("governor_panel", live_controls.GovernorPanel(meshcat=meshcat))
@@ -382,10 +384,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
     _log(builder, controller.actuation, names.LOG_ACTUATION, step)
     if controller.q_applied is not None:
         _log(builder, controller.q_applied, names.LOG_Q_APPLIED, step)
-    if any(obstacles.obstacle_counts):
-        period = (MOVING_OBSTACLE_LOG_PERIOD if scenario.humans
-                  else scenario.visualization.publish_period)
-        _log(builder, obstacles.GetOutputPort("obstacles_vector"), names.LOG_OBSTACLES, period)
+    log_obstacles(builder, scenario, obstacles)
 
     builder.ExportOutput(true_state, names.STATE_PORT)
     builder.ExportOutput(controller.actuation, names.ACTUATION_PORT)
@@ -401,6 +400,15 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None,
     diagram = builder.Build()
     diagram.set_name(scenario.name or "erg_drake")
     return diagram
+
+
+def log_obstacles(builder: DiagramBuilder, scenario: Scenario, source) -> None:
+    """Logs the obstacle source's rows (LOG_OBSTACLES), if it has any: the truth the checks
+    judge by."""
+    if any(source.obstacle_counts):
+        period = (MOVING_OBSTACLE_LOG_PERIOD if scenario.humans
+                  else scenario.visualization.publish_period)
+        _log(builder, source.GetOutputPort("obstacles_vector"), names.LOG_OBSTACLES, period)
 
 
 def add_plant(builder: DiagramBuilder, scenario: Scenario):
