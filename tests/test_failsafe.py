@@ -57,7 +57,11 @@ def test_rest_energy_for_a_displacement_inverts_the_certificate():
     assert np.sum(2 * delta * arms) == pytest.approx(5e-4)
     bounds = rest_bounds(energy, KP, KD, arms, mass_min=0.01, gravity_lipschitz=100.0)
     assert bounds["wall"] == pytest.approx(5e-4) and bounds["joint_range"] == pytest.approx(2 * delta.max())
-    assert bounds["joint_speed"] == pytest.approx(np.sqrt(2 * energy / 0.01))
+    speed = np.sqrt(2 * energy / 0.01)
+    assert bounds["joint_speed"] == pytest.approx(speed)
+    assert bounds["ee_speed"] == pytest.approx(arms.sum() * speed)
+    assert bounds["torque"] == pytest.approx(np.max(KP * delta + KD * speed + 100.0 * 2 * delta.sum()))
+    assert bounds["sphere"] == bounds["cylinder"] == bounds["wall"]
 
 
 def _simulate(q, v, q_v, duration):
@@ -134,3 +138,15 @@ def test_the_compiled_failsafe_rollout_is_pydrake_s(drake_arm):
     for name in ("q", "v", "tau", "points", "ee_speed", "energy", "point_speed", "point_omega",
                  "kinetic", "q_v"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-11, err_msg=name)
+
+
+def test_smallest_mass_eigenvalue_equals_numpy(rng):
+    from erg_drake.model.body import paper_body
+    from erg_drake.model.chain import ChainModel, mass_matrix, smallest_mass_eigenvalue
+    from erg_drake.model.robot import make_panda_plant
+
+    model = ChainModel.from_body(make_panda_plant(), paper_body())
+    for _ in range(20):
+        q = rng.uniform(-2.5, 2.5, 7)
+        expected = np.linalg.eigvalsh(mass_matrix(model, q))[0]
+        assert smallest_mass_eigenvalue(model, q) == pytest.approx(expected, rel=1e-12)

@@ -165,3 +165,39 @@ def test_navigation_field_by_hand():
     for name, value in expected.items():
         np.testing.assert_allclose(parts[name], value, atol=1e-15, err_msg=name)
     np.testing.assert_allclose(rho, np.sum(list(expected.values()), axis=0), atol=1e-15)
+
+
+@pytest.mark.parametrize("body_kind", ["paper", "franka"])
+def test_compiled_field_equals_the_per_term_functions(rng, body_kind):
+    """navigation_field (compiled, J† only where an obstacle is within ζ) against
+    navigation_field_reference (numpy pinv of every point) on random configurations with
+    walls, spheres and cylinders placed near the arm, the paper chain's zero Jacobians at
+    joints 1-2 included."""
+    from erg_drake.model.body import franka_body
+
+    plant = make_panda_plant()
+    body = paper_body() if body_kind == "paper" else franka_body()
+    model = ChainModel.from_body(plant, body)
+    params = nf.NavigationFieldParams(
+        eta=0.05, delta_q=0.1, zeta_q=0.3, q_min=np.full(7, -2.8), q_max=np.full(7, 2.8),
+        eta_w=1e-3, delta_w=0.01, zeta_w=0.25, eta_s=1e-3, delta_s=0.02, zeta_s=0.3,
+        eta_c=1e-3, delta_c=0.03, zeta_c=0.35)
+    active = 0
+    for _ in range(30):
+        q_v = Q0 + rng.normal(scale=0.6, size=7)
+        q_r = Q0 + rng.normal(scale=0.6, size=7)
+        P, J = point_jacobians(model, q_v)
+        near = P[rng.integers(len(P), size=3)] + rng.normal(scale=0.15, size=(3, 3))
+        normal = rng.normal(size=3)
+        normal /= np.linalg.norm(normal)
+        obstacles = ObstacleSet(
+            walls=[[*normal, normal @ near[0] + 0.1]],
+            spheres=[[*near[1], 0.05]],
+            cylinders=[[*near[2], *(near[2] + rng.normal(scale=0.3, size=3)), 0.04]])
+        rho, parts = nf.navigation_field(q_v, q_r, P, J, body, obstacles, params)
+        rho_ref, parts_ref = nf.navigation_field_reference(q_v, q_r, P, J, body, obstacles, params)
+        np.testing.assert_allclose(rho, rho_ref, rtol=0, atol=1e-9)
+        for name in nf.NAMES:
+            np.testing.assert_allclose(parts[name], parts_ref[name], rtol=0, atol=1e-9)
+        active += all(np.any(parts_ref[t] != 0) for t in ("wall", "sphere", "cylinder"))
+    assert active >= 5  # the comparison covered every repulsion term, not only zeros

@@ -127,3 +127,35 @@ def test_compiled_capsule_distances_skip_samples_but_not_the_minimum(rng):
                                      cylinders)
         assert s == pytest.approx(sm.sphere_margin(points, spheres, body), abs=1e-12)
         assert c == pytest.approx(sm.cylinder_margin(points, cylinders, body), abs=1e-12)
+
+
+def test_compiled_raw_margins_equal_the_per_term_functions(rng):
+    """raw_margins (one compiled pass) against raw_margins_reference (eqs. 34–41, numpy) on
+    random predictions, with and without each kind of obstacle and with robustness margins."""
+    n, samples = 2, 30
+    for trial in range(40):
+        pr = prediction(
+            q=rng.normal(size=(samples, n)), v=rng.normal(size=(samples, n)),
+            tau=rng.normal(size=(samples, n)) * 50, points=rng.normal(size=(samples, 3, 3)),
+            ee_speed=rng.uniform(0, 3, size=(samples, 2)), energy=rng.uniform(0, 20, samples))
+        walls = np.column_stack([rng.normal(size=(trial % 3, 3)), rng.normal(size=trial % 3)])
+        spheres = np.column_stack([rng.normal(size=(trial % 2, 3)), rng.uniform(0, .2, trial % 2)])
+        cylinders = np.column_stack([rng.normal(size=(trial % 4 // 2, 6)),
+                                     rng.uniform(0, .2, trial % 4 // 2)])
+        obstacles = ObstacleSet(walls, spheres, cylinders)
+        p = params(body=chain_body(rng.uniform(0, 0.1, 2)),
+                   obstacle_margins=tuple(rng.uniform(0, 0.01, 3)))
+        for terminal in (-1, samples // 2):
+            fast = sm.raw_margins(pr, obstacles, p, terminal_index=terminal)
+            reference = sm.raw_margins_reference(pr, obstacles, p, terminal_index=terminal)
+            np.testing.assert_array_equal(np.isinf(fast), np.isinf(reference))
+            np.testing.assert_allclose(fast, reference, rtol=0, atol=1e-9)
+
+
+def test_scaled_terms_are_kappa_times_the_enabled_margins():
+    p = params(kappa={t: float(i + 1) for i, t in enumerate(sm.TERMS)},
+               enabled={t: t != "joint_speed" for t in sm.TERMS})
+    raw = np.arange(len(sm.TERMS), dtype=float) - 3.0
+    expected = [np.inf if t == "joint_speed" else (i + 1) * (i - 3.0)
+                for i, t in enumerate(sm.TERMS)]
+    np.testing.assert_array_equal(p.scaled(raw), expected)

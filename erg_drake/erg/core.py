@@ -36,20 +36,22 @@ from dataclasses import dataclass
 import numpy as np
 
 from erg_drake.erg import safety_margin as sm
-from erg_drake.erg.navigation_field import NavigationFieldParams, navigation_field
+from erg_drake.erg.navigation_field import NAMES, NavigationFieldParams, navigation_field_parts
 from erg_drake.erg import failsafe, human_safety
 from erg_drake.erg.failsafe import FailsafeParams
 from erg_drake.erg.human_safety import HumanSafetyParams
 from erg_drake.erg.predictor import Prediction, braking_reference, make_predictor
 from erg_drake.model.body import Body
-from erg_drake.model.chain import ChainModel, dynamics_terms, mass_matrix, point_jacobians
+from erg_drake.model.chain import (
+    ChainModel, dynamics_terms, mass_matrix, point_jacobians, smallest_mass_eigenvalue)
 from erg_drake.obstacles.geometry import ObstacleSet
 
 
 GUARDS = ("failsafe", "hold")
 _HUMAN = sm.TERMS.index("human")
+_TERMINAL = sm.TERMS.index("terminal_energy")
 
-NF_TERMS = ("attraction", "joint_range", "wall", "sphere", "cylinder")
+NF_TERMS = NAMES  # the navigation field's parts, in its order
 
 GOVERNOR_DIAGNOSTICS = (
     ("dsm",)
@@ -176,8 +178,8 @@ class GovernorCore:
             scaled[_HUMAN] = p.margins.kappa["human"] * h if p.margins.enabled["human"] else np.inf
             delta = max(float(np.min(scaled)), 0.0)
         P, J = point_jacobians(self._chain, q_v)
-        rho, parts = navigation_field(q_v, q_r, P, J, p.margins.body, obstacles, p.navigation)
-        step = p.period * delta * rho
+        parts = navigation_field_parts(q_v, q_r, P, J, p.margins.body, obstacles, p.navigation)
+        step = p.period * delta * parts.sum(axis=0)
         halvings, braking = 0, False
         if p.step_guard and p.guard == "failsafe":
             step, halvings, braking, new_q_v = self._failsafe_guard(q, v, q_v, step, static, people)
@@ -193,9 +195,9 @@ class GovernorCore:
         else:
             new_q_v = q_v + step
         diagnostics = np.concatenate([
-            [delta], scaled, [np.linalg.norm(parts[t]) for t in NF_TERMS],
-            [p.margins.e_term - raw[sm.TERMS.index("terminal_energy")],
-             np.linalg.norm(step), halvings, float(braking), 0.0]])
+            [delta], scaled, np.sqrt(np.einsum("ij,ij->i", parts, parts)),
+            [p.margins.e_term - raw[_TERMINAL], np.sqrt(step @ step), halvings, float(braking),
+             0.0]])
         return GovernorStep(q_v=new_q_v, diagnostics=diagnostics, braking=braking)
 
     # -- the failsafe guard (erg_drake.erg.failsafe) ----------------------------------------
@@ -247,7 +249,7 @@ class GovernorCore:
 
     def failsafe_thresholds(self, q, rest: float) -> np.ndarray:
         """The guard's thresholds grown by what may still change once V <= rest."""
-        mass_min = 0.5 * float(np.linalg.eigvalsh(mass_matrix(self._chain, q))[0])
+        mass_min = 0.5 * smallest_mass_eigenvalue(self._chain, q)
         bounds = failsafe.rest_bounds(rest, self._kp, self._kd, self._arms, mass_min,
                                       self._gravity_lipschitz)
         return self.params.guard_thresholds + np.array([bounds.get(t, 0.0) for t in sm.TERMS])

@@ -35,6 +35,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from erg_drake.model.body import Body
 from erg_drake.model.chain import ChainModel
@@ -85,14 +86,28 @@ def rest_bounds(energy: float, kp, kd, arms, mass_min: float, gravity_lipschitz:
 
     mass_min: a lower bound of M's eigenvalues [kg·m²]; gravity_lipschitz L_g [N·m/rad].
     """
-    kp, kd, arms = (np.asarray(a, float) for a in (kp, kd, arms))
+    torque, joint_range, speed, ee_speed, travel = _rest_bounds(
+        float(energy), np.asarray(kp, float), np.asarray(kd, float), np.asarray(arms, float),
+        float(mass_min), float(gravity_lipschitz))
+    return {"torque": torque, "joint_range": joint_range, "joint_speed": speed,
+            "ee_speed": ee_speed, "wall": travel, "sphere": travel, "cylinder": travel}
+
+
+@njit(cache=True)
+def _rest_bounds(energy, kp, kd, arms, mass_min, gravity_lipschitz):
+    """(torque, joint_range, joint_speed, ee_speed, travel) of rest_bounds."""
+    n = kp.shape[0]
     delta = np.sqrt(2.0 * energy / kp)
-    travel = float(np.sum(2.0 * delta * arms))
-    speed = float(np.sqrt(2.0 * energy / mass_min))
-    torque = float(np.max(kp * delta + kd * speed + gravity_lipschitz * np.sum(2.0 * delta)))
-    return {"torque": torque, "joint_range": float(np.max(2.0 * delta)), "joint_speed": speed,
-            "ee_speed": float(np.sum(arms)) * speed, "wall": travel, "sphere": travel,
-            "cylinder": travel}
+    travel = 0.0
+    total = 0.0
+    for i in range(n):
+        travel += 2.0 * delta[i] * arms[i]
+        total += 2.0 * delta[i]
+    speed = np.sqrt(2.0 * energy / mass_min)
+    torque = -np.inf
+    for i in range(n):
+        torque = max(torque, kp[i] * delta[i] + kd[i] * speed + gravity_lipschitz * total)
+    return torque, 2.0 * np.max(delta), speed, np.sum(arms) * speed, travel
 
 
 def gravity_lipschitz(model: ChainModel, arms) -> float:

@@ -14,9 +14,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from erg_drake.model.body import Body
-from erg_drake.obstacles.geometry import closest_point_on_segment, closest_points_segments
+from erg_drake.obstacles.geometry import (
+    _segment_parameters, closest_point_on_segment, closest_points_segments)
 
 # Singular values below this (relative) are treated as zero in J†: the joint-1 and
 # joint-2 origins of the Panda lie on the joint-1 axis, so their Jacobians are exactly 0.
@@ -110,8 +112,39 @@ def cylinder_repulsion(P, J_pinv, body: Body, cylinders, eta_c, delta_c, zeta_c)
     return np.einsum("ij,ijk->k", _amplitude(distance, delta_c, zeta_c), unit)
 
 
+NAMES = ("attraction", "joint_range", "wall", "sphere", "cylinder")
+
+
 def navigation_field(q_v, q_r, P, J, body: Body, obstacles, params: NavigationFieldParams):
-    """ρ = ρ_att + ρ_q + ρ_w + ρ_s + ρ_c (eqs. 13, 15) and its parts, by name."""
+    """ρ = ρ_att + ρ_q + ρ_w + ρ_s + ρ_c (eqs. 13, 15) and its parts, by name.
+
+    One compiled pass (`_navigation_field`): a point's or capsule's J† is computed only
+    where some obstacle is within its influence distance ζ (elsewhere its amplitude is 0).
+    `navigation_field_reference` is the same from the per-term functions above."""
+    parts = navigation_field_parts(q_v, q_r, P, J, body, obstacles, params)
+    return parts.sum(axis=0), dict(zip(NAMES, parts))
+
+
+def navigation_field_parts(q_v, q_r, P, J, body: Body, obstacles,
+                           params: NavigationFieldParams) -> np.ndarray:
+    """The parts of `navigation_field` as rows (len(NAMES), n), in NAMES order."""
+    q_v = np.ascontiguousarray(q_v, dtype=float)
+    parts = np.zeros((len(NAMES), len(q_v)))
+    p = params
+    _navigation_field(q_v, np.ascontiguousarray(q_r, dtype=float),
+                      np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(J, dtype=float),
+                      body.capsule_a, body.capsule_b, body.radii, body.point_radii,
+                      obstacles.walls, obstacles.spheres, obstacles.cylinders,
+                      float(p.eta), float(p.delta_q), float(p.zeta_q), p.q_min, p.q_max,
+                      float(p.eta_w), float(p.delta_w), float(p.zeta_w), float(p.eta_s),
+                      float(p.delta_s), float(p.zeta_s), float(p.eta_c), float(p.delta_c),
+                      float(p.zeta_c), PINV_RCOND, parts)
+    return parts
+
+
+def navigation_field_reference(q_v, q_r, P, J, body: Body, obstacles,
+                               params: NavigationFieldParams):
+    """`navigation_field` from the per-term functions, in numpy."""
     J_pinv = np.linalg.pinv(J, rcond=PINV_RCOND)  # (P, n, 3)
     parts = {
         "attraction": attraction(q_v, q_r, params.eta),
@@ -125,3 +158,88 @@ def navigation_field(q_v, q_r, P, J, body: Body, obstacles, params: NavigationFi
                                        params.eta_c, params.delta_c, params.zeta_c),
     }
     return sum(parts.values()), parts
+
+
+@njit(cache=True)
+def _pinv_of(J, point, pinv, done):
+    """J[point]† into pinv[point], once."""
+    if not done[point]:
+        pinv[point] = np.linalg.pinv(J[point], PINV_RCOND)
+        done[point] = True
+
+
+@njit(cache=True)
+def _add_unit(pinv_a, pinv_b, lam, v0, v1, v2, eta, amplitude, out):
+    """out += amplitude · w / max(‖w‖, η), w = ((1 − λ) J_a† + λ J_b†) v."""
+    n = out.shape[0]
+    w = np.empty(n)
+    norm = 0.0
+    for k in range(n):
+        a = pinv_a[k, 0] * v0 + pinv_a[k, 1] * v1 + pinv_a[k, 2] * v2
+        b = pinv_b[k, 0] * v0 + pinv_b[k, 1] * v1 + pinv_b[k, 2] * v2
+        w[k] = (1.0 - lam) * a + lam * b
+        norm += w[k] * w[k]
+    scale = amplitude / max(np.sqrt(norm), eta)
+    for k in range(n):
+        out[k] += scale * w[k]
+
+
+@njit(cache=True)
+def _navigation_field(q_v, q_r, P, J, capsule_a, capsule_b, radii, point_radii, walls, spheres,
+                      cylinders, eta, delta_q, zeta_q, q_min, q_max, eta_w, delta_w, zeta_w, eta_s,
+                      delta_s, zeta_s, eta_c, delta_c, zeta_c, rcond, parts):
+    """The five parts of ρ (eqs. 14, 16–17, 19–30) into parts (5, n), zeroed by the caller."""
+    n = q_v.shape[0]
+    count = P.shape[0]
+    pinv = np.zeros((count, n, 3))
+    done = np.zeros(count, dtype=np.bool_)
+    norm = 0.0
+    for k in range(n):
+        norm += (q_r[k] - q_v[k]) ** 2
+    scale = 1.0 / max(np.sqrt(norm), eta)
+    for k in range(n):  # eq. 14
+        parts[0, k] = (q_r[k] - q_v[k]) * scale
+        lower = max((zeta_q - abs(q_v[k] - q_min[k])) / (zeta_q - delta_q), 0.0)  # eqs. 16-17
+        upper = max((zeta_q - abs(q_v[k] - q_max[k])) / (zeta_q - delta_q), 0.0)
+        parts[1, k] = lower - upper
+    for i in range(count):  # eqs. 19-22: along −c, from every point
+        for w in range(walls.shape[0]):
+            clearance = (walls[w, 3] - (P[i, 0] * walls[w, 0] + P[i, 1] * walls[w, 1]
+                                        + P[i, 2] * walls[w, 2]) - point_radii[i])
+            amplitude = max((zeta_w - clearance) / (zeta_w - delta_w), 0.0)
+            if amplitude > 0.0:
+                _pinv_of(J, i, pinv, done)
+                _add_unit(pinv[i], pinv[i], 0.0, -walls[w, 0], -walls[w, 1], -walls[w, 2],
+                          eta_w, amplitude, parts[2])
+    rows = spheres.shape[0] + cylinders.shape[0]
+    for c in range(radii.shape[0]):  # eqs. 23-30: from the closest point of each capsule
+        a, b = capsule_a[c], capsule_b[c]
+        d10, d11, d12 = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]
+        aa = d10 * d10 + d11 * d11 + d12 * d12
+        for j in range(rows):
+            sphere = j < spheres.shape[0]
+            if sphere:  # eqs. 44-47
+                c0, c1, c2 = spheres[j, 0], spheres[j, 1], spheres[j, 2]
+                lam = 0.0
+                if aa > 1e-12:
+                    lam = ((c0 - P[a, 0]) * d10 + (c1 - P[a, 1]) * d11
+                           + (c2 - P[a, 2]) * d12) / aa
+                    lam = min(max(lam, 0.0), 1.0)
+                t0, t1, t2 = c0, c1, c2
+                r_obs, eta_o, delta_o, zeta_o, out = spheres[j, 3], eta_s, delta_s, zeta_s, parts[3]
+            else:  # eqs. 48-52
+                row = cylinders[j - spheres.shape[0]]
+                lam, mu = _segment_parameters(P[a], P[b], row[0:3], row[3:6])
+                t0 = row[0] + mu * (row[3] - row[0])
+                t1 = row[1] + mu * (row[4] - row[1])
+                t2 = row[2] + mu * (row[5] - row[2])
+                r_obs, eta_o, delta_o, zeta_o, out = row[6], eta_c, delta_c, zeta_c, parts[4]
+            v0 = P[a, 0] + lam * d10 - t0
+            v1 = P[a, 1] + lam * d11 - t1
+            v2 = P[a, 2] + lam * d12 - t2
+            distance = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) - r_obs - radii[c]
+            amplitude = max((zeta_o - distance) / (zeta_o - delta_o), 0.0)
+            if amplitude > 0.0:
+                _pinv_of(J, a, pinv, done)
+                _pinv_of(J, b, pinv, done)
+                _add_unit(pinv[a], pinv[b], lam, v0, v1, v2, eta_o, amplitude, out)

@@ -8,9 +8,11 @@ paper's segments).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from erg_drake.model.body import Body
 from erg_drake.obstacles.geometry import (
@@ -38,6 +40,23 @@ class SafetyMarginParams:
     body: Body             # the robot's capsules (erg_drake.model.body)
     # Subtracted from the wall, sphere and cylinder clearances [m] (robustness margins).
     obstacle_margins: tuple = (0.0, 0.0, 0.0)
+
+    @functools.cached_property
+    def enabled_mask(self) -> np.ndarray:
+        """enabled, in TERMS order."""
+        return np.array([bool(self.enabled[t]) for t in TERMS])
+
+    @functools.cached_property
+    def kappa_vector(self) -> np.ndarray:
+        """κ of the enabled terms, in TERMS order (the others are not used)."""
+        return np.array([float(self.kappa[t]) if self.enabled[t] else 0.0 for t in TERMS])
+
+    def scaled(self, raw) -> np.ndarray:
+        """κ·raw per term, +inf where disabled."""
+        out = np.full(len(TERMS), np.inf)
+        mask = self.enabled_mask
+        out[mask] = self.kappa_vector[mask] * np.asarray(raw, float)[mask]
+        return out
 
 
 def torque_margin(tau, tau_max):
@@ -116,12 +135,26 @@ def terminal_energy_margin(energy_terminal, e_term):
 def raw_margins(prediction, obstacles, params: SafetyMarginParams, terminal_index: int = -1) -> np.ndarray:
     """Every margin of TERMS, unscaled, for one prediction (+inf where nothing constrains).
 
-    The terminal energy is taken at sample `terminal_index` (the horizon T, eq. 41).
+    The terminal energy is taken at sample `terminal_index` (the horizon T, eq. 41). One
+    compiled pass (`_raw_margins`); `raw_margins_reference` is the same from the per-term
+    functions above.
     """
     body = params.body
-    # Eqs. 39-40 through the compiled kernel (same minimisers as sphere_/cylinder_margin).
-    sphere, cylinder = min_capsule_distances(prediction.points, body.capsule_a, body.capsule_b,
-                                             body.radii, obstacles.spheres, obstacles.cylinders)
+    out = np.empty(len(TERMS))
+    d_w, d_s, d_c = params.obstacle_margins
+    _raw_margins(prediction.tau, prediction.q, prediction.v, prediction.ee_speed,
+                 prediction.energy, prediction.points, int(terminal_index), params.tau_max,
+                 params.q_min, params.q_max, params.qd_max, float(params.ee_linear_speed),
+                 float(params.ee_angular_speed), float(params.e_term), body.point_radii,
+                 body.capsule_a, body.capsule_b, body.radii, obstacles.walls, obstacles.spheres,
+                 obstacles.cylinders, float(d_w), float(d_s), float(d_c), out)
+    return out
+
+
+def raw_margins_reference(prediction, obstacles, params: SafetyMarginParams,
+                          terminal_index: int = -1) -> np.ndarray:
+    """`raw_margins` from the per-term functions (eqs. 34–41), in numpy."""
+    body = params.body
     d_w, d_s, d_c = params.obstacle_margins
     return np.array([
         torque_margin(prediction.tau, params.tau_max),
@@ -129,18 +162,47 @@ def raw_margins(prediction, obstacles, params: SafetyMarginParams, terminal_inde
         joint_speed_margin(prediction.v, params.qd_max),
         ee_speed_margin(prediction.ee_speed, params.ee_linear_speed, params.ee_angular_speed),
         wall_margin(prediction.points, obstacles.walls, body) - d_w,
-        sphere - d_s,
-        cylinder - d_c,
+        sphere_margin(prediction.points, obstacles.spheres, body) - d_s,
+        cylinder_margin(prediction.points, obstacles.cylinders, body) - d_c,
         terminal_energy_margin(prediction.energy[terminal_index], params.e_term),
         np.inf,  # human: erg_drake.erg.human_safety (GovernorCore fills it in)
     ])
 
 
+@njit(cache=True)
+def _raw_margins(TAU, Q, V, EE, E, P, terminal_index, tau_max, q_min, q_max, qd_max,
+                 linear_max, angular_max, e_term, point_radii, capsule_a, capsule_b, radii,
+                 walls, spheres, cylinders, d_w, d_s, d_c, out):
+    """raw_margins_reference's terms in one pass over the samples (out: (len(TERMS),))."""
+    S, n = Q.shape
+    torque = joint_range = joint_speed = ee = wall = np.inf
+    for k in range(S):
+        for i in range(n):
+            torque = min(torque, tau_max[i] - abs(TAU[k, i]))
+            joint_range = min(joint_range, Q[k, i] - q_min[i], q_max[i] - Q[k, i])
+            joint_speed = min(joint_speed, qd_max[i] - abs(V[k, i]))
+        ee = min(ee, linear_max - EE[k, 0], angular_max - EE[k, 1])
+        for p in range(P.shape[1]):
+            for w in range(walls.shape[0]):
+                clearance = (walls[w, 3] - (P[k, p, 0] * walls[w, 0] + P[k, p, 1] * walls[w, 1]
+                                            + P[k, p, 2] * walls[w, 2]) - point_radii[p])
+                wall = min(wall, clearance)
+    sphere, cylinder = min_capsule_distances(P, capsule_a, capsule_b, radii, spheres, cylinders)
+    out[0] = torque
+    out[1] = joint_range
+    out[2] = joint_speed
+    out[3] = ee
+    out[4] = wall - d_w
+    out[5] = sphere - d_s
+    out[6] = cylinder - d_c
+    out[7] = e_term - E[terminal_index]
+    out[8] = np.inf
+
+
 def dynamic_safety_margin(prediction, obstacles, params: SafetyMarginParams):
     """Δ (eq. 43), the κ-scaled terms (+inf when disabled) and the raw margins."""
     raw = raw_margins(prediction, obstacles, params)
-    scaled = np.array([params.kappa[name] * m if params.enabled[name] else np.inf
-                       for name, m in zip(TERMS, raw)])
+    scaled = params.scaled(raw)
     delta = max(float(np.min(scaled)), 0.0)
     return delta, scaled, raw
 

@@ -511,3 +511,18 @@ def gravity_only(model: ChainModel, q, out=None) -> np.ndarray:
     g = np.empty(len(q)) if out is None else out
     _gravity_into(model.R_pf, model.p_pf, model.mass, model.com, model.gravity, q, g)
     return g
+
+
+@njit(cache=True)
+def _smallest_mass_eigenvalue(R_pf, p_pf, mass, com, I_com, gravity, q):
+    n = q.shape[0]
+    M, g = np.empty((n, n)), np.empty(n)
+    _mass_and_gravity(R_pf, p_pf, mass, com, I_com, gravity, q, M, g)
+    return np.linalg.eigvalsh(M)[0]
+
+
+def smallest_mass_eigenvalue(model: ChainModel, q) -> float:
+    """The smallest eigenvalue of M(q) [kg·m²] (one compiled call)."""
+    return float(_smallest_mass_eigenvalue(model.R_pf, model.p_pf, model.mass, model.com,
+                                           model.I_com, model.gravity,
+                                           np.ascontiguousarray(q, dtype=float)))

@@ -59,7 +59,8 @@ class ObstacleSet:
 
     @staticmethod
     def empty() -> "ObstacleSet":
-        return ObstacleSet(np.zeros((0, 4)), np.zeros((0, 4)), np.zeros((0, 7)))
+        """The set without obstacles (one shared instance: a set is immutable)."""
+        return _EMPTY
 
     @staticmethod
     def from_config(obstacles) -> "ObstacleSet":
@@ -108,6 +109,9 @@ class ObstacleSet:
 
     def is_finite(self) -> bool:
         return bool(np.all(np.isfinite(self.flat())))
+
+
+_EMPTY = ObstacleSet(np.zeros((0, 4)), np.zeros((0, 4)), np.zeros((0, 7)))
 
 
 def closest_point_on_segment(p0, p1, c):
@@ -181,8 +185,8 @@ def _clip01(x):
 
 
 @njit(cache=True)
-def segment_segment_distance(p0, p1, q0, q1):
-    """‖p − t‖ of closest_points_segments for one pair (3-vectors)."""
+def _segment_parameters(p0, p1, q0, q1):
+    """(λ, μ) of closest_points_segments for one pair (3-vectors)."""
     d10, d11, d12 = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
     d20, d21, d22 = q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2]
     r0, r1, r2 = p0[0] - q0[0], p0[1] - q0[1], p0[2] - q0[2]
@@ -190,25 +194,30 @@ def segment_segment_distance(p0, p1, q0, q1):
     e = d20 * d20 + d21 * d21 + d22 * d22
     f = d20 * r0 + d21 * r1 + d22 * r2
     if a <= _EPS_C and e <= _EPS_C:
-        lam, mu = 0.0, 0.0
-    elif a <= _EPS_C:
-        lam, mu = 0.0, _clip01(f / e)
-    else:
-        c = d10 * r0 + d11 * r1 + d12 * r2
-        if e <= _EPS_C:
-            lam, mu = _clip01(-c / a), 0.0
-        else:
-            b = d10 * d20 + d11 * d21 + d12 * d22
-            denom = a * e - b * b
-            lam = _clip01((b * f - c * e) / denom) if denom > _EPS_C * max(a * e, _EPS_C) else 0.0
-            mu = (b * lam + f) / e
-            if mu < 0.0:
-                mu, lam = 0.0, _clip01(-c / a)
-            elif mu > 1.0:
-                mu, lam = 1.0, _clip01((b - c) / a)
-    x0 = p0[0] + lam * d10 - q0[0] - mu * d20
-    x1 = p0[1] + lam * d11 - q0[1] - mu * d21
-    x2 = p0[2] + lam * d12 - q0[2] - mu * d22
+        return 0.0, 0.0
+    if a <= _EPS_C:
+        return 0.0, _clip01(f / e)
+    c = d10 * r0 + d11 * r1 + d12 * r2
+    if e <= _EPS_C:
+        return _clip01(-c / a), 0.0
+    b = d10 * d20 + d11 * d21 + d12 * d22
+    denom = a * e - b * b
+    lam = _clip01((b * f - c * e) / denom) if denom > _EPS_C * max(a * e, _EPS_C) else 0.0
+    mu = (b * lam + f) / e
+    if mu < 0.0:
+        return _clip01(-c / a), 0.0
+    if mu > 1.0:
+        return _clip01((b - c) / a), 1.0
+    return lam, mu
+
+
+@njit(cache=True)
+def segment_segment_distance(p0, p1, q0, q1):
+    """‖p − t‖ of closest_points_segments for one pair (3-vectors)."""
+    lam, mu = _segment_parameters(p0, p1, q0, q1)
+    x0 = p0[0] + lam * (p1[0] - p0[0]) - q0[0] - mu * (q1[0] - q0[0])
+    x1 = p0[1] + lam * (p1[1] - p0[1]) - q0[1] - mu * (q1[1] - q0[1])
+    x2 = p0[2] + lam * (p1[2] - p0[2]) - q0[2] - mu * (q1[2] - q0[2])
     return np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
 
 
