@@ -4,10 +4,17 @@ numba's default (`cache=True`) writes `*.nbi`/`*.nbc` files into `__pycache__/` 
 source. In an installed package that is wrong twice: a read-only install cannot be written,
 and a later `pip install -e` leaves those folders behind, where the leftover
 `site-packages/erg_drake/` then imports as a namespace package ahead of the editable one.
+
+The folder is one per version of the package's sources (`sources_fingerprint`): numba checks
+only the timestamp of the file that defines a kernel, so a kernel that calls one from another
+file (the DSM's margins call the capsule distances) would otherwise keep running the old
+callee's code after that file changed.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
 import sys
 import tempfile
@@ -30,16 +37,27 @@ def _writable(folder: Path) -> bool:
         return False
 
 
+@functools.cache
+def sources_fingerprint() -> str:
+    """A digest of every Python source of the package (names and contents)."""
+    package = Path(__file__).resolve().parent
+    digest = hashlib.sha1()
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def numba_cache_dir() -> Path:
-    """`NUMBA_CACHE_DIR` when the user set one; else the user cache folder, or (unwritable
-    home) a per-user folder in the temporary directory."""
+    """`NUMBA_CACHE_DIR` when the user set one; else, per `sources_fingerprint`, a folder in
+    the user cache folder, or (unwritable home) in a per-user temporary folder."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return Path(os.environ["NUMBA_CACHE_DIR"])
-    folder = user_cache_dir() / "numba"
+    folder = user_cache_dir() / "numba" / sources_fingerprint()
     if _writable(folder):
         return folder
     uid = os.getuid() if hasattr(os, "getuid") else os.getpid()
-    return Path(tempfile.gettempdir()) / f"erg_drake-{uid}" / "numba"
+    return Path(tempfile.gettempdir()) / f"erg_drake-{uid}" / "numba" / sources_fingerprint()
 
 
 def configure_numba_cache() -> Path:

@@ -118,3 +118,28 @@ def test_obstacle_set_normalises_walls_and_rejects_zero_normals():
     np.testing.assert_allclose(obstacles.walls[0, :3], [0, 1, 0])
     with pytest.raises(ValueError, match="zero"):
         ObstacleSet(walls=[[0, 0, 0, 1]], spheres=[], cylinders=[])
+
+
+def test_merged_and_split_sets_equal_the_constructor_s():
+    """merged / split_people build their sets without re-validating; the result must be the
+    set the constructor would build, and as immutable."""
+    from erg_drake.obstacles.geometry import ObstacleSet
+
+    static = ObstacleSet(walls=[[0, 0, 2.0, 1.0]], spheres=[[0.5, 0, 0, 0.1]],
+                         cylinders=[[0, 0, 0, 0, 0, 1, 0.05]])
+    person = ObstacleSet(np.zeros((0, 4)), [[1, 1, 1, 0.12]], [[1, 1, 1, 1, 1, 0, 0.06]] * 2,
+                         ("head",), ("upper_arm", "lower_arm"))
+    merged = ObstacleSet.merged([static, person])
+    reference = ObstacleSet(np.concatenate([static.walls, person.walls]),
+                            np.concatenate([static.spheres, person.spheres]),
+                            np.concatenate([static.cylinders, person.cylinders]),
+                            static.sphere_regions + person.sphere_regions,
+                            static.cylinder_regions + person.cylinder_regions)
+    got_static, got_people = merged.split_people()
+    for got, want in ((merged, reference), (got_static, static), (got_people, person)):
+        for name in ("walls", "spheres", "cylinders"):
+            np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+            assert not getattr(got, name).flags.writeable
+        assert got.sphere_regions == want.sphere_regions
+        assert got.cylinder_regions == want.cylinder_regions
+    np.testing.assert_array_equal(merged.walls[0], [0, 0, 1.0, 0.5])  # normalised once

@@ -99,3 +99,23 @@ def test_standing_human_faces_the_robot():
     # Facing −x, the right shoulder is on +y: the head sits half a shoulder width towards −y.
     np.testing.assert_allclose(p["head"], [0.9, 0.1 - 0.19, 0.6 + 0.28])
     assert p["torso_bottom"][2] < p["torso_top"][2]
+
+
+def test_one_time_sample_equals_the_vectorised_one():
+    """sample(t) for a float t (the sources' per-tick path) against sample(array) at the same
+    times, before the first keyframe, at keyframes, inside segments and after the last."""
+    from erg_drake.humans import approach_retreat, standing_human
+
+    motion = approach_retreat(standing_human(shoulder=(1.0, 0.1, 0.6), facing=(-1, 0, 0)),
+                              direction=(-1, 0, 0), distance=0.4, speed=1.6, hold=0.3,
+                              t_start=0.2)
+    times = np.concatenate([[-1.0, 0.0, 0.2], np.linspace(0.2, 2.0, 97), [10.0],
+                            [k.t for k in motion.keyframes]])
+    vector = motion.sample(times)
+    for i, t in enumerate(times):
+        one = motion.sample(float(t))
+        for name in motion.key_point_names:
+            np.testing.assert_allclose(one.points[name], vector.points[name][i], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(one.velocities[name], vector.velocities[name][i], rtol=0,
+                                       atol=1e-12)
+            assert one.status[name] == vector.status[name][i] and one.age[name] == 0.0

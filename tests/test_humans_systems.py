@@ -131,3 +131,27 @@ def test_visualizer_rejects_a_mismatched_input(motion):
     simulator = Simulator(visualizer, context)
     with pytest.raises(Exception, match="expected 2 spheres and 2 cylinders, got 1 and 1"):
         simulator.Initialize()
+
+
+def test_per_tick_rows_equal_tracked_primitives():
+    """The source's per-tick rows (humans.model.tracked_rows) against tracked_primitives on a
+    recorded motion whose points go held and lost (grown radii, capped), with a hand."""
+    from erg_drake.humans.model import row_plan, tracked_rows
+
+    names = ("shoulder", "elbow", "wrist", "head", "hand")
+    start = standing_human(shoulder=(1.0, 0.1, 0.6), facing=(-1.0, 0.0, 0.0), hand=True)
+    times = np.arange(41) / 100.0
+    positions = np.array([start[k] for k in names])[None] + times[:, None, None] * 0.3
+    valid = np.ones((41, 5), bool)
+    valid[10:, 2] = False   # the wrist goes held, then lost
+    valid[20:30, 3] = False  # the head is held for a while
+    data = MarkerData(times=times, names=names, positions=positions, valid=valid)
+    motion = RecordedMotion(data, {k: k for k in names}, hold_time=0.1)
+    model = HumanModel(speed_bound=2.0, max_radius=0.3)
+    plan = row_plan(motion.key_point_names, model)
+    for t in np.linspace(0.0, 0.6, 31):
+        sample = motion.sample(float(t))
+        spheres, cylinders = tracked_rows(plan, sample)
+        expected_s, expected_c, _ = tracked_primitives(sample, model)
+        np.testing.assert_array_equal(spheres, expected_s)
+        np.testing.assert_array_equal(cylinders, expected_c)

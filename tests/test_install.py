@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 import erg_drake
-from erg_drake._cache import numba_cache_dir
+from erg_drake._cache import numba_cache_dir, sources_fingerprint
 
 
 def _erg_drake():
@@ -36,4 +36,24 @@ def test_numba_cache_dir_honours_the_user_setting(monkeypatch, tmp_path):
     assert numba_cache_dir() == tmp_path / "mine"
     monkeypatch.delenv("NUMBA_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert numba_cache_dir() == tmp_path / "xdg" / "erg_drake" / "numba"
+    assert numba_cache_dir() == tmp_path / "xdg" / "erg_drake" / "numba" / sources_fingerprint()
+
+
+def test_the_cache_folder_changes_with_the_sources(monkeypatch, tmp_path):
+    """A kernel's cache entry is checked against its own file only; a change anywhere in the
+    package must give a fresh folder, so no kernel runs a changed callee's old code."""
+    import shutil
+
+    import erg_drake._cache as cache
+
+    copy = tmp_path / "erg_drake"
+    shutil.copytree(Path(erg_drake.__file__).resolve().parent, copy,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(cache, "__file__", str(copy / "_cache.py"))
+    cache.sources_fingerprint.cache_clear()
+    before = cache.sources_fingerprint()
+    geometry = copy / "obstacles" / "geometry.py"
+    geometry.write_text(geometry.read_text() + "\n# changed\n")
+    cache.sources_fingerprint.cache_clear()
+    assert cache.sources_fingerprint() != before
+    cache.sources_fingerprint.cache_clear()

@@ -139,16 +139,22 @@ def raw_margins(prediction, obstacles, params: SafetyMarginParams, terminal_inde
     compiled pass (`_raw_margins`); `raw_margins_reference` is the same from the per-term
     functions above.
     """
+    return _margins(prediction, obstacles, params, terminal_index)[1]
+
+
+def _margins(prediction, obstacles, params: SafetyMarginParams, terminal_index: int = -1):
+    """(κ-scaled terms, raw margins) in one compiled call."""
     body = params.body
-    out = np.empty(len(TERMS))
+    raw, scaled = np.empty(len(TERMS)), np.empty(len(TERMS))
     d_w, d_s, d_c = params.obstacle_margins
     _raw_margins(prediction.tau, prediction.q, prediction.v, prediction.ee_speed,
                  prediction.energy, prediction.points, int(terminal_index), params.tau_max,
                  params.q_min, params.q_max, params.qd_max, float(params.ee_linear_speed),
                  float(params.ee_angular_speed), float(params.e_term), body.point_radii,
                  body.capsule_a, body.capsule_b, body.radii, obstacles.walls, obstacles.spheres,
-                 obstacles.cylinders, float(d_w), float(d_s), float(d_c), out)
-    return out
+                 obstacles.cylinders, float(d_w), float(d_s), float(d_c), params.kappa_vector,
+                 params.enabled_mask, raw, scaled)
+    return scaled, raw
 
 
 def raw_margins_reference(prediction, obstacles, params: SafetyMarginParams,
@@ -172,8 +178,9 @@ def raw_margins_reference(prediction, obstacles, params: SafetyMarginParams,
 @njit(cache=True)
 def _raw_margins(TAU, Q, V, EE, E, P, terminal_index, tau_max, q_min, q_max, qd_max,
                  linear_max, angular_max, e_term, point_radii, capsule_a, capsule_b, radii,
-                 walls, spheres, cylinders, d_w, d_s, d_c, out):
-    """raw_margins_reference's terms in one pass over the samples (out: (len(TERMS),))."""
+                 walls, spheres, cylinders, d_w, d_s, d_c, kappa, enabled, out, scaled):
+    """raw_margins_reference's terms in one pass over the samples (out: (len(TERMS),)), and
+    scaled: κ·out where enabled, else +inf."""
     S, n = Q.shape
     torque = joint_range = joint_speed = ee = wall = np.inf
     for k in range(S):
@@ -197,12 +204,13 @@ def _raw_margins(TAU, Q, V, EE, E, P, terminal_index, tau_max, q_min, q_max, qd_
     out[6] = cylinder - d_c
     out[7] = e_term - E[terminal_index]
     out[8] = np.inf
+    for t in range(out.shape[0]):
+        scaled[t] = kappa[t] * out[t] if enabled[t] else np.inf
 
 
 def dynamic_safety_margin(prediction, obstacles, params: SafetyMarginParams):
     """Δ (eq. 43), the κ-scaled terms (+inf when disabled) and the raw margins."""
-    raw = raw_margins(prediction, obstacles, params)
-    scaled = params.scaled(raw)
+    scaled, raw = _margins(prediction, obstacles, params)
     delta = max(float(np.min(scaled)), 0.0)
     return delta, scaled, raw
 

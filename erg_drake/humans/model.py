@@ -44,6 +44,7 @@ import math
 from typing import Mapping
 
 import numpy as np
+from numba import njit
 
 from erg_drake.obstacles.geometry import ObstacleSet
 
@@ -268,3 +269,73 @@ def tracked_primitives(sample: KeyPointSample, model: HumanModel = HumanModel())
     spheres = _grow(spheres, 4, lost_margin(s_status, s_age), model.max_radius)
     cylinders = _grow(cylinders, 7, lost_margin(c_status, c_age), model.max_radius)
     return spheres, cylinders, np.concatenate([s_status, c_status], axis=-1).astype(int)
+
+
+@dc.dataclass(frozen=True)
+class RowPlan:
+    """Where one person's rows come from at one instant: `tracked_primitives` for a single
+    sample, with the layout resolved once (a source's per-tick path).
+
+    names: the key points in the motion's order; sphere_keys (Ns,) and cylinder_keys (Nc, 2):
+    columns into names; radii from the HumanModel."""
+
+    names: tuple[str, ...]
+    sphere_keys: np.ndarray
+    sphere_radii: np.ndarray
+    cylinder_keys: np.ndarray
+    cylinder_radii: np.ndarray
+    speed_bound: float
+    max_radius: float
+
+
+def row_plan(key_point_names, model: HumanModel = HumanModel()) -> RowPlan:
+    names = tuple(key_point_names)
+    layout = human_layout(names)
+    column = {k: i for i, k in enumerate(names)}
+    spheres = {s: (k, r) for s, k, r in SPHERES}
+    cylinders = {c: (a, b, r) for c, a, b, r in CYLINDERS}
+    return RowPlan(
+        names=names,
+        sphere_keys=np.array([column[spheres[s][0]] for s in layout.spheres], int),
+        sphere_radii=np.array([_radius(model, spheres[s][1]) for s in layout.spheres]),
+        cylinder_keys=np.array([[column[cylinders[c][0]], column[cylinders[c][1]]]
+                                for c in layout.cylinders], int).reshape(-1, 2),
+        cylinder_radii=np.array([_radius(model, cylinders[c][2]) for c in layout.cylinders]),
+        speed_bound=float(model.speed_bound), max_radius=float(model.max_radius))
+
+
+def tracked_rows(plan: RowPlan, sample: KeyPointSample):
+    """Spheres (Ns, 4) and cylinders (Nc, 7) of a sample at one instant: the rows of
+    `tracked_primitives` (a held or lost primitive grown by v_max · age, capped)."""
+    points = np.array([sample.points[k] for k in plan.names], float).reshape(-1, 3)
+    status = np.array([sample.status[k] for k in plan.names], np.int64).reshape(-1)
+    age = np.array([sample.age[k] for k in plan.names], float).reshape(-1)
+    spheres = np.empty((len(plan.sphere_keys), 4))
+    cylinders = np.empty((len(plan.cylinder_keys), 7))
+    _fill_rows(points, status, age, plan.sphere_keys, plan.sphere_radii, plan.cylinder_keys,
+               plan.cylinder_radii, plan.speed_bound, plan.max_radius, TRACKING_OK, spheres,
+               cylinders)
+    return spheres, cylinders
+
+
+@njit(cache=True)
+def _fill_rows(points, status, age, sphere_keys, sphere_radii, cylinder_keys, cylinder_radii,
+               speed_bound, max_radius, ok, spheres, cylinders):
+    """tracked_rows' rows: a primitive's status and age are the worst and oldest of its key
+    points; held or lost, its radius r grows to min(r + v_max·age, max(r_max, r))."""
+    for i in range(sphere_keys.shape[0]):
+        k = sphere_keys[i]
+        for j in range(3):
+            spheres[i, j] = points[k, j]
+        r = sphere_radii[i]
+        margin = speed_bound * max(age[k], 0.0) if status[k] != ok else 0.0
+        spheres[i, 3] = min(r + margin, max(max_radius, r))
+    for i in range(cylinder_keys.shape[0]):
+        a, b = cylinder_keys[i, 0], cylinder_keys[i, 1]
+        for j in range(3):
+            cylinders[i, j] = points[a, j]
+            cylinders[i, 3 + j] = points[b, j]
+        r = cylinder_radii[i]
+        worst = max(status[a], status[b])
+        margin = speed_bound * max(max(age[a], age[b]), 0.0) if worst != ok else 0.0
+        cylinders[i, 6] = min(r + margin, max(max_radius, r))

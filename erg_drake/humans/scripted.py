@@ -90,6 +90,7 @@ class ScriptedMotion:
         self._names = names
         self._times = times
         self._positions = positions
+        self._stacked = np.stack([positions[k] for k in names], axis=1)  # (frames, K, 3)
         self._keyframes = tuple(keyframes)
 
     @property
@@ -106,6 +107,8 @@ class ScriptedMotion:
 
     def sample(self, t) -> KeyPointSample:
         """Key points and velocities at times t (scalar or array) [s]."""
+        if isinstance(t, (float, int)) and len(self._times) > 1:
+            return self._sample_at(float(t))
         t = np.asarray(t, float)
         times = self._times
         zeros = np.zeros(t.shape)
@@ -125,6 +128,24 @@ class ScriptedMotion:
             t=t, points=points, velocities=velocities,
             status={k: np.full(t.shape, TRACKING_OK) for k in self._names},
             age={k: zeros for k in self._names})
+
+    def _sample_at(self, t: float) -> KeyPointSample:
+        """`sample` at one time (the sources' per-tick path): the same formulas on scalars."""
+        times = self._times
+        i = min(max(int(np.searchsorted(times, t, side="right")) - 1, 0), len(times) - 2)
+        duration = float(times[i + 1] - times[i])
+        tau = min(max((t - float(times[i])) / duration, 0.0), 1.0)
+        s = tau**3 * (10.0 + tau * (-15.0 + 6.0 * tau))
+        ds = 30.0 * tau**2 * (1.0 + tau * (-2.0 + tau))
+        a, b = self._stacked[i], self._stacked[i + 1]
+        points = (1.0 - s) * a + s * b
+        velocities = (ds / duration) * (b - a)
+        zero = np.zeros(())
+        ok = np.full((), TRACKING_OK)
+        return KeyPointSample(
+            t=np.asarray(t), points=dict(zip(self._names, points)),
+            velocities=dict(zip(self._names, velocities)),
+            status=dict.fromkeys(self._names, ok), age=dict.fromkeys(self._names, zero))
 
     def key_points(self, t) -> dict[str, np.ndarray]:
         """Key point positions name → (..., 3) at times t [m]."""

@@ -8,10 +8,11 @@ from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from erg_drake.humans.model import HumanModel, human_layout, tracked_primitives
+from erg_drake.humans.model import HumanModel, human_layout, row_plan, tracked_rows
 from erg_drake.obstacles.geometry import ObstacleSet
 
 HUMAN_RGBA = Rgba(0.2, 0.45, 0.9, 0.6)
+_NO_WALLS = np.zeros((0, 4))
 # Smallest drawn cylinder length [m]: a zero scale would make the node's matrix singular.
 _MIN_DRAWN_LENGTH = 1e-6
 
@@ -61,6 +62,10 @@ class HumanObstacleSource(LeafSystem):
         self._static = ObstacleSet.empty() if static_obstacles is None else static_obstacles
         self._names = tuple(n for m, _ in self._people for n in m.key_point_names)
         self._layouts = [human_layout(tuple(m.key_point_names)) for m, _ in self._people]
+        self._plans = [row_plan(m.key_point_names, k) for m, k in self._people]
+        self._regions = self.obstacle_regions
+        self._human_regions = (self._regions[0][len(self._static.spheres):],
+                               self._regions[1][len(self._static.cylinders):])
         self._motion_time = self._offset = None
         sample_prerequisites = {self.time_ticket()}
         if controllable:  # live: the motions' clock and a shift of every person, as inputs
@@ -181,15 +186,17 @@ class HumanObstacleSource(LeafSystem):
         value.set_value([motion.sample(t).shifted(offset) for motion, _ in self._people])
 
     def _calc_human(self, context, value):
-        people = []
-        for sample, (_, model), layout in zip(self._sample.Eval(context), self._people, self._layouts):
-            spheres, cylinders, _ = tracked_primitives(sample, model)
-            people.append(ObstacleSet(np.zeros((0, 4)), spheres, cylinders, layout.spheres,
-                                      layout.cylinders))
-        value.set_value(ObstacleSet.merged(people))
+        rows = [tracked_rows(plan, sample)
+                for sample, plan in zip(self._sample.Eval(context), self._plans)]
+        spheres = np.concatenate([r[0] for r in rows])
+        cylinders = np.concatenate([r[1] for r in rows])
+        value.set_value(ObstacleSet.trusted(_NO_WALLS, spheres, cylinders, *self._human_regions))
 
     def _calc_merged(self, context, value):
-        value.set_value(ObstacleSet.merged([self._static, self._human_cache.Eval(context)]))
+        human, static = self._human_cache.Eval(context), self._static
+        value.set_value(ObstacleSet.trusted(
+            static.walls, np.concatenate([static.spheres, human.spheres]),
+            np.concatenate([static.cylinders, human.cylinders]), *self._regions))
 
     def _calc_key_points(self, context, output):
         output.SetFromVector(np.concatenate([

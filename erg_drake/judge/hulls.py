@@ -24,6 +24,7 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from pydrake.math import RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
@@ -149,6 +150,14 @@ class HullKinematics:
         self._hulls = hulls
         self._frames = [plant.GetFrameByName(name) for name in hulls.frames]
         self._world = plant.world_frame()
+        # For trajectory_positions: each hull's body and its vertices in that body's frame.
+        self._bodies = [int(frame.body().index()) for frame in self._frames]
+        in_body = []
+        for frame, vertices in zip(self._frames, hulls.vertices):
+            X_BF = frame.GetFixedPoseInBodyFrame()
+            in_body.append(vertices @ X_BF.rotation().matrix().T + X_BF.translation())
+        self._in_body = np.concatenate(in_body)
+        self._link_of = np.repeat(np.arange(len(in_body)), [len(v) for v in in_body])
 
     @property
     def hulls(self) -> HullSet:
@@ -164,9 +173,19 @@ class HullKinematics:
         return np.concatenate(out)
 
     def trajectory_positions(self, Q) -> np.ndarray:
-        """(K, V, 3) along the configurations Q (K, n)."""
-        return np.stack([self.positions(q) for q in Q]) if len(Q) else np.zeros(
-            (0, self._hulls.num_vertices, 3))
+        """(K, V, 3) along the configurations Q (K, n): `positions` at each, the link poses
+        from pydrake per sample, the vertices moved per link for all samples at once."""
+        plant, context = self._plant, self._context
+        port = plant.get_body_poses_output_port()
+        X = np.empty((len(Q), len(self._bodies), 3, 4))
+        for k, q in enumerate(Q):
+            plant.SetPositions(context, q)
+            poses = port.Eval(context)
+            for link, body in enumerate(self._bodies):
+                X[k, link] = poses[body].GetAsMatrix34()
+        out = np.empty((len(Q), self._hulls.num_vertices, 3))
+        _move_vertices(X, self._in_body, self._link_of, out)
+        return out
 
     def velocities_and_jacobians(self, q, v):
         """Vertex velocities (V, 3) [m/s] and translational Jacobians (V, 3, n) at (q, q̇)."""
@@ -188,6 +207,17 @@ class HullKinematics:
     def mass_matrix(self, q) -> np.ndarray:
         self._plant.SetPositions(self._context, q)
         return self._plant.CalcMassMatrix(self._context)
+
+
+@njit(cache=True)
+def _move_vertices(X, vertices, link_of, out):
+    """out[k, v] = X[k, link_of[v]] · [vertices[v]; 1] for poses X (K, L, 3, 4)."""
+    for k in range(X.shape[0]):
+        for v in range(vertices.shape[0]):
+            T = X[k, link_of[v]]
+            for i in range(3):
+                out[k, v, i] = (T[i, 0] * vertices[v, 0] + T[i, 1] * vertices[v, 1]
+                                + T[i, 2] * vertices[v, 2] + T[i, 3])
 
 
 def effective_mass(J, M_inv, n) -> np.ndarray:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from numba import njit
 
 from erg_drake.erg.safety_margin import cylinder_distances, sphere_distances
 from erg_drake.humans.model import energy_limit
@@ -70,6 +71,69 @@ def _point_segment(points, a, b):
     return a[..., None, :, :] + lam[..., None] * ab
 
 
+def _contacts(V, spheres, cylinders):
+    """(vertex, kind, row, unit normal toward the primitive's core) of every hull vertex V
+    (Nv, 3) inside a sphere (Ns, 4) or cylinder (Nc, 7) row."""
+    found = []
+    for kind, rows in (("sphere", spheres), ("cylinder", cylinders)):
+        if len(rows) == 0:
+            continue
+        if kind == "sphere":
+            core = np.broadcast_to(rows[None, :, :3], (len(V), len(rows), 3))
+            radius = rows[None, :, 3]
+        else:
+            core = _point_segment(V, rows[:, 0:3], rows[:, 3:6])
+            radius = rows[None, :, 6]
+        gap = core - V[:, None, :]                                   # vertex → core (V, N, 3)
+        distance = np.linalg.norm(gap, axis=-1)
+        for i, j in zip(*np.nonzero(distance - radius < 0)):
+            found.append((i, kind, j, gap[i, j] / max(distance[i, j], 1e-12)))
+    return found
+
+
+def clearance_series_reference(V, walls, spheres, cylinders):
+    """Per-sample smallest clearance of hull vertices V (K, Nv, 3) to walls (Nw, 4) and the
+    sample's spheres (K, Ns, 4) and cylinders (K, Nc, 7), in numpy: (wall, sphere,
+    cylinder) each (K,), +inf without that kind."""
+    out = [np.full(len(V), np.inf) for _ in range(3)]
+    if len(walls):
+        out[0] = np.min(walls[:, 3] - V @ walls[:, :3].T, axis=(1, 2))
+    if spheres.shape[1]:
+        out[1] = np.min(np.linalg.norm(spheres[:, None, :, :3] - V[:, :, None, :], axis=-1)
+                        - spheres[:, None, :, 3], axis=(1, 2))
+    if cylinders.shape[1]:
+        core = _point_segment(V, cylinders[:, :, 0:3], cylinders[:, :, 3:6])
+        out[2] = np.min(np.linalg.norm(core - V[:, :, None, :], axis=-1)
+                        - cylinders[:, None, :, 6], axis=(1, 2))
+    return tuple(out)
+
+
+@njit(cache=True)
+def _clearance_series(V, walls, spheres, cylinders, wall, sphere, cylinder, contact):
+    """clearance_series_reference into wall, sphere, cylinder (K,), and contact (K,): some
+    vertex inside a sphere or cylinder at that sample. Every vertex, every row."""
+    for k in range(V.shape[0]):
+        best_w = best_s = best_c = np.inf
+        for i in range(V.shape[1]):
+            x, y, z = V[k, i, 0], V[k, i, 1], V[k, i, 2]
+            for w in range(walls.shape[0]):
+                best_w = min(best_w, walls[w, 3] - (x * walls[w, 0] + y * walls[w, 1]
+                                                    + z * walls[w, 2]))
+            for j in range(spheres.shape[1]):
+                d0, d1, d2 = spheres[k, j, 0] - x, spheres[k, j, 1] - y, spheres[k, j, 2] - z
+                best_s = min(best_s, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - spheres[k, j, 3])
+            for j in range(cylinders.shape[1]):
+                a0, a1, a2 = cylinders[k, j, 0], cylinders[k, j, 1], cylinders[k, j, 2]
+                b0, b1, b2 = cylinders[k, j, 3] - a0, cylinders[k, j, 4] - a1, cylinders[k, j, 5] - a2
+                lam = ((x - a0) * b0 + (y - a1) * b1 + (z - a2) * b2) / max(
+                    b0 * b0 + b1 * b1 + b2 * b2, 1e-18)
+                lam = min(max(lam, 0.0), 1.0)
+                d0, d1, d2 = a0 + lam * b0 - x, a1 + lam * b1 - y, a2 + lam * b2 - z
+                best_c = min(best_c, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - cylinders[k, j, 6])
+        wall[k], sphere[k], cylinder[k] = best_w, best_s, best_c
+        contact[k] = best_s < 0.0 or best_c < 0.0
+
+
 def hull_metrics(log, scenario: Scenario) -> dict:
     """Clearances of the hull vertices to every obstacle, and what happens at contact.
 
@@ -97,24 +161,12 @@ def hull_metrics(log, scenario: Scenario) -> dict:
     for start in range(0, len(t), CHUNK):
         rows = slice(start, min(start + CHUNK, len(t)))
         V = kin.trajectory_positions(q[rows])                      # (c, V, 3)
-        if len(walls):
-            series["wall"][rows] = np.min(walls[:, 3] - V @ walls[:, :3].T, axis=(1, 2))
-        for kind, obstacles, count in (("sphere", spheres, ns), ("cylinder", cylinders, nc)):
-            if count == 0:
-                continue
-            o = obstacles[index[rows]]                              # (c, N, 4 or 7)
-            if kind == "sphere":
-                core = np.broadcast_to(o[:, None, :, :3], V.shape[:2] + (count, 3))
-                radius = o[:, None, :, 3]
-            else:
-                core = _point_segment(V, o[:, :, 0:3], o[:, :, 3:6])
-                radius = o[:, None, :, 6]
-            gap = core - V[:, :, None, :]                           # vertex → core (c, V, N, 3)
-            distance = np.linalg.norm(gap, axis=-1)
-            clearance = distance - radius
-            series[kind][rows] = np.min(clearance, axis=(1, 2))
-            for k, i, j in zip(*np.nonzero(clearance < 0)):
-                normal = gap[k, i, j] / max(distance[k, i, j], 1e-12)
+        o_s, o_c = spheres[index[rows]], cylinders[index[rows]]    # (c, N, 4 or 7)
+        contact = np.zeros(len(V), dtype=bool)
+        _clearance_series(V, walls, o_s, o_c, series["wall"][rows], series["sphere"][rows],
+                          series["cylinder"][rows], contact)
+        for k in np.flatnonzero(contact):  # rare: the contacts of a sample, in numpy
+            for i, kind, j, normal in _contacts(V[k], o_s[k], o_c[k]):
                 contacts.append((start + k, i, kind, j, normal))
                 in_contact[start + k] = True
     out = {f"{kind}_clearance": float(np.min(values, initial=np.inf))

@@ -10,6 +10,7 @@ All functions broadcast over leading axes.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,6 +59,21 @@ class ObstacleSet:
             object.__setattr__(self, "walls", walls)
 
     @staticmethod
+    def trusted(walls, spheres, cylinders, sphere_regions, cylinder_regions) -> "ObstacleSet":
+        """A set from rows already in canonical form: float arrays of widths 4, 4 and 7, unit
+        wall normals, one region per row (e.g. rows of other sets). No checks: the per-tick
+        path of the sources and the governor; anything else goes through the constructor."""
+        new = object.__new__(ObstacleSet)
+        for name, value in (("walls", walls), ("spheres", spheres), ("cylinders", cylinders)):
+            if value.flags.writeable:
+                value = value.view()
+                value.setflags(write=False)
+            object.__setattr__(new, name, value)
+        object.__setattr__(new, "sphere_regions", sphere_regions)
+        object.__setattr__(new, "cylinder_regions", cylinder_regions)
+        return new
+
+    @staticmethod
     def empty() -> "ObstacleSet":
         """The set without obstacles (one shared instance: a set is immutable)."""
         return _EMPTY
@@ -82,24 +98,23 @@ class ObstacleSet:
 
     def split_people(self) -> tuple["ObstacleSet", "ObstacleSet"]:
         """(the static obstacles, the people's primitives with their regions)."""
-        if all(r == STATIC for r in self.sphere_regions + self.cylinder_regions):
+        split = _people_split(self.sphere_regions, self.cylinder_regions)
+        if split is None:
             return self, ObstacleSet.empty()
-        s_static = np.array([r == STATIC for r in self.sphere_regions], dtype=bool)
-        c_static = np.array([r == STATIC for r in self.cylinder_regions], dtype=bool)
-        static = ObstacleSet(self.walls, self.spheres[s_static], self.cylinders[c_static])
-        people = ObstacleSet(
-            np.zeros((0, 4)), self.spheres[~s_static], self.cylinders[~c_static],
-            tuple(r for r, k in zip(self.sphere_regions, s_static) if not k),
-            tuple(r for r, k in zip(self.cylinder_regions, c_static) if not k))
+        s_static, c_static, s_static_regions, c_static_regions, s_people, c_people = split
+        static = ObstacleSet.trusted(self.walls, self.spheres[s_static], self.cylinders[c_static],
+                                     s_static_regions, c_static_regions)
+        people = ObstacleSet.trusted(_NO_WALLS, self.spheres[~s_static],
+                                     self.cylinders[~c_static], s_people, c_people)
         return static, people
 
     @staticmethod
     def merged(sets) -> "ObstacleSet":
         """Walls, spheres and cylinders of several sets, in order, with their regions."""
         sets = list(sets)
-        return ObstacleSet(
-            np.concatenate([s.walls for s in sets] + [np.zeros((0, 4))]),
-            np.concatenate([s.spheres for s in sets] + [np.zeros((0, 4))]),
+        return ObstacleSet.trusted(
+            np.concatenate([s.walls for s in sets] + [_NO_WALLS]),
+            np.concatenate([s.spheres for s in sets] + [_NO_WALLS]),
             np.concatenate([s.cylinders for s in sets] + [np.zeros((0, 7))]),
             sum((s.sphere_regions for s in sets), ()), sum((s.cylinder_regions for s in sets), ()))
 
@@ -111,6 +126,24 @@ class ObstacleSet:
         return bool(np.all(np.isfinite(self.flat())))
 
 
+_NO_WALLS = np.zeros((0, 4))
+_NO_WALLS.setflags(write=False)
+
+
+@functools.lru_cache(maxsize=64)
+def _people_split(sphere_regions: tuple, cylinder_regions: tuple):
+    """None when every row is static, else (static sphere mask, static cylinder mask, their
+    regions, the people's sphere and cylinder regions). Cached: a source's rows keep their
+    regions from tick to tick."""
+    if all(r == STATIC for r in sphere_regions + cylinder_regions):
+        return None
+    s_static = np.array([r == STATIC for r in sphere_regions], dtype=bool)
+    c_static = np.array([r == STATIC for r in cylinder_regions], dtype=bool)
+    s_static.setflags(write=False)
+    c_static.setflags(write=False)
+    return (s_static, c_static, (STATIC,) * int(s_static.sum()), (STATIC,) * int(c_static.sum()),
+            tuple(r for r in sphere_regions if r != STATIC),
+            tuple(r for r in cylinder_regions if r != STATIC))
 _EMPTY = ObstacleSet(np.zeros((0, 4)), np.zeros((0, 4)), np.zeros((0, 7)))
 
 
@@ -222,6 +255,19 @@ def segment_segment_distance(p0, p1, q0, q1):
 
 
 @njit(cache=True)
+def _capsule_to_row(points, k, a, b, j, spheres, cylinders, radius):
+    """Signed distance at sample k between capsule (a, b, radius) and row j of the spheres
+    followed by the cylinders."""
+    ns = spheres.shape[0]
+    if j < ns:
+        return segment_segment_distance(points[k, a], points[k, b], spheres[j, :3],
+                                        spheres[j, :3]) - (spheres[j, 3] + radius)
+    row = cylinders[j - ns]
+    return segment_segment_distance(points[k, a], points[k, b], row[0:3], row[3:6]) - (
+        row[6] + radius)
+
+
+@njit(cache=True)
 def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinders):
     """Smallest signed distance between the body's capsules and spheres / cylinders.
 
@@ -232,12 +278,16 @@ def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinder
     Samples that cannot lower the running minimum are skipped, so the result is the exact
     minimum over all samples: the distance of a segment to a fixed primitive is 1-Lipschitz
     in its end points, so between samples k and k + m it falls by at most m·step (step: the
-    capsule's largest end-point move between consecutive samples).
+    capsule's largest end-point move between consecutive samples). Every pair's first and
+    last samples come first, nearest pair first: a pair whose two ends bound it above the
+    running minimum over the whole trajectory, (d_0 + d_last − (S − 1)·step) / 2, is skipped.
     """
     S = points.shape[0]
-    best_s = np.inf
-    best_c = np.inf
-    for i in range(radii.shape[0]):
+    C = radii.shape[0]
+    ns = spheres.shape[0]
+    N = ns + cylinders.shape[0]
+    steps = np.zeros(C)
+    for i in range(C):
         step = 0.0
         for k in range(S - 1):
             for e in (capsule_a[i], capsule_b[i]):
@@ -245,26 +295,32 @@ def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinder
                 d1 = points[k + 1, e, 1] - points[k, e, 1]
                 d2 = points[k + 1, e, 2] - points[k, e, 2]
                 step = max(step, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
-        step *= 1.0 + 1e-9  # rounding
-        for j in range(spheres.shape[0] + cylinders.shape[0]):
-            sphere = j < spheres.shape[0]
-            if sphere:
-                c0, c1, r = spheres[j, :3], spheres[j, :3], spheres[j, 3] + radii[i]
-            else:
-                row = cylinders[j - spheres.shape[0]]
-                c0, c1, r = row[0:3], row[3:6], row[6] + radii[i]
-            k = 0
-            while k < S:
-                d = segment_segment_distance(points[k, capsule_a[i]], points[k, capsule_b[i]],
-                                             c0, c1) - r
-                best = best_s if sphere else best_c
-                if d < best:
-                    best = d
-                    if sphere:
-                        best_s = d
-                    else:
-                        best_c = d
-                if step == 0.0:
-                    break  # the capsule does not move: every sample is this one
-                k += 1 + int(min((d - best) / step, S))  # d >= best here
-    return best_s, best_c
+        steps[i] = step * (1.0 + 1e-9)  # rounding
+    best = np.full(2, np.inf)  # spheres, cylinders
+    if S == 0 or C == 0 or N == 0:
+        return best[0], best[1]
+    first = np.empty(C * N)
+    last = np.empty(C * N)
+    for i in range(C):
+        for j in range(N):
+            kind = 0 if j < ns else 1
+            d0 = _capsule_to_row(points, 0, capsule_a[i], capsule_b[i], j, spheres, cylinders,
+                                 radii[i])
+            d1 = _capsule_to_row(points, S - 1, capsule_a[i], capsule_b[i], j, spheres,
+                                 cylinders, radii[i])
+            first[i * N + j], last[i * N + j] = d0, d1
+            best[kind] = min(best[kind], d0, d1)
+    for pair in np.argsort(first):
+        i, j = pair // N, pair % N
+        kind = 0 if j < ns else 1
+        step = steps[i]
+        if step == 0.0 or 0.5 * (first[pair] + last[pair] - (S - 1) * step) >= best[kind]:
+            continue  # at rest (every sample is the first), or never below the minimum
+        k = 1 + int(min((first[pair] - best[kind]) / step, S))
+        while k < S - 1:
+            d = _capsule_to_row(points, k, capsule_a[i], capsule_b[i], j, spheres, cylinders,
+                                radii[i])
+            if d < best[kind]:
+                best[kind] = d
+            k += 1 + int(min((d - best[kind]) / step, S))  # d >= best here
+    return best[0], best[1]

@@ -48,10 +48,15 @@ def read_source(path) -> str:
     return text
 
 
+# PyYAML's safe loader, on libyaml's parser where PyYAML has it (same tags and resolvers,
+# several times faster: a sweep parses every case's scenario).
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def parse_yaml(text: str, source: str):
     """The raw YAML tree of a non-empty document; a syntax error names its line and column."""
     try:
-        raw = yaml.safe_load(text)
+        raw = yaml.load(text, Loader=_LOADER)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
