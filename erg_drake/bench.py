@@ -10,6 +10,7 @@ Timings are printed, never asserted.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import time
 
@@ -18,7 +19,9 @@ import numpy as np
 from erg_drake import bench_loop
 from erg_drake.braking import bench as braking_bench
 from erg_drake.lcm_io import bench as lcm_bench
-from erg_drake.erg.navigation_field import navigation_field
+from erg_drake.erg import core as core_module
+from erg_drake.erg import safety_margin as sm
+from erg_drake.erg.navigation_field import navigation_field, navigation_field_reference
 from erg_drake.model.chain import point_jacobians
 from erg_drake.resources import diagrams_dir
 from erg_drake.scenario.load import load_scenario
@@ -71,6 +74,35 @@ def _line(label, samples):
             f"p99 {np.percentile(ms, 99):.3f}, max {ms.max():.3f} (n = {len(ms)})")
 
 
+# The issue's starting figures (one run on this machine before the performance work) and
+# its goals [ms], printed beside this run's medians.
+STARTING = {"exp3": (0.79, 0.30), "exp1": (0.73, 0.30),
+            "exp1 with a payload hypothesis": (1.36, 0.50), "exp6_ssm": (None, 0.50),
+            "exp6_pfl": (None, 0.50)}
+
+
+@contextlib.contextmanager
+def numpy_margins_and_field():
+    """The governor with its DSM margins and navigation field in numpy (the per-term
+    reference functions, the path before they were compiled): the in-process baseline."""
+    saved = sm._margins, sm.raw_margins, core_module.navigation_field_parts
+
+    def margins(prediction, obstacles, params, terminal_index=-1):
+        raw = sm.raw_margins_reference(prediction, obstacles, params, terminal_index)
+        return params.scaled(raw), raw
+
+    def parts(q_v, q_r, P, J, body, obstacles, params):
+        _, named = navigation_field_reference(q_v, q_r, P, J, body, obstacles, params)
+        return np.array([named[name] for name in core_module.NF_TERMS])
+
+    sm._margins, sm.raw_margins = margins, sm.raw_margins_reference
+    core_module.navigation_field_parts = parts
+    try:
+        yield
+    finally:
+        sm._margins, sm.raw_margins, core_module.navigation_field_parts = saved
+
+
 def bench_erg(fast_samples: int = 400, reference_samples: int = 40) -> None:
     medians = {}
     for name, (file, overrides) in CASES.items():
@@ -92,6 +124,12 @@ def bench_erg(fast_samples: int = 400, reference_samples: int = 40) -> None:
             print(_line(f"{name} governor update, pydrake reference", t_ref))
             print(f"{name} ratio reference / fast (medians): {np.median(t_ref) / np.median(t_fast):.1f}x; "
                   f"largest q_v difference {np.max(np.abs(q_fast_subset - q_ref)):.2e} rad")
+        with numpy_margins_and_field():
+            t_numpy, q_numpy = _time(fast, states)
+        print(_line(f"{name} governor update, margins and NF in numpy (baseline)", t_numpy))
+        print(f"{name} ratio numpy margins and NF / compiled (medians): "
+              f"{np.median(t_numpy) / np.median(t_fast):.2f}x; largest q_v difference "
+              f"{np.max(np.abs(q_numpy - q_fast)):.2e} rad")
         for label, changes in (("without step guard", {"step_guard": False}),
                                ("with the hold guard (0.6 s look)", {"guard": "hold"}),
                                ("with a payload hypothesis", {"payload_hypotheses": PAYLOAD_SET})):
@@ -101,10 +139,17 @@ def bench_erg(fast_samples: int = 400, reference_samples: int = 40) -> None:
             print(_line(f"{name} governor update {label}", t_other))
             print(f"{name} ratio {label} / default (medians): "
                   f"{np.median(t_other) / np.median(t_fast):.2f}x")
+            medians[f"{name} {label}"] = np.median(t_other)
     print(f"exp3 real body / paper chain (medians, each on its own run's states): "
           f"{medians['exp3_franka_body'] / medians['exp3']:.2f}x")
     print(f"exp6 human terms ssm / exp3 real body, no person (medians): "
           f"{medians['exp6_ssm'] / medians['exp3_franka_body']:.2f}x")
+    print("\ngovernor update, guarded (medians, ms): at the start of the performance work, "
+          "this run, goal")
+    print("| figure | start | now | goal |\n|---|---|---|---|")
+    for key, (start, goal) in STARTING.items():
+        start_text = "—" if start is None else f"{start:.2f}"
+        print(f"| {key} | {start_text} | {medians[key] * 1e3:.2f} | ≤ {goal:.2f} |")
 
 
 PAYLOAD_SET = ["franka_hand_0p7kg", "flange_mass_2p5kg"]

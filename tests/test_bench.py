@@ -34,3 +34,24 @@ def test_bench_loop_prints_every_loop_and_the_profile(capsys):
     for name in bench_loop.LOOPS:
         assert f"{name} closed loop, headless: real-time factor" in out
     assert "| part | s per simulated s | share |" in out
+
+
+def test_the_numpy_baseline_is_the_same_governor(rng):
+    """bench erg's in-process baseline swaps in the numpy margins and navigation field: the
+    same update (to rounding), and the compiled path is back afterwards."""
+    from erg_drake.erg import core as core_module
+    from erg_drake.erg import safety_margin as sm
+
+    scenario = bench._scenario("exp3_wall_with_dsm.yaml", {})
+    states = bench._states(scenario, 6)
+    core = bench.make_governor(scenario, bench.controller_plant_for(scenario)).core
+    compiled = [core.update(*state) for state in states]
+    before = sm._margins, sm.raw_margins, core_module.navigation_field_parts
+    with bench.numpy_margins_and_field():
+        assert sm.raw_margins is sm.raw_margins_reference
+        baseline = [core.update(*state) for state in states]
+    assert (sm._margins, sm.raw_margins, core_module.navigation_field_parts) == before
+    for a, b in zip(compiled, baseline):
+        assert abs(a.q_v - b.q_v).max() < 1e-12
+        finite = abs(a.diagnostics) < float("inf")
+        assert abs(a.diagnostics[finite] - b.diagnostics[finite]).max() < 1e-9

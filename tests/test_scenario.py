@@ -84,3 +84,25 @@ def test_a_scenario_extends_its_base_file(tmp_path):
     (tmp_path / "a.yaml").write_text("duration: soon\n")
     with pytest.raises(InputError, match=r"a\.yaml: duration: expected a number"):
         load_scenario(tmp_path / "b.yaml")
+
+
+def test_typed_load_without_the_text_round_trip_is_drake_s(rng):
+    """typed_yaml.typed_from_tree merges the checked tree straight into the schema; it must
+    give what Drake's yaml_load_typed gives on the same tree dumped to text, for every
+    shipped scenario and a few random sweep cases."""
+    import yaml
+    from pydrake.common.yaml import yaml_load_typed
+
+    from erg_drake.resources import diagrams_dir
+    from erg_drake.scenario.load import dump_scenario, scenario_tree
+    from erg_drake.scenario.schema import Scenario
+    from erg_drake.scenario.typed_yaml import check_tree, typed_from_tree
+    from erg_drake.sweep.cases import Sweep
+
+    texts = [(p.read_text(), p.parent) for p in sorted(diagrams_dir().glob("*.yaml"))]
+    texts += [(c.text, None) for c in Sweep("static_safety").cases(3)]
+    for text, folder in texts:
+        checked = check_tree(scenario_tree(text, "t", folder), Scenario, "", "t")
+        direct = typed_from_tree(checked, Scenario)
+        public = yaml_load_typed(schema=Scenario, data=yaml.safe_dump(checked))
+        assert dump_scenario(direct) == dump_scenario(public)

@@ -11,6 +11,7 @@ read through here.
 
 from __future__ import annotations
 
+import copy
 import dataclasses as dc
 import math
 import re
@@ -18,6 +19,7 @@ import typing
 from pathlib import Path
 
 import yaml
+from pydrake.common import yaml as drake_yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from erg_drake.errors import InputError
@@ -168,6 +170,23 @@ def load_typed(tree, schema, source: str, *, defaults=None):
     """An instance of `schema` from a parsed YAML tree (checked first); InputError if bad."""
     checked = check_tree(tree, schema, "", source)
     try:
-        return yaml_load_typed(schema=schema, data=yaml.safe_dump(checked), defaults=defaults)
+        return typed_from_tree(checked, schema, defaults)
     except Exception as e:  # the check above catches structural errors; keep any other short
         raise InputError(source, "", str(e).splitlines()[0]) from None
+
+
+def typed_from_tree(tree, schema, defaults=None):
+    """What Drake's `yaml_load_typed(schema=..., data=yaml.safe_dump(tree))` returns, without
+    writing and re-reading the text: its merge of the parsed document into the schema's
+    default (or `defaults`), with its default options. Falls back to that call where this
+    pydrake has no such merge."""
+    merge = getattr(drake_yaml, "_merge_yaml_dict_into_target", None)
+    options = getattr(drake_yaml, "_LoadYamlOptions", None)
+    if merge is None or options is None or not isinstance(tree, dict):
+        return yaml_load_typed(schema=schema, data=yaml.safe_dump(tree), defaults=defaults)
+    result = copy.deepcopy(defaults) if defaults is not None else schema()
+    document = {k: v for k, v in tree.items() if not str(k).startswith("_")}  # yaml_load_data
+    merge(options=options(allow_yaml_with_no_schema=False, allow_schema_with_no_yaml=True,
+                          retain_map_defaults=True),
+          yaml_dict=document, target=result, target_schema=schema)
+    return result
