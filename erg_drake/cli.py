@@ -63,7 +63,8 @@ def _run(args) -> int:
         return 3
     if not args.quiet:
         print(f"{scenario.name}: {result.sim_time_s:.2f} s simulated in "
-              f"{result.wall_time_s:.2f} s (real-time factor {result.realtime_factor:.2f})")
+              f"{result.wall_time_s:.2f} s (real-time factor {result.realtime_factor:.2f}; "
+              f"start-up {result.startup_s:.2f} s before it)")
         _print_written(result)
     return 0
 

@@ -33,6 +33,7 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from erg_drake.model.body import Body
 from erg_drake.model.chain import (
+    _FMA,
     ChainModel,
     _mass_and_gravity,
     chain_dynamics,
@@ -80,7 +81,9 @@ class _Predictor:
     def rollout(self, q, v, q_v, dt: float, steps: int) -> Prediction:
         """The held-q_v rollout (eqs. 31–32)."""
         p = self.rollout_extended(q, v, q_v, dt, steps, with_speeds=False)
-        return Prediction(p.q, p.v, p.tau, p.points, p.ee_speed, p.energy)
+        p.point_speed = p.point_omega = p.kinetic = p.q_v = None
+        p.at_rest = False
+        return p
 
 
 class DrakePredictor(_Predictor):
@@ -194,7 +197,7 @@ def braking_reference(M, g, c, v, q, kp, kd, tau_max, beta_over_period, torque_f
             kd[i] * v[i] + c[i] - scale * beta_over_period * want) / kp[i]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FMA)
 def _rollout_extended(R_pf, p_pf, mass, com, I_com, gravity, point_body, point_offset, ee_body,
                       ee_offset, kp, kd, q0, v0, q_v0, dt, steps, brake_start, brake_every,
                       beta_over_period, torque_fraction, tau_max, rest_energy, with_speeds,
@@ -301,6 +304,7 @@ class FastPredictor(_Predictor):
                     and np.allclose(self._controller.p_pf, self._model.p_pf, atol=1e-12)):
                 raise ValueError("controller_plant must have the plant's kinematics")
         self._mismatch = controller_plant is not None
+        self._no_limit = np.full(self._kp.size, np.inf)
 
     @property
     def model(self) -> ChainModel:
@@ -316,26 +320,26 @@ class FastPredictor(_Predictor):
         m, c = self._model, self._controller
         n = self._kp.size
         count = len(m.point_body)
-        Q, V, TAU, QV = (np.empty((steps + 1, n)) for _ in range(4))
+        rows = np.empty((4, steps + 1, n))  # Q, V, TAU, QV
+        energies = np.empty((2, steps + 1))  # E, KE
         P = np.empty((steps + 1, count, 3))
         EE = np.empty((steps + 1, 2))
-        E, KE = np.empty(steps + 1), np.empty(steps + 1)
-        shape = (steps + 1, count) if with_speeds else (0, count)
-        PS, PW = np.empty(shape), np.empty(shape)
-        tau_max = np.full(n, np.inf) if tau_max is None else np.asarray(tau_max, float)
+        speeds = np.empty((2,) + ((steps + 1, count) if with_speeds else (0, count)))
+        tau_max = self._no_limit if tau_max is None else np.asarray(tau_max, float)
         used, at_rest = _rollout_extended(
             m.R_pf, m.p_pf, m.mass, m.com, m.I_com, m.gravity, m.point_body, m.point_offset,
             m.ee_body, m.ee_offset, self._kp, self._kd, np.asarray(q, float),
             np.asarray(v, float), np.asarray(q_v, float), float(dt), int(steps),
             int(brake_start), int(brake_every), float(beta_over_period), float(torque_fraction),
             tau_max, float(rest_energy), bool(with_speeds), self._mismatch, c.mass, c.com,
-            c.I_com, Q, V, TAU, P, EE, E, PS, PW, KE, QV)
-        if with_speeds:
-            PS, PW = PS[:used], PW[:used]
-        else:
-            PS = PW = None
-        return Prediction(Q[:used], V[:used], TAU[:used], P[:used], EE[:used], E[:used], PS, PW,
-                          KE[:used], QV[:used], bool(at_rest))
+            c.I_com, rows[0], rows[1], rows[2], P, EE, energies[0], speeds[0], speeds[1],
+            energies[1], rows[3])
+        if used < steps + 1:
+            rows, energies, P, EE = rows[:, :used], energies[:, :used], P[:used], EE[:used]
+            speeds = speeds[:, :used] if with_speeds else speeds
+        PS, PW = (speeds[0], speeds[1]) if with_speeds else (None, None)
+        return Prediction(rows[0], rows[1], rows[2], P, EE, energies[0], PS, PW, energies[1],
+                          rows[3], bool(at_rest))
 
 
 def make_predictor(kind: str, **kwargs):

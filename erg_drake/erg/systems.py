@@ -80,7 +80,13 @@ class ErgGovernor(LeafSystem):
         return self._obstacles_port
 
     def _initialize(self, context, discrete_state):
-        discrete_state.set_value(self._q_v_index, self._state_port.Eval(context)[: self._n])
+        x = self._state_port.Eval(context)
+        discrete_state.set_value(self._q_v_index, x[: self._n])
+        # One update from the initial state, its result dropped: it loads the compiled
+        # kernels the first tick would (a cold cache compiles them) before the run's clock.
+        q_r, obstacles = self._target_port.Eval(context), self._obstacles_port.Eval(context)
+        if np.all(np.isfinite(x)) and np.all(np.isfinite(q_r)) and obstacles.is_finite():
+            self._core.update(x[: self._n], x[self._n:], x[: self._n], q_r, obstacles)
 
     def _update(self, context, discrete_state):
         start = time.perf_counter()

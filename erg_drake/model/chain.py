@@ -118,12 +118,17 @@ class ChainModel:
             gravity=plant.gravity_field().gravity_vector().copy())
 
 
+# The per-step kernels of the rollouts may fuse multiply-adds (no other fast-math licence:
+# NaN and inf keep their meaning); 12% of a DSM rollout, results within 1e-13.
+_FMA = {"contract"}
+
+
 @njit(cache=True, inline="always")
 def cross3(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FMA)
 def chain_kinematics(R_pf, p_pf, q, R, o):
     """World rotations R[k] and origins o[k] of the joint bodies: X_k = X_k−1 X_PF,k Rz(q_k)."""
     n = q.shape[0]
@@ -148,7 +153,7 @@ def chain_kinematics(R_pf, p_pf, q, R, o):
             R[k, i, 2] = f2
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FMA)
 def chain_dynamics(mass, com, I_com, gravity, R, o, v, M, h, g, z, c, Iw, ac, ws, wds, cm, cc, Ic):
     """Mass matrix M, bias h = C(q,q̇)q̇ + g(q) and gravity g(q) from world kinematics.
 
@@ -300,7 +305,7 @@ def dynamics_workspace(n):
             np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty((n, 3)), np.empty((n, 3, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FMA)
 def solve_spd(M, b, L, x):
     """x = M⁻¹ b by Cholesky (M symmetric positive definite); L is a workspace.
 
@@ -340,7 +345,7 @@ def point_positions(R, o, point_body, point_offset, P):
                            + R[b, i, 1] * point_offset[p, 1] + R[b, i, 2] * point_offset[p, 2])
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FMA)
 def points_and_ee_speed(R, o, z, v, point_body, point_offset, ee_body, ee_offset, P, EE):
     """Point positions P (Np, 3) and EE [linear, angular] speed EE (2,) at one sample."""
     point_positions(R, o, point_body, point_offset, P)

@@ -114,6 +114,9 @@ class RunResult:
     log_path: Path | None = None
     html_bytes: int = 0
     extra: dict = field(default_factory=dict)
+    # Simulator.Initialize() [s]: initialization events (the governor loads its compiled
+    # kernels there, erg_drake.erg.systems); not in wall_time_s.
+    startup_s: float = 0.0
 
     @property
     def realtime_factor(self) -> float:
@@ -432,10 +435,12 @@ def run_scenario(
         visualizer = diagram.GetSubsystemByName(names.VISUALIZER)
         # Live, the page keeps following the run while it is recorded.
         visualizer.StartRecording(set_transforms_while_recording=live is not None)
-    start = time.perf_counter()
+    initializing = time.perf_counter()
     if stop is not None:
-        stop.started = start
+        stop.started = initializing
     simulator.Initialize()
+    start = time.perf_counter()  # the simulation's own wall time starts here
+    startup = start - initializing
     show_progress = not quiet and duration >= PROGRESS_MIN_DURATION and live is None
     chunk = 0.1 if live is not None else min(max(duration / 20, 0.1), LOG_CHUNK_SECONDS)
     # Long runs drain their loggers every LOG_CHUNK_SECONDS: with a log path each chunk is
@@ -470,7 +475,7 @@ def run_scenario(
     _keep_chunk(drain_sinks(diagram, context), chunks, None, scenario)
     sinks = merge_chunks(_read_parts(parts) + chunks if parts is not None else chunks)
     result = RunResult(log=collect_log(diagram, context, scenario, sinks=sinks), wall_time_s=wall,
-                       sim_time_s=context.get_time())
+                       sim_time_s=context.get_time(), startup_s=startup)
     if stop is not None:
         result.extra["stopped_by"] = stop.stopped_by or "the duration"
     warnings = reference_warnings(scenario, result.log)
