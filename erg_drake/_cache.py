@@ -60,10 +60,37 @@ def numba_cache_dir() -> Path:
     return Path(tempfile.gettempdir()) / f"erg_drake-{uid}" / "numba" / sources_fingerprint()
 
 
+KEEP_DAYS = 30  # other versions' cache folders unused this long are removed
+
+
+def prune_other_versions(folder: Path, keep_days: float = KEEP_DAYS) -> None:
+    """Removes the sibling cache folders of other source versions not used for `keep_days`
+    (configure_numba_cache touches its version's folder at every import; best effort)."""
+    import shutil
+    import time
+
+    if not folder.parent.is_dir():
+        return
+    cutoff = time.time() - keep_days * 86400
+    for other in folder.parent.iterdir():
+        try:
+            if other != folder and other.is_dir() and other.stat().st_mtime < cutoff:
+                shutil.rmtree(other, ignore_errors=True)
+        except OSError:
+            pass
+
+
 def configure_numba_cache() -> Path:
     """Points numba's cache at `numba_cache_dir()`; works before and after numba's import
     (its cache locator reads `numba.core.config.CACHE_DIR` when a kernel is compiled)."""
+    user_set = bool(os.environ.get("NUMBA_CACHE_DIR"))
     folder = numba_cache_dir()
+    if not user_set:
+        try:
+            os.utime(folder)  # this version's folder is in use
+        except OSError:
+            pass
+        prune_other_versions(folder)
     os.environ["NUMBA_CACHE_DIR"] = str(folder)
     config = sys.modules.get("numba.core.config")
     if config is not None:

@@ -4,8 +4,11 @@ For each case the shipped scenario is simulated once; the governor update (predi
 DSM, navigation field, step guard; with people, the human terms) is then re-timed on
 states sampled from that run (with the obstacles of that instant), with the compiled
 predictor, with the pydrake reference (one pydrake call per quantity per prediction step),
-and with variants (no guard, the hold guard, a payload hypothesis), in the same process.
-Timings are printed, never asserted.
+with the DSM margins and navigation field in numpy (their per-term reference functions,
+the path before they were compiled), and with variants (no guard, the hold guard, a
+payload hypothesis), in the same process; a closing table puts the guarded medians beside
+the figures measured when the performance work began and their goals. Timings are
+printed, never asserted.
 """
 
 from __future__ import annotations

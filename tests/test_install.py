@@ -57,3 +57,20 @@ def test_the_cache_folder_changes_with_the_sources(monkeypatch, tmp_path):
     cache.sources_fingerprint.cache_clear()
     assert cache.sources_fingerprint() != before
     cache.sources_fingerprint.cache_clear()
+
+
+def test_old_versions_cache_folders_are_pruned(tmp_path):
+    import os
+    import time
+
+    from erg_drake._cache import KEEP_DAYS, prune_other_versions
+
+    current, recent, old = (tmp_path / name for name in ("current", "recent", "old"))
+    for folder in (current, recent, old):
+        folder.mkdir()
+        (folder / "kernel.nbi").write_bytes(b"")
+    stale = time.time() - (KEEP_DAYS + 1) * 86400
+    os.utime(old, (stale, stale))
+    os.utime(current, (stale, stale))  # the folder in use is kept whatever its age
+    prune_other_versions(current)
+    assert current.is_dir() and recent.is_dir() and not old.exists()
