@@ -159,3 +159,61 @@ def test_scaled_terms_are_kappa_times_the_enabled_margins():
     expected = [np.inf if t == "joint_speed" else (i + 1) * (i - 3.0)
                 for i, t in enumerate(sm.TERMS)]
     np.testing.assert_array_equal(p.scaled(raw), expected)
+
+
+def test_capsule_distance_skipping_survives_the_distance_s_own_thresholds():
+    """The computed segment distance jumps where a segment shorter than 1 µm becomes a point
+    and where near-parallel axes are taken as parallel; samples are skipped with slack for
+    that, so the minimum is still the reference's (cases a review found missed before)."""
+    from erg_drake.obstacles.geometry import min_capsule_distances
+
+    points = np.zeros((3, 4, 3))
+    points[:, 0] = [1.0, 0, 0]
+    points[:, 1] = [1.0 - 0.99e-6, 0, 0]
+    points[1, 1] = [1.0 - 1.01e-6, 0, 0]  # a point at both ends, a segment in the middle
+    points[:, 2] = points[:, 3] = [0, 1 - 5e-7, 0]
+    body = Body(point_frames=("world",) * 4, point_offsets=np.zeros((4, 3)),
+                capsule_a=[0, 2], capsule_b=[1, 3], radii=[0.0, 0.0], names=("a", "b"))
+    spheres = np.array([[0.0, 0, 0, 0.0]])
+    s, _ = min_capsule_distances(points, body.capsule_a, body.capsule_b, body.radii, spheres,
+                                 np.zeros((0, 7)))
+    assert s == pytest.approx(sm.sphere_margin(points, spheres, body), abs=1e-12)
+    for length in (1.0, 10.0):  # the link turns through the parallel threshold and back
+        points = np.zeros((3, 4, 3))
+        for k, angle in enumerate([0.99e-6, 1.01e-6, 0.99e-6]):
+            points[k, 1] = [length * np.cos(angle), length * np.sin(angle), 0]
+        points[:, 2] = points[:, 3] = [length / 2, 1.0 - 0.5 * length * 1e-6, 0]
+        cylinders = np.array([[0, 0.5, 0, length, 0.5, 0, 0.0]])
+        _, c = min_capsule_distances(points, body.capsule_a, body.capsule_b, body.radii,
+                                     np.zeros((0, 4)), cylinders)
+        assert c == pytest.approx(sm.cylinder_margin(points, cylinders, body), abs=1e-12)
+
+
+def test_non_finite_geometry_gives_nan_margins_never_larger_ones():
+    """A NaN or infinite point or obstacle row: the compiled margins are NaN (numpy's min
+    propagates NaN), never a finite or infinite clearance, and reading stays in bounds."""
+    from erg_drake.obstacles.geometry import min_capsule_distances
+
+    body = Body(point_frames=("world",) * 2, point_offsets=np.zeros((2, 3)), capsule_a=[0],
+                capsule_b=[1], radii=[0.0], names=("a",))
+    base = np.zeros((3, 2, 3))
+    base[:, 0] = [1.0, 0, 0]
+    base[:, 1] = [[1.0, 1, 0], [1.0, 0.5, 0], [1.0, 0.2, 0]]
+    spheres, cylinders = np.array([[0, 0, 0, 0.1]]), np.array([[0, 0, -1, 0, 0, 1, 0.1]])
+    for bad in (np.nan, np.inf, -np.inf):
+        for sample in range(3):
+            points = base.copy()
+            points[sample, 0, 0] = bad
+            s, c = min_capsule_distances(points, body.capsule_a, body.capsule_b, body.radii,
+                                         spheres, cylinders)
+            assert np.isnan(s) and np.isnan(c)
+        row = spheres.copy()
+        row[0, 0] = bad
+        s, c = min_capsule_distances(base, body.capsule_a, body.capsule_b, body.radii, row,
+                                     cylinders)
+        assert np.isnan(s) and np.isfinite(c)
+    pr = prediction(tau=np.array([[np.nan, 0.0], [1.0, 2.0]]))
+    raw = sm.raw_margins(pr, ObstacleSet.empty(), params())
+    assert np.isnan(raw[sm.TERMS.index("torque")])
+    np.testing.assert_array_equal(np.isnan(raw), np.isnan(sm.raw_margins_reference(
+        pr, ObstacleSet.empty(), params())))

@@ -16,7 +16,8 @@ from numba import njit
 
 from erg_drake.model.body import Body
 from erg_drake.obstacles.geometry import (
-    closest_point_on_segment, closest_points_segments, min_capsule_distances, wall_clearance)
+    closest_point_on_segment, closest_points_segments, min_capsule_distances, nan_min,
+    wall_clearance)
 
 TERMS = ("torque", "joint_range", "joint_speed", "ee_speed", "wall", "sphere", "cylinder",
          "terminal_energy", "human")
@@ -183,17 +184,17 @@ def _raw_margins(TAU, Q, V, EE, E, P, terminal_index, tau_max, q_min, q_max, qd_
     scaled: κ·out where enabled, else +inf."""
     S, n = Q.shape
     torque = joint_range = joint_speed = ee = wall = np.inf
-    for k in range(S):
+    for k in range(S):  # nan_min: a NaN sample gives NaN, as numpy's min does
         for i in range(n):
-            torque = min(torque, tau_max[i] - abs(TAU[k, i]))
-            joint_range = min(joint_range, Q[k, i] - q_min[i], q_max[i] - Q[k, i])
-            joint_speed = min(joint_speed, qd_max[i] - abs(V[k, i]))
-        ee = min(ee, linear_max - EE[k, 0], angular_max - EE[k, 1])
+            torque = nan_min(torque, tau_max[i] - abs(TAU[k, i]))
+            joint_range = nan_min(nan_min(joint_range, Q[k, i] - q_min[i]), q_max[i] - Q[k, i])
+            joint_speed = nan_min(joint_speed, qd_max[i] - abs(V[k, i]))
+        ee = nan_min(nan_min(ee, linear_max - EE[k, 0]), angular_max - EE[k, 1])
         for p in range(P.shape[1]):
             for w in range(walls.shape[0]):
                 clearance = (walls[w, 3] - (P[k, p, 0] * walls[w, 0] + P[k, p, 1] * walls[w, 1]
                                             + P[k, p, 2] * walls[w, 2]) - point_radii[p])
-                wall = min(wall, clearance)
+                wall = nan_min(wall, clearance)
     sphere, cylinder = min_capsule_distances(P, capsule_a, capsule_b, radii, spheres, cylinders)
     out[0] = torque
     out[1] = joint_range

@@ -21,7 +21,7 @@ from erg_drake.judge.hulls import HullKinematics, effective_mass, face_miss_boun
 from erg_drake.model.body import Body, paper_body
 from erg_drake.model.chain import ChainModel, kinetic_energy, trajectory_points
 from erg_drake.model.robot import make_panda_plant, panda_limits
-from erg_drake.obstacles.geometry import wall_clearance
+from erg_drake.obstacles.geometry import nan_min, wall_clearance
 from erg_drake.scenario.load import scenario_from_log
 from erg_drake.scenario.schema import Scenario
 
@@ -117,11 +117,11 @@ def _clearance_series(V, walls, spheres, cylinders, wall, sphere, cylinder, cont
         for i in range(V.shape[1]):
             x, y, z = V[k, i, 0], V[k, i, 1], V[k, i, 2]
             for w in range(walls.shape[0]):
-                best_w = min(best_w, walls[w, 3] - (x * walls[w, 0] + y * walls[w, 1]
-                                                    + z * walls[w, 2]))
+                best_w = nan_min(best_w, walls[w, 3] - (x * walls[w, 0] + y * walls[w, 1]
+                                                        + z * walls[w, 2]))
             for j in range(spheres.shape[1]):
                 d0, d1, d2 = spheres[k, j, 0] - x, spheres[k, j, 1] - y, spheres[k, j, 2] - z
-                best_s = min(best_s, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - spheres[k, j, 3])
+                best_s = nan_min(best_s, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - spheres[k, j, 3])
             for j in range(cylinders.shape[1]):
                 a0, a1, a2 = cylinders[k, j, 0], cylinders[k, j, 1], cylinders[k, j, 2]
                 b0, b1, b2 = cylinders[k, j, 3] - a0, cylinders[k, j, 4] - a1, cylinders[k, j, 5] - a2
@@ -129,9 +129,9 @@ def _clearance_series(V, walls, spheres, cylinders, wall, sphere, cylinder, cont
                     b0 * b0 + b1 * b1 + b2 * b2, 1e-18)
                 lam = min(max(lam, 0.0), 1.0)
                 d0, d1, d2 = a0 + lam * b0 - x, a1 + lam * b1 - y, a2 + lam * b2 - z
-                best_c = min(best_c, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - cylinders[k, j, 6])
+                best_c = nan_min(best_c, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - cylinders[k, j, 6])
         wall[k], sphere[k], cylinder[k] = best_w, best_s, best_c
-        contact[k] = best_s < 0.0 or best_c < 0.0
+        contact[k] = best_s < 0.0 or best_c < 0.0  # NaN is no contact, as in numpy
 
 
 def hull_metrics(log, scenario: Scenario) -> dict:

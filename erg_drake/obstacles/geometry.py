@@ -267,43 +267,82 @@ def _capsule_to_row(points, k, a, b, j, spheres, cylinders, radius):
         row[6] + radius)
 
 
+@njit(cache=True, inline="always")
+def nan_min(a, b):
+    """min(a, b) that keeps a NaN (numpy's min does; Python's drops it, depending on order)."""
+    if a != a or b != b:
+        return np.nan
+    return a if a < b else b
+
+
+# How far the computed distance may jump where its own thresholds switch (a segment shorter
+# than 1 µm is taken as a point, axes within 1e-6 rad as parallel): ~1e-6 × the segment's
+# length. The sample skipping below keeps this much slack, enough for segments up to 10 m.
+SKIP_SLACK = 1e-5
+
+
+@njit(cache=True)
+def _finite_rows(rows):
+    for i in range(rows.shape[0]):
+        for j in range(rows.shape[1]):
+            if not np.isfinite(rows[i, j]):
+                return False
+    return True
+
+
 @njit(cache=True)
 def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinders):
     """Smallest signed distance between the body's capsules and spheres / cylinders.
 
     points (S, P, 3) over S samples; capsule k joins points capsule_a[k] and capsule_b[k]
     with radius radii[k]; spheres (Ns, 4), cylinders (Nc, 7). Returns (min over spheres,
-    min over cylinders), +inf where there are none.
+    min over cylinders), +inf where there are none, NaN where a capsule end point or a row
+    of that kind is not finite.
 
-    Samples that cannot lower the running minimum are skipped, so the result is the exact
-    minimum over all samples: the distance of a segment to a fixed primitive is 1-Lipschitz
-    in its end points, so between samples k and k + m it falls by at most m·step (step: the
-    capsule's largest end-point move between consecutive samples). Every pair's first and
-    last samples come first, nearest pair first: a pair whose two ends bound it above the
-    running minimum over the whole trajectory, (d_0 + d_last − (S − 1)·step) / 2, is skipped.
+    Samples that cannot lower the running minimum are skipped, so the result is the minimum
+    over all samples: the distance of a segment to a fixed primitive is 1-Lipschitz in its
+    end points, so between samples k and k + m it falls by at most m·step (step: the
+    capsule's largest end-point move between consecutive samples), plus SKIP_SLACK for the
+    computed distance's own thresholds. Every pair's first and last samples come first,
+    nearest pair first: a pair whose two ends bound it above the running minimum over the
+    whole trajectory, (d_0 + d_last − (S − 1)·step) / 2, is skipped.
     """
     S = points.shape[0]
     C = radii.shape[0]
     ns = spheres.shape[0]
     N = ns + cylinders.shape[0]
-    steps = np.zeros(C)
-    for i in range(C):
-        step = 0.0
-        for k in range(S - 1):
-            for e in (capsule_a[i], capsule_b[i]):
-                d0 = points[k + 1, e, 0] - points[k, e, 0]
-                d1 = points[k + 1, e, 1] - points[k, e, 1]
-                d2 = points[k + 1, e, 2] - points[k, e, 2]
-                step = max(step, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
-        steps[i] = step * (1.0 + 1e-9)  # rounding
     best = np.full(2, np.inf)  # spheres, cylinders
     if S == 0 or C == 0 or N == 0:
         return best[0], best[1]
+    finite = True
+    steps = np.zeros(C)
+    for i in range(C):
+        step = 0.0
+        for k in range(S):
+            for e in (capsule_a[i], capsule_b[i]):
+                for j in range(3):
+                    if not np.isfinite(points[k, e, j]):
+                        finite = False
+                if k + 1 < S:
+                    d0 = points[k + 1, e, 0] - points[k, e, 0]
+                    d1 = points[k + 1, e, 1] - points[k, e, 1]
+                    d2 = points[k + 1, e, 2] - points[k, e, 2]
+                    step = max(step, np.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
+        steps[i] = step * (1.0 + 1e-9)  # rounding
+    if not finite:
+        return (np.nan if ns else np.inf), (np.nan if N > ns else np.inf)
+    if not _finite_rows(spheres):
+        best[0] = np.nan
+    if not _finite_rows(cylinders):
+        best[1] = np.nan
     first = np.empty(C * N)
     last = np.empty(C * N)
     for i in range(C):
         for j in range(N):
             kind = 0 if j < ns else 1
+            if best[kind] != best[kind]:
+                first[i * N + j] = last[i * N + j] = np.inf
+                continue
             d0 = _capsule_to_row(points, 0, capsule_a[i], capsule_b[i], j, spheres, cylinders,
                                  radii[i])
             d1 = _capsule_to_row(points, S - 1, capsule_a[i], capsule_b[i], j, spheres,
@@ -314,13 +353,15 @@ def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinder
         i, j = pair // N, pair % N
         kind = 0 if j < ns else 1
         step = steps[i]
-        if step == 0.0 or 0.5 * (first[pair] + last[pair] - (S - 1) * step) >= best[kind]:
-            continue  # at rest (every sample is the first), or never below the minimum
-        k = 1 + int(min((first[pair] - best[kind]) / step, S))
+        if best[kind] != best[kind] or step == 0.0:
+            continue  # NaN already, or at rest (every sample is the first)
+        if 0.5 * (first[pair] + last[pair] - (S - 1) * step) >= best[kind] + SKIP_SLACK:
+            continue  # never below the minimum
+        k = 1 + int(min(max(first[pair] - best[kind] - SKIP_SLACK, 0.0) / step, S))
         while k < S - 1:
             d = _capsule_to_row(points, k, capsule_a[i], capsule_b[i], j, spheres, cylinders,
                                 radii[i])
             if d < best[kind]:
                 best[kind] = d
-            k += 1 + int(min((d - best[kind]) / step, S))  # d >= best here
+            k += 1 + int(min(max(d - best[kind] - SKIP_SLACK, 0.0) / step, S))
     return best[0], best[1]
