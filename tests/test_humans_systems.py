@@ -155,3 +155,21 @@ def test_per_tick_rows_equal_tracked_primitives():
         expected_s, expected_c, _ = tracked_primitives(sample, model)
         np.testing.assert_array_equal(spheres, expected_s)
         np.testing.assert_array_equal(cylinders, expected_c)
+
+
+def test_a_lost_point_of_unknown_age_gives_an_unknown_radius():
+    """NaN age on a lost key point: the primitive's radius is NaN, as tracked_primitives
+    gives it, never its ungrown radius."""
+    from erg_drake.humans.model import KeyPointSample, TRACKING_OK, row_plan, tracked_rows
+
+    names = ("shoulder", "elbow", "wrist", "head")
+    sample = KeyPointSample(
+        t=np.asarray(0.0), points={k: np.asarray(START[k], float) for k in names},
+        velocities={k: np.zeros(3) for k in names},
+        status={k: np.asarray(TRACKING_LOST if k == "wrist" else TRACKING_OK) for k in names},
+        age={k: np.asarray(np.nan if k == "wrist" else 0.0) for k in names})
+    spheres, cylinders = tracked_rows(row_plan(names, HumanModel()), sample)
+    expected_s, expected_c, _ = tracked_primitives(sample, HumanModel())
+    np.testing.assert_array_equal(spheres, expected_s)
+    np.testing.assert_array_equal(cylinders, expected_c)
+    assert np.isnan(cylinders[1, 6]) and np.isfinite(cylinders[0, 6])

@@ -201,3 +201,17 @@ def test_compiled_field_equals_the_per_term_functions(rng, body_kind):
             np.testing.assert_allclose(parts[name], parts_ref[name], rtol=0, atol=1e-9)
         active += all(np.any(parts_ref[t] != 0) for t in ("wall", "sphere", "cylinder"))
     assert active >= 5  # the comparison covered every repulsion term, not only zeros
+
+
+def test_non_finite_inputs_give_a_nan_field_not_a_dropped_repulsion():
+    params = nf.NavigationFieldParams(
+        eta=0.05, delta_q=0.1, zeta_q=0.15, q_min=np.full(3, -3.0), q_max=np.full(3, 3.0),
+        eta_w=1e-3, delta_w=0.01, zeta_w=0.25, eta_s=1e-3, delta_s=0.02, zeta_s=0.5,
+        eta_c=1e-3, delta_c=0.03, zeta_c=0.6)
+    q_v, q_r = np.zeros(3), np.array([0.3, 0, 0])
+    for obstacles in (ObstacleSet(walls=np.zeros((0, 4)), spheres=[[0.5, 0.3, 0, np.nan]],
+                                  cylinders=np.zeros((0, 7))),
+                      ObstacleSet(walls=np.zeros((0, 4)), spheres=np.zeros((0, 4)),
+                                  cylinders=[[0.3, -0.3, -1, 0.3, np.inf, 1, 0.05]])):
+        rho, parts = nf.navigation_field(q_v, q_r, LINK_P, LINK_J, link(), obstacles, params)
+        assert np.all(np.isnan(rho))

@@ -178,7 +178,7 @@ def test_capsule_distance_skipping_survives_the_distance_s_own_thresholds():
     s, _ = min_capsule_distances(points, body.capsule_a, body.capsule_b, body.radii, spheres,
                                  np.zeros((0, 7)))
     assert s == pytest.approx(sm.sphere_margin(points, spheres, body), abs=1e-12)
-    for length in (1.0, 10.0):  # the link turns through the parallel threshold and back
+    for length in (1.0, 10.0, 30.0, 100.0):  # the link turns through the parallel threshold
         points = np.zeros((3, 4, 3))
         for k, angle in enumerate([0.99e-6, 1.01e-6, 0.99e-6]):
             points[k, 1] = [length * np.cos(angle), length * np.sin(angle), 0]
@@ -207,6 +207,10 @@ def test_non_finite_geometry_gives_nan_margins_never_larger_ones():
             s, c = min_capsule_distances(points, body.capsule_a, body.capsule_b, body.radii,
                                          spheres, cylinders)
             assert np.isnan(s) and np.isnan(c)
+        huge = base.copy()
+        huge[1, 1] = 1e160  # finite, but its squares overflow
+        assert all(np.isnan(min_capsule_distances(huge, body.capsule_a, body.capsule_b,
+                                                  body.radii, spheres, cylinders)))
         row = spheres.copy()
         row[0, 0] = bad
         s, c = min_capsule_distances(base, body.capsule_a, body.capsule_b, body.radii, row,

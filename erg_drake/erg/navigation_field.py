@@ -168,7 +168,7 @@ def _pinv_of(J, point, pinv, done):
         done[point] = True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _add_unit(pinv_a, pinv_b, lam, v0, v1, v2, eta, amplitude, out):
     """out += amplitude · w / max(‖w‖, η), w = ((1 − λ) J_a† + λ J_b†) v."""
     n = out.shape[0]
@@ -185,10 +185,23 @@ def _add_unit(pinv_a, pinv_b, lam, v0, v1, v2, eta, amplitude, out):
 
 
 @njit(cache=True)
+def _all_finite(a):
+    for x in a.ravel():
+        if not np.isfinite(x):
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
 def _navigation_field(q_v, q_r, P, J, capsule_a, capsule_b, radii, point_radii, walls, spheres,
                       cylinders, eta, delta_q, zeta_q, q_min, q_max, eta_w, delta_w, zeta_w, eta_s,
                       delta_s, zeta_s, eta_c, delta_c, zeta_c, rcond, parts):
-    """The five parts of ρ (eqs. 14, 16–17, 19–30) into parts (5, n), zeroed by the caller."""
+    """The five parts of ρ (eqs. 14, 16–17, 19–30) into parts (5, n), zeroed by the caller;
+    all NaN when an input is not finite (a repulsion is never silently dropped)."""
+    if not (_all_finite(q_v) and _all_finite(q_r) and _all_finite(P) and _all_finite(J)
+            and _all_finite(walls) and _all_finite(spheres) and _all_finite(cylinders)):
+        parts[:] = np.nan
+        return
     n = q_v.shape[0]
     count = P.shape[0]
     pinv = np.zeros((count, n, 3))

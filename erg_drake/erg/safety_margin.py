@@ -67,7 +67,7 @@ def torque_margin(tau, tau_max):
 
 def joint_range_margin(q, q_min, q_max):
     """Δ^q (eq. 35). Joint 7 included (the authors' code skips it)."""
-    return float(min(np.min(q - q_min), np.min(q_max - q)))
+    return float(np.min(np.minimum(q - q_min, q_max - q)))
 
 
 def joint_speed_margin(v, qd_max):
@@ -77,7 +77,7 @@ def joint_speed_margin(v, qd_max):
 
 def ee_speed_margin(ee_speed, linear_max, angular_max):
     """Δ^ẋe (eq. 37) on the norms of the EE linear and angular velocity (Franka's limits)."""
-    return float(min(np.min(linear_max - ee_speed[:, 0]), np.min(angular_max - ee_speed[:, 1])))
+    return float(np.min(np.minimum(linear_max - ee_speed[:, 0], angular_max - ee_speed[:, 1])))
 
 
 def wall_margin(points, walls, body: Body):

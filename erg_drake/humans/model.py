@@ -318,6 +318,18 @@ def tracked_rows(plan: RowPlan, sample: KeyPointSample):
     return spheres, cylinders
 
 
+@njit(cache=True, inline="always")
+def _age(a):
+    """max(a, 0), NaN kept (as np.maximum)."""
+    return a if (a != a or a > 0.0) else 0.0
+
+
+@njit(cache=True, inline="always")
+def _capped(r, cap):
+    """min(r, cap), NaN kept (as np.minimum)."""
+    return r if (r != r or r < cap) else cap
+
+
 @njit(cache=True)
 def _fill_rows(points, status, age, sphere_keys, sphere_radii, cylinder_keys, cylinder_radii,
                speed_bound, max_radius, ok, spheres, cylinders):
@@ -328,8 +340,8 @@ def _fill_rows(points, status, age, sphere_keys, sphere_radii, cylinder_keys, cy
         for j in range(3):
             spheres[i, j] = points[k, j]
         r = sphere_radii[i]
-        margin = speed_bound * max(age[k], 0.0) if status[k] != ok else 0.0
-        spheres[i, 3] = min(r + margin, max(max_radius, r))
+        margin = speed_bound * _age(age[k]) if status[k] != ok else 0.0
+        spheres[i, 3] = _capped(r + margin, max(max_radius, r))
     for i in range(cylinder_keys.shape[0]):
         a, b = cylinder_keys[i, 0], cylinder_keys[i, 1]
         for j in range(3):
@@ -337,5 +349,6 @@ def _fill_rows(points, status, age, sphere_keys, sphere_radii, cylinder_keys, cy
             cylinders[i, 3 + j] = points[b, j]
         r = cylinder_radii[i]
         worst = max(status[a], status[b])
-        margin = speed_bound * max(max(age[a], age[b]), 0.0) if worst != ok else 0.0
-        cylinders[i, 6] = min(r + margin, max(max_radius, r))
+        oldest = age[a] if (age[a] != age[a] or age[a] > age[b]) else age[b]  # NaN kept
+        margin = speed_bound * _age(oldest) if worst != ok else 0.0
+        cylinders[i, 6] = _capped(r + margin, max(max_radius, r))

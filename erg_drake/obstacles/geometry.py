@@ -276,18 +276,37 @@ def nan_min(a, b):
 
 
 # How far the computed distance may jump where its own thresholds switch (a segment shorter
-# than 1 µm is taken as a point, axes within 1e-6 rad as parallel): ~1e-6 × the segment's
-# length. The sample skipping below keeps this much slack, enough for segments up to 10 m.
+# than 1 µm is taken as a point, axes within 1e-6 rad as parallel): up to ~1e-6 × the
+# longer segment's length. The sample skipping below keeps SKIP_SLACK + 2e-6 × the longest
+# capsule or cylinder as slack.
 SKIP_SLACK = 1e-5
+# Coordinates beyond this [m] are treated as non-finite: their squares would overflow.
+_HUGE = 1e100
+
+
+@njit(cache=True, inline="always")
+def _samples_to_skip(gap, step, count):
+    """How many samples may be skipped after one at distance gap = d − best − slack >= 0
+    from the running minimum (0 for NaN, at most count)."""
+    m = gap / step
+    if not m > 0.0:
+        return 0
+    return int(min(m, count))
 
 
 @njit(cache=True)
 def _finite_rows(rows):
     for i in range(rows.shape[0]):
         for j in range(rows.shape[1]):
-            if not np.isfinite(rows[i, j]):
+            if not abs(rows[i, j]) < _HUGE:
                 return False
     return True
+
+
+@njit(cache=True, inline="always")
+def _length(row, a, b):
+    d0, d1, d2 = row[b] - row[a], row[b + 1] - row[a + 1], row[b + 2] - row[a + 2]
+    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
 @njit(cache=True)
@@ -297,15 +316,15 @@ def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinder
     points (S, P, 3) over S samples; capsule k joins points capsule_a[k] and capsule_b[k]
     with radius radii[k]; spheres (Ns, 4), cylinders (Nc, 7). Returns (min over spheres,
     min over cylinders), +inf where there are none, NaN where a capsule end point or a row
-    of that kind is not finite.
+    of that kind is not finite (or beyond 1e100 m).
 
     Samples that cannot lower the running minimum are skipped, so the result is the minimum
     over all samples: the distance of a segment to a fixed primitive is 1-Lipschitz in its
     end points, so between samples k and k + m it falls by at most m·step (step: the
-    capsule's largest end-point move between consecutive samples), plus SKIP_SLACK for the
-    computed distance's own thresholds. Every pair's first and last samples come first,
-    nearest pair first: a pair whose two ends bound it above the running minimum over the
-    whole trajectory, (d_0 + d_last − (S − 1)·step) / 2, is skipped.
+    capsule's largest end-point move between consecutive samples), plus a slack for the
+    computed distance's own thresholds (SKIP_SLACK). Every pair's first and last samples
+    come first, nearest pair first: a pair whose two ends bound it above the running
+    minimum over the whole trajectory, (d_0 + d_last − (S − 1)·step) / 2, is skipped.
     """
     S = points.shape[0]
     C = radii.shape[0]
@@ -315,13 +334,18 @@ def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinder
     if S == 0 or C == 0 or N == 0:
         return best[0], best[1]
     finite = True
+    longest = 0.0
     steps = np.zeros(C)
     for i in range(C):
         step = 0.0
         for k in range(S):
+            if finite:
+                a, b = points[k, capsule_a[i]], points[k, capsule_b[i]]
+                longest = max(longest, np.sqrt((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2
+                                               + (b[2] - a[2]) ** 2))
             for e in (capsule_a[i], capsule_b[i]):
                 for j in range(3):
-                    if not np.isfinite(points[k, e, j]):
+                    if not abs(points[k, e, j]) < _HUGE:
                         finite = False
                 if k + 1 < S:
                     d0 = points[k + 1, e, 0] - points[k, e, 0]
@@ -335,6 +359,10 @@ def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinder
         best[0] = np.nan
     if not _finite_rows(cylinders):
         best[1] = np.nan
+    elif cylinders.shape[0]:
+        for j in range(cylinders.shape[0]):
+            longest = max(longest, _length(cylinders[j], 0, 3))
+    slack = SKIP_SLACK + 2e-6 * longest
     first = np.empty(C * N)
     last = np.empty(C * N)
     for i in range(C):
@@ -355,13 +383,13 @@ def min_capsule_distances(points, capsule_a, capsule_b, radii, spheres, cylinder
         step = steps[i]
         if best[kind] != best[kind] or step == 0.0:
             continue  # NaN already, or at rest (every sample is the first)
-        if 0.5 * (first[pair] + last[pair] - (S - 1) * step) >= best[kind] + SKIP_SLACK:
+        if 0.5 * (first[pair] + last[pair] - (S - 1) * step) >= best[kind] + slack:
             continue  # never below the minimum
-        k = 1 + int(min(max(first[pair] - best[kind] - SKIP_SLACK, 0.0) / step, S))
+        k = 1 + _samples_to_skip(first[pair] - best[kind] - slack, step, S)
         while k < S - 1:
             d = _capsule_to_row(points, k, capsule_a[i], capsule_b[i], j, spheres, cylinders,
                                 radii[i])
             if d < best[kind]:
                 best[kind] = d
-            k += 1 + int(min(max(d - best[kind] - SKIP_SLACK, 0.0) / step, S))
+            k += 1 + _samples_to_skip(d - best[kind] - slack, step, S)
     return best[0], best[1]
