@@ -97,12 +97,18 @@ def test_live_follows_the_sliders_and_stops_on_the_button(tmp_path):
     assert (tmp_path / "live.html").stat().st_size > 100_000
 
 
-def test_person_buttons_start_the_approach_and_sliders_shift_it():
-    s = load_scenario(diagrams_dir() / "exp5_human_approach.yaml")
+def _live(name):
+    """(scenario, meshcat, diagram, initialized simulator) of a shipped scenario, live."""
+    s = load_scenario(diagrams_dir() / name)
     meshcat = Meshcat()
     diagram = build_diagram(s, meshcat=meshcat, live=True)
     simulator = Simulator(diagram)
     simulator.Initialize()
+    return s, meshcat, diagram, simulator
+
+
+def test_person_buttons_start_the_approach_and_sliders_shift_it():
+    s, meshcat, diagram, simulator = _live("exp5_human_approach.yaml")
     root = simulator.get_mutable_context()
     source = diagram.GetSubsystemByName("obstacles")
     head = lambda: source.get_human_obstacles_output_port().Eval(  # noqa: E731
@@ -126,11 +132,7 @@ def test_person_buttons_start_the_approach_and_sliders_shift_it():
 
 
 def test_governor_panel_shows_delta_and_names_the_binding_term():
-    s = load_scenario(diagrams_dir() / "exp3_wall_with_dsm.yaml")
-    meshcat = Meshcat()
-    diagram = build_diagram(s, meshcat=meshcat, live=True)
-    simulator = Simulator(diagram)
-    simulator.Initialize()
+    s, meshcat, diagram, simulator = _live("exp3_wall_with_dsm.yaml")
     meshcat.SetSliderValue(live.JOINT_SLIDER.format(1), 1.2)  # toward the wall
     simulator.AdvanceTo(0.6)
     panel = diagram.GetSubsystemByName("governor_panel")

@@ -161,10 +161,10 @@ def navigation_field_reference(q_v, q_r, P, J, body: Body, obstacles,
 
 
 @njit(cache=True)
-def _pinv_of(J, point, pinv, done):
+def _pinv_of(J, point, rcond, pinv, done):
     """J[point]† into pinv[point], once."""
     if not done[point]:
-        pinv[point] = np.linalg.pinv(J[point], PINV_RCOND)
+        pinv[point] = np.linalg.pinv(J[point], rcond)
         done[point] = True
 
 
@@ -221,38 +221,31 @@ def _navigation_field(q_v, q_r, P, J, capsule_a, capsule_b, radii, point_radii, 
                                         + P[i, 2] * walls[w, 2]) - point_radii[i])
             amplitude = max((zeta_w - clearance) / (zeta_w - delta_w), 0.0)
             if amplitude > 0.0:
-                _pinv_of(J, i, pinv, done)
+                _pinv_of(J, i, rcond, pinv, done)
                 _add_unit(pinv[i], pinv[i], 0.0, -walls[w, 0], -walls[w, 1], -walls[w, 2],
                           eta_w, amplitude, parts[2])
-    rows = spheres.shape[0] + cylinders.shape[0]
+    ns = spheres.shape[0]
     for c in range(radii.shape[0]):  # eqs. 23-30: from the closest point of each capsule
         a, b = capsule_a[c], capsule_b[c]
         d10, d11, d12 = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]
-        aa = d10 * d10 + d11 * d11 + d12 * d12
-        for j in range(rows):
-            sphere = j < spheres.shape[0]
-            if sphere:  # eqs. 44-47
-                c0, c1, c2 = spheres[j, 0], spheres[j, 1], spheres[j, 2]
-                lam = 0.0
-                if aa > 1e-12:
-                    lam = ((c0 - P[a, 0]) * d10 + (c1 - P[a, 1]) * d11
-                           + (c2 - P[a, 2]) * d12) / aa
-                    lam = min(max(lam, 0.0), 1.0)
-                t0, t1, t2 = c0, c1, c2
+        for j in range(ns + cylinders.shape[0]):
+            if j < ns:  # a sphere is a zero-length axis (eqs. 44-47)
+                p0 = p1 = spheres[j, 0:3]
                 r_obs, eta_o, delta_o, zeta_o, out = spheres[j, 3], eta_s, delta_s, zeta_s, parts[3]
             else:  # eqs. 48-52
-                row = cylinders[j - spheres.shape[0]]
-                lam, mu = _segment_parameters(P[a], P[b], row[0:3], row[3:6])
-                t0 = row[0] + mu * (row[3] - row[0])
-                t1 = row[1] + mu * (row[4] - row[1])
-                t2 = row[2] + mu * (row[5] - row[2])
-                r_obs, eta_o, delta_o, zeta_o, out = row[6], eta_c, delta_c, zeta_c, parts[4]
+                p0, p1 = cylinders[j - ns, 0:3], cylinders[j - ns, 3:6]
+                r_obs, eta_o, delta_o, zeta_o, out = (cylinders[j - ns, 6], eta_c, delta_c,
+                                                      zeta_c, parts[4])
+            lam, mu = _segment_parameters(P[a], P[b], p0, p1)
+            t0 = p0[0] + mu * (p1[0] - p0[0])
+            t1 = p0[1] + mu * (p1[1] - p0[1])
+            t2 = p0[2] + mu * (p1[2] - p0[2])
             v0 = P[a, 0] + lam * d10 - t0
             v1 = P[a, 1] + lam * d11 - t1
             v2 = P[a, 2] + lam * d12 - t2
             distance = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) - r_obs - radii[c]
             amplitude = max((zeta_o - distance) / (zeta_o - delta_o), 0.0)
             if amplitude > 0.0:
-                _pinv_of(J, a, pinv, done)
-                _pinv_of(J, b, pinv, done)
+                _pinv_of(J, a, rcond, pinv, done)
+                _pinv_of(J, b, rcond, pinv, done)
                 _add_unit(pinv[a], pinv[b], lam, v0, v1, v2, eta_o, amplitude, out)

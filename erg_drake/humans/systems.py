@@ -12,7 +12,6 @@ from erg_drake.humans.model import HumanModel, human_layout, row_plan, tracked_r
 from erg_drake.obstacles.geometry import ObstacleSet
 
 HUMAN_RGBA = Rgba(0.2, 0.45, 0.9, 0.6)
-_NO_WALLS = np.zeros((0, 4))
 # Smallest drawn cylinder length [m]: a zero scale would make the node's matrix singular.
 _MIN_DRAWN_LENGTH = 1e-6
 
@@ -63,9 +62,8 @@ class HumanObstacleSource(LeafSystem):
         self._names = tuple(n for m, _ in self._people for n in m.key_point_names)
         self._layouts = [human_layout(tuple(m.key_point_names)) for m, _ in self._people]
         self._plans = [row_plan(m.key_point_names, k) for m, k in self._people]
-        self._regions = self.obstacle_regions
-        self._human_regions = (self._regions[0][len(self._static.spheres):],
-                               self._regions[1][len(self._static.cylinders):])
+        self._human_regions = (sum((layout.spheres for layout in self._layouts), ()),
+                               sum((layout.cylinders for layout in self._layouts), ()))
         self._motion_time = self._offset = None
         sample_prerequisites = {self.time_ticket()}
         if controllable:  # live: the motions' clock and a shift of every person, as inputs
@@ -190,13 +188,11 @@ class HumanObstacleSource(LeafSystem):
                 for sample, plan in zip(self._sample.Eval(context), self._plans)]
         spheres = np.concatenate([r[0] for r in rows])
         cylinders = np.concatenate([r[1] for r in rows])
-        value.set_value(ObstacleSet.trusted(_NO_WALLS, spheres, cylinders, *self._human_regions))
+        value.set_value(ObstacleSet.trusted(ObstacleSet.empty().walls, spheres, cylinders,
+                                            *self._human_regions))
 
     def _calc_merged(self, context, value):
-        human, static = self._human_cache.Eval(context), self._static
-        value.set_value(ObstacleSet.trusted(
-            static.walls, np.concatenate([static.spheres, human.spheres]),
-            np.concatenate([static.cylinders, human.cylinders]), *self._regions))
+        value.set_value(ObstacleSet.merged([self._static, self._human_cache.Eval(context)]))
 
     def _calc_key_points(self, context, output):
         output.SetFromVector(np.concatenate([

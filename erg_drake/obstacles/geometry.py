@@ -104,7 +104,7 @@ class ObstacleSet:
         s_static, c_static, s_static_regions, c_static_regions, s_people, c_people = split
         static = ObstacleSet.trusted(self.walls, self.spheres[s_static], self.cylinders[c_static],
                                      s_static_regions, c_static_regions)
-        people = ObstacleSet.trusted(_NO_WALLS, self.spheres[~s_static],
+        people = ObstacleSet.trusted(_EMPTY.walls, self.spheres[~s_static],
                                      self.cylinders[~c_static], s_people, c_people)
         return static, people
 
@@ -113,8 +113,8 @@ class ObstacleSet:
         """Walls, spheres and cylinders of several sets, in order, with their regions."""
         sets = list(sets)
         return ObstacleSet.trusted(
-            np.concatenate([s.walls for s in sets] + [_NO_WALLS]),
-            np.concatenate([s.spheres for s in sets] + [_NO_WALLS]),
+            np.concatenate([s.walls for s in sets] + [np.zeros((0, 4))]),
+            np.concatenate([s.spheres for s in sets] + [np.zeros((0, 4))]),
             np.concatenate([s.cylinders for s in sets] + [np.zeros((0, 7))]),
             sum((s.sphere_regions for s in sets), ()), sum((s.cylinder_regions for s in sets), ()))
 
@@ -124,10 +124,6 @@ class ObstacleSet:
 
     def is_finite(self) -> bool:
         return bool(np.all(np.isfinite(self.flat())))
-
-
-_NO_WALLS = np.zeros((0, 4))
-_NO_WALLS.setflags(write=False)
 
 
 @functools.lru_cache(maxsize=64)
@@ -144,6 +140,8 @@ def _people_split(sphere_regions: tuple, cylinder_regions: tuple):
     return (s_static, c_static, (STATIC,) * int(s_static.sum()), (STATIC,) * int(c_static.sum()),
             tuple(r for r in sphere_regions if r != STATIC),
             tuple(r for r in cylinder_regions if r != STATIC))
+
+
 _EMPTY = ObstacleSet(np.zeros((0, 4)), np.zeros((0, 4)), np.zeros((0, 7)))
 
 
