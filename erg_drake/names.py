@@ -95,6 +95,8 @@ BRAKING_DIAGNOSTICS_PORT = "braking_diagnostics"
 # The LCM seam's records:
 STATUS_AGE_PORT = "status_age"
 STATE_AGE_PORT = "state_age"
+STATUS_TIME_PORT = "status_time"
+STATE_TIME_PORT = "state_time"
 STATUS_COUNTS_PORT = "status_counts"
 OUTBOX_COUNTS_PORT = "outbox_counts"
 OBSTACLE_COUNTS_PORT = "obstacle_counts"

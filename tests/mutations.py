@@ -14,10 +14,9 @@ against, and the oracle itself is checked by hand elsewhere. `note` says so, and
 test is the right one.
 
 Not listed, with the reason (none is cheap to kill with an independent value):
-- the halving of M's smallest eigenvalue in the failsafe's speed bound
-  (GovernorCore.failsafe_thresholds): slack for the change of M over the 2δ (~1 mrad) the
-  arm can still move once at rest; the unhalved bound holds at every configuration a test
-  can measure, so no value tells them apart;
+- the doubling of (M⁻¹)_ii in the failsafe's speed bound (failsafe.joint_mobility):
+  slack for the change of M over what the arm can still move once at rest; the undoubled
+  bound also holds at every configuration a test can measure, so no value tells them apart;
 - the floor of the recovery thresholds (GovernorCore.recovery_thresholds, not below the rest
   bounds): it matters only from a state already inside the rest travel of an obstacle,
   where the failsafe the mutant would accept must also end within that travel — a crafted
@@ -161,7 +160,7 @@ MUTATIONS = (
     Mutation("failsafe_rest_bound_torque_zero", CORE,
              "bounds.get(t, 0.0) for t in sm.TERMS])",
              "(0.0 if t == \"torque\" else bounds.get(t, 0.0)) for t in sm.TERMS])",
-             "the torque threshold grows by K_Pδ + K_Dq̇ + L_gΣ2δ (what a resting arm may "
+             "the torque threshold grows by K_Pδ + K_Dω + L·2δ (what a resting arm may "
              "still command)",
              (f"{T_GOVERNOR}::test_failsafe_thresholds_are_the_guard_margins_plus_the_rest_bounds",)),
     Mutation("failsafe_guard_margins_dropped", CORE,
@@ -185,12 +184,23 @@ MUTATIONS = (
              "        if breach:\n",
              "an executed failsafe continues until the arm is at rest",
              (f"{T_GOVERNOR}::test_a_latched_failsafe_releases_once_the_arm_is_at_rest",)),
-    Mutation("hold_certificate_growth", CORE,
-             "ok = np.all((at >= base + grow) | ~terms, axis=1)",
-             "ok = np.all((at >= base) | ~terms, axis=1)",
-             "a holding failsafe ends only where its terminal certificate (the rest bounds of "
-             "V_N) keeps every margin for ever",
-             (f"{T_GOVERNOR}::test_a_holding_failsafe_is_verified_only_if_holding_q_v_keeps_clear_for_ever",)),
+    Mutation("hold_terminal_obstacles", FAILSAFE,
+             "            & (delta @ arms <= obstacle_room))",
+             "            )",
+             "a holding failsafe ends only where its terminal set keeps the obstacles (every "
+             "body point within Σ δ_i R_i of its place at q_v)",
+             (f"{T_FAILSAFE}::test_the_terminal_set_fits_joint_by_joint_at_its_boundaries",
+              f"{T_GOVERNOR}::test_a_holding_failsafe_is_verified_only_if_holding_q_v_keeps_clear_for_ever")),
+    Mutation("hold_terminal_rest_torque", FAILSAFE,
+             "torque = np.abs(np.asarray(tau_rest, float)) + kp * delta",
+             "torque = kp * delta",
+             "the terminal set's torque counts the torque at rest g(q_v), joint by joint",
+             (f"{T_FAILSAFE}::test_the_terminal_set_fits_joint_by_joint_at_its_boundaries",)),
+    Mutation("hold_terminal_angular_speed", FAILSAFE,
+             "(np.maximum(speed @ arms, speed.sum(axis=1)) <= ee_room)",
+             "(speed @ arms <= ee_room)",
+             "the terminal set bounds the EE's angular speed too (Σ ω_i)",
+             (f"{T_FAILSAFE}::test_the_terminal_set_fits_joint_by_joint_at_its_boundaries",)),
     Mutation("hold_executed_as_braking", CORE,
              "        if not p.failsafe.braking:\n            return np.zeros_like(step)",
              "        if False:\n            return np.zeros_like(step)",
@@ -236,9 +246,9 @@ MUTATIONS = (
              "R_i sums every joint-origin step from joint i to the point's link",
              (f"{T_FAILSAFE}::test_lever_arms_bound_every_moved_point_s_distance_to_its_joint",)),
     Mutation("gravity_lipschitz_masses", FAILSAFE,
-             "np.linalg.norm(model.gravity) * np.sum(model.mass) * np.max(arms, initial=0.0)",
-             "np.linalg.norm(model.gravity) * np.max(arms, initial=0.0)",
-             "L_g bounds |∂g_i/∂q_j| (the torque a resting arm's gravity may still change)",
+             "moment[m] += model.mass[k] * (np.sum(steps[m + 1:k + 1])",
+             "moment[m] += model.mass[k] * (np.sum(steps[m + 2:k + 1])",
+             "L_ij bounds |∂g_i/∂q_j| (the torque a resting arm's gravity may still change)",
              (f"{T_FAILSAFE}::test_gravity_lipschitz_bounds_pydrake_s_gravity_derivatives",)),
     Mutation("rest_bound_travel", FAILSAFE,
              "travel += 2.0 * delta[i] * arms[i]",
@@ -246,9 +256,15 @@ MUTATIONS = (
              "the obstacle thresholds grow by Σ 2δ_i R_i",
              (f"{T_FAILSAFE}::test_rest_energy_for_a_displacement_inverts_the_certificate",),
              "_rest_bounds (compiled) is what failsafe_thresholds calls through rest_bounds"),
+    Mutation("rest_bound_speed_per_joint", FAILSAFE,
+             "speed = np.sqrt(2.0 * energy * mobility)  # ω_i",
+             "speed = np.sqrt(energy * mobility)  # ω_i",
+             "|q̇_i| <= sqrt(2E (M⁻¹)_ii) once at rest (the speed, EE speed and torque bounds)",
+             (f"{T_FAILSAFE}::test_rest_energy_for_a_displacement_inverts_the_certificate",
+              f"{T_GOVERNOR}::test_failsafe_thresholds_are_the_guard_margins_plus_the_rest_bounds")),
     Mutation("rest_bound_torque_gravity", FAILSAFE,
-             "kd[i] * speed + gravity_lipschitz * total)",
-             "kd[i] * speed)",
+             "change += gravity_lipschitz[i, j] * 2.0 * delta[j]",
+             "change += gravity_lipschitz[i, j] * delta[j]",
              "the torque threshold counts the gravity change over the remaining travel",
              (f"{T_FAILSAFE}::test_rest_energy_for_a_displacement_inverts_the_certificate",)),
 
@@ -505,20 +521,25 @@ MUTATIONS = (
              "a command with a non-finite value is malformed (command_values, the 1 kHz path)",
              (f"{T_LCM}::test_command_inbox_refuses_a_non_finite_command",)),
     Mutation("lcm_stale_command_sent", LCM,
-             "if not self._status_age.Eval(context)[0] <= self._max_age:\n            return 2, command",
-             "if False:\n            return 2, command",
+             "if not age <= self._max_age:\n            return _STALE, command",
+             "if False:\n            return _STALE, command",
              "nothing computed from stale status is sent (torque mode)",
              (f"{T_LCM}::test_command_outbox_never_sends_nan_or_stale_commands[stale]",)),
     Mutation("lcm_nonfinite_command_sent", LCM,
-             "            return 1, command, False\n",
-             "            return 0, np.nan_to_num(command), False\n",
+             "            return _NONFINITE, command, False\n",
+             "            return _SEND, np.nan_to_num(command), False\n",
              "a non-finite command is never sent (not even as a repaired one)",
              (f"{T_LCM}::test_command_outbox_never_sends_nan_or_stale_commands[nan]",)),
     Mutation("lcm_velocity_stop_when_stale", LCM,
-             "verdict, command = 0, np.zeros_like(command)",
-             "verdict, command = 0, command",
+             "verdict, command = _SEND, np.zeros_like(command)",
+             "verdict, command = _SEND, command",
              "velocity mode sends q̇ = 0 while the status is stale",
              (f"{T_LCM}::test_command_outbox_never_sends_nan_or_stale_commands[stale_velocity]",)),
+    Mutation("lcm_late_command_sent", LCM,
+             "if not wall_age - age <= self._max_lateness:",
+             "if False:",
+             "a command sent later than its schedule (the process fell behind) is withheld",
+             (f"{T_LCM}::test_a_command_later_than_its_schedule_is_withheld",)),
     Mutation("lcm_position_bound_gravity", LCM,
              "base = q + (self._kd * v - g) / self._kp",
              "base = q + (self._kd * v + g) / self._kp",

@@ -9,7 +9,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from erg_drake.control.pd_gravity import PdGravityController
-from erg_drake.erg.failsafe import gravity_lipschitz, lever_arms, rest_bounds, rest_energy_for
+from erg_drake.erg.failsafe import (
+    gravity_lipschitz, lever_arms, rest_bounds, rest_energy_for, terminal_set_fits)
 from erg_drake.erg.predictor import DrakePredictor, FastPredictor, braking_setpoint
 from erg_drake.model.body import franka_body
 from erg_drake.model.chain import ChainModel
@@ -52,28 +53,33 @@ def test_lever_arms_bound_every_moved_point_s_distance_to_its_joint(drake_arm, r
 
 
 def test_gravity_lipschitz_bounds_pydrake_s_gravity_derivatives(rng):
-    """L_g >= |∂g_i/∂q_j| (central differences of pydrake's gravity torques) at random
+    """L_ij >= |∂g_i/∂q_j| (central differences of pydrake's gravity torques) at random
     configurations of the arm with its 2.5 kg payload: the torque threshold's gravity term
-    covers how much g can change while the arm at rest still moves."""
+    covers how much g can change while the arm at rest still moves. The rows of joints 2-6
+    are reached within a factor of 3 somewhere (a bound, not a vacuous one); joint 1's is 0
+    (its axis is vertical), joint 7's nearly (the payload's centre is on its axis)."""
     plant = make_panda_plant(payload="flange_mass_2p5kg")
     body = franka_body("flange_mass_2p5kg")
     model = ChainModel.from_body(plant, body)
-    bound = gravity_lipschitz(model, lever_arms(model, body))
+    bound = gravity_lipschitz(model)
+    assert bound.shape == (7, 7) and np.allclose(bound, bound.T)
     context = plant.CreateDefaultContext()
 
     def gravity(q):
         plant.SetPositions(context, q)
         return -plant.CalcGravityGeneralizedForces(context)
 
-    worst, h = 0.0, 1e-6
-    for _ in range(40):
+    worst, h = np.zeros((7, 7)), 1e-6
+    for _ in range(60):
         q = rng.uniform(plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits())
         for j in range(7):
             dq = np.zeros(7)
             dq[j] = h
-            worst = max(worst, np.max(np.abs(gravity(q + dq) - gravity(q - dq))) / (2 * h))
-    assert worst <= bound
-    assert worst > 0.1 * bound  # a bound, not a vacuous one
+            worst[:, j] = np.maximum(worst[:, j],
+                                     np.abs(gravity(q + dq) - gravity(q - dq)) / (2 * h))
+    assert np.all(worst <= bound)
+    assert np.all(np.max(worst[1:6] / bound[1:6], axis=1) > 1 / 3), np.max(worst / bound, axis=1)
+    assert np.max(worst[0]) < 1e-6
 
 
 def test_rest_energy_for_a_displacement_inverts_the_certificate():
@@ -81,13 +87,59 @@ def test_rest_energy_for_a_displacement_inverts_the_certificate():
     energy = rest_energy_for(5e-4, KP, arms)
     delta = np.sqrt(2 * energy / KP)
     assert np.sum(2 * delta * arms) == pytest.approx(5e-4)
-    bounds = rest_bounds(energy, KP, KD, arms, mass_min=0.01, gravity_lipschitz=100.0)
+    mobility = np.array([0.5, 0.8, 2.0, 3.0, 20.0, 30.0, 150.0])  # (M⁻¹)_ii bounds
+    L = np.full((7, 7), 10.0) + np.diag(np.arange(7.0))  # a Lipschitz matrix
+    bounds = rest_bounds(energy, KP, KD, arms, mobility=mobility, gravity_lipschitz=L)
     assert bounds["wall"] == pytest.approx(5e-4) and bounds["joint_range"] == pytest.approx(2 * delta.max())
-    speed = np.sqrt(2 * energy / 0.01)
-    assert bounds["joint_speed"] == pytest.approx(speed)
-    assert bounds["ee_speed"] == pytest.approx(arms.sum() * speed)
-    assert bounds["torque"] == pytest.approx(np.max(KP * delta + KD * speed + 100.0 * 2 * delta.sum()))
+    speed = np.sqrt(2 * energy * mobility)  # per joint
+    assert bounds["joint_speed"] == pytest.approx(speed.max())
+    assert bounds["ee_speed"] == pytest.approx(max(arms @ speed, speed.sum()))  # linear, angular
+    assert bounds["torque"] == pytest.approx(np.max(KP * delta + KD * speed + L @ (2 * delta)))
     assert bounds["sphere"] == bounds["cylinder"] == bounds["wall"]
+
+
+def test_the_terminal_set_fits_joint_by_joint_at_its_boundaries():
+    """terminal_set_fits by hand: at energy E, δ_i = sqrt(2E/K_P,i), ω_i = sqrt(2E·mob_i);
+    each room made just larger, then just smaller, than what E needs flips the verdict —
+    the torque joint by joint (|τ_rest,i| + K_P,i δ_i + K_D,i ω_i + (Lδ)_i), the range (δ_i),
+    the speed (ω_i), the EE (max(Σ R ω, Σ ω)) and the obstacles (Σ δ R)."""
+    arms = np.array([1.0, 0.9, 0.7, 0.6, 0.4, 0.3, 0.2])
+    mobility = np.array([0.5, 0.8, 2.0, 3.0, 20.0, 30.0, 150.0])
+    L = np.full((7, 7), 10.0) + np.diag(np.arange(7.0))
+    tau_rest = np.array([0.0, -30.0, 1.0, 20.0, 0.5, 3.0, 0.1])
+    E = 1e-3
+    delta, speed = np.sqrt(2 * E / KP), np.sqrt(2 * E * mobility)
+    need = {"torque": np.abs(tau_rest) + KP * delta + KD * speed + L @ delta,
+            "range": delta, "speed": speed, "ee": max(arms @ speed, speed.sum()),
+            "obstacle": delta @ arms}
+    assert need["ee"] == speed.sum()  # here the angular bound is the larger
+
+    def fits(slack, which=None, joint=None):
+        rooms = {k: np.array(v, float) + slack for k, v in need.items()}
+        if which is not None:
+            if joint is None:
+                rooms[which] = rooms[which] - 2 * slack
+            else:
+                rooms[which][joint] -= 2 * slack
+        return bool(terminal_set_fits(
+            [E], kp=KP, kd=KD, arms=arms, mobility=mobility, gravity_lipschitz=L,
+            q_v=np.zeros(7), tau_rest=tau_rest,
+            limits_room=(rooms["torque"], rooms["range"], rooms["speed"]),
+            ee_room=float(rooms["ee"]), obstacle_room=float(rooms["obstacle"]))[0])
+
+    assert fits(1e-9)
+    for which in ("torque", "range", "speed"):
+        for joint in range(7):
+            assert not fits(1e-9, which, joint), (which, joint)
+    assert not fits(1e-9, "ee") and not fits(1e-9, "obstacle")
+    # Smaller energies fit where larger ones do not (the verdict is per energy).
+    rooms = (need["torque"], need["range"], need["speed"])
+    verdict = terminal_set_fits([0.0, 0.5 * E, E, 2 * E], kp=KP, kd=KD, arms=arms,
+                                mobility=mobility, gravity_lipschitz=L, q_v=np.zeros(7),
+                                tau_rest=tau_rest, limits_room=rooms,
+                                ee_room=float(need["ee"]) + 1e-12,
+                                obstacle_room=float(need["obstacle"]) + 1e-12)
+    np.testing.assert_array_equal(verdict, [True, True, True, False])
 
 
 def _simulate(q, v, q_v, duration):
@@ -166,13 +218,25 @@ def test_the_compiled_failsafe_rollout_is_pydrake_s(drake_arm):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-11, err_msg=name)
 
 
-def test_smallest_mass_eigenvalue_equals_numpy(rng):
+def test_the_largest_joint_speed_of_an_energy_is_sqrt_2e_minv_ii(rng):
+    """max |q̇_i| subject to ½q̇ᵀMq̇ <= E is sqrt(2E (M⁻¹)_ii), reached at q̇ ∝ M⁻¹e_i: the
+    rest bounds' speed per joint (compiled diag(M⁻¹) against numpy's inverse)."""
     from erg_drake.model.body import paper_body
-    from erg_drake.model.chain import ChainModel, mass_matrix, smallest_mass_eigenvalue
+    from erg_drake.model.chain import ChainModel, inverse_mass_diagonal, mass_matrix
     from erg_drake.model.robot import make_panda_plant
 
     model = ChainModel.from_body(make_panda_plant(), paper_body())
-    for _ in range(20):
+    energy = 0.01
+    for _ in range(10):
         q = rng.uniform(-2.5, 2.5, 7)
-        expected = np.linalg.eigvalsh(mass_matrix(model, q))[0]
-        assert smallest_mass_eigenvalue(model, q) == pytest.approx(expected, rel=1e-12)
+        M = mass_matrix(model, q)
+        M_inv = np.linalg.inv(M)
+        np.testing.assert_allclose(inverse_mass_diagonal(model, q), np.diag(M_inv), rtol=1e-10)
+        bound = np.sqrt(2 * energy * np.diag(M_inv))
+        v = rng.normal(size=(2000, 7))  # random directions scaled onto the energy
+        v *= np.sqrt(2 * energy / np.einsum("ki,ij,kj->k", v, M, v))[:, None]
+        assert np.all(np.abs(v) <= bound * (1 + 1e-12))
+        for i in range(7):
+            extreme = M_inv[:, i] * np.sqrt(2 * energy / M_inv[i, i])
+            assert 0.5 * extreme @ M @ extreme == pytest.approx(energy)
+            assert extreme[i] == pytest.approx(bound[i])

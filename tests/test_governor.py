@@ -426,10 +426,11 @@ def test_a_state_inside_a_guard_threshold_may_still_move_away():
 
 def expected_thresholds(scenario, q):
     """The failsafe's thresholds at q, by hand (erg_drake.erg.failsafe's certificate): with
-    δ_i = sqrt(2E_rest/K_P,i), R_i the lever arms and m_min half the smallest eigenvalue of
+    δ_i = sqrt(2E_rest/K_P,i), R_i the lever arms and ω_i = sqrt(2E_rest·2(M⁻¹)_ii) with
     pydrake's M(q): the guard margins plus, for the obstacles Σ 2δ_i R_i (= the rest
-    displacement b), the joint range 2 max δ, the joint speed sqrt(2E/m_min) = ω, the EE
-    speed ΣR·ω, the torque max_i K_P,i δ_i + K_D,i ω + L_g Σ 2δ; (E_rest, thresholds by term)."""
+    displacement b), the joint range 2 max δ, the joint speed max ω, the EE speed the larger
+    of Σ R_i ω_i and Σ ω_i, the torque max_i K_P,i δ_i + K_D,i ω_i + Σ_j L_ij 2δ_j (L the
+    gravity Lipschitz matrix, itself tested against pydrake); (E_rest, thresholds by term)."""
     from erg_drake.erg.failsafe import gravity_lipschitz, lever_arms, rest_energy_for
 
     plant = controller_plant_for(scenario)
@@ -442,13 +443,15 @@ def expected_thresholds(scenario, q):
     assert np.sum(2 * delta * arms) == pytest.approx(b)  # the certificate's displacement
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
-    speed = np.sqrt(2 * energy / (0.5 * np.linalg.eigvalsh(plant.CalcMassMatrix(context))[0]))
-    L_g = gravity_lipschitz(ChainModel.from_body(plant, body), arms)
+    # |q̇_i| at kinetic energy E: sqrt(2E (M⁻¹)_ii), with (M⁻¹)_ii doubled (M near q)
+    speed = np.sqrt(2 * energy * 2 * np.diag(np.linalg.inv(plant.CalcMassMatrix(context))))
+    L = gravity_lipschitz(ChainModel.from_body(plant, body))
     g = scenario.erg.guard_margins
     return energy, {
-        "torque": g.torque + np.max(kp * delta + kd * speed + L_g * np.sum(2 * delta)),
-        "joint_range": g.joint_range + 2 * np.max(delta), "joint_speed": g.joint_speed + speed,
-        "ee_speed": g.ee_speed + np.sum(arms) * speed, "wall": g.obstacle + b,
+        "torque": g.torque + np.max(kp * delta + kd * speed + L @ (2 * delta)),
+        "joint_range": g.joint_range + 2 * np.max(delta),
+        "joint_speed": g.joint_speed + speed.max(),
+        "ee_speed": g.ee_speed + max(arms @ speed, speed.sum()), "wall": g.obstacle + b,
         "sphere": g.obstacle + b, "cylinder": g.obstacle + b, "terminal_energy": 0.0,
         "human": 0.0}
 
@@ -575,37 +578,85 @@ def test_with_nothing_verified_a_holding_failsafe_keeps_the_last_q_v(exp1_positi
     assert step.diagnostics[COLUMN["guard_halvings"]] >= 1  # nothing was accepted
 
 
-def test_a_state_outside_the_envelope_of_the_last_prediction_brakes(exp1_position):
-    """The measured state is compared with what the last accepted failsafe predicted for
-    now: within erg.envelope (0.05 rad, 0.5 rad/s) the governor steps on; outside it (the
-    model was wrong, or the arm was pushed) it brakes, and the braking continues (latched)
-    however the state then compares."""
-    core = make_governor(exp1_position, controller_plant_for(exp1_position)).core
-    bound = exp1_position.erg.envelope
-    q, v = Q0, np.zeros(7)
-    first = core.update(q, v, q, Q1, ObstacleSet.empty())
-    assert not first.braking and np.all(np.isfinite(first.expected))
-    expected = first.expected
-    within = expected.copy()
+def _envelope_cases(core, bound):
+    """From rest at Q0: the first step, its expectation, and states measured one period on
+    within, and outside, erg.envelope (in q on joint 0, in q̇ on joint 3)."""
+    first = core.update(Q0, np.zeros(7), Q0, Q1, ObstacleSet.empty())
+    assert not first.braking and np.all(np.isfinite(first.expected[:14]))
+    q_hat, v_hat = core.advance(Q0, np.zeros(7), first.q_v, core.params.period)
+    within = q_hat.copy()
     within[0] += 0.9 * bound.q
-    step = core.update(within[:7], within[7:], first.q_v, Q1, ObstacleSet.empty(),
-                       expected=expected)
+    outside = []
+    for joint, (dq, dv) in ((0, (1.1 * bound.q, 0.0)), (3, (0.0, 1.1 * bound.v))):
+        q, v = q_hat.copy(), v_hat.copy()
+        q[joint] += dq
+        v[joint] += dv
+        outside.append((q, v))
+    return first, (within, v_hat), outside
+
+
+def test_a_state_outside_the_envelope_of_the_last_prediction_brakes(exp1):
+    """The measured state is compared with what the last accepted failsafe predicts for the
+    time it was measured: within erg.envelope (0.05 rad, 0.5 rad/s) the governor steps on;
+    outside it (the model was wrong, or the arm was pushed) it brakes, and the braking
+    continues (latched) however the state then compares."""
+    core = governor_for(exp1).core
+    bound = exp1.erg.envelope
+    first, within, outside = _envelope_cases(core, bound)
+    step = core.update(*within, first.q_v, Q1, ObstacleSet.empty(), expected=first.expected)
     assert not step.braking and step.diagnostics[COLUMN["envelope_breach"]] == 0
-    assert step.diagnostics[COLUMN["envelope_q"]] == pytest.approx(0.9 * bound.q)
-    for joint, slip in ((0, [1.1 * bound.q, 0.0]), (3, [0.0, 1.1 * bound.v])):
-        outside = expected.copy()
-        outside[joint] += slip[0]
-        outside[7 + joint] += slip[1]
-        step = core.update(outside[:7], outside[7:], first.q_v, Q1, ObstacleSet.empty(),
-                           expected=expected)
+    assert step.diagnostics[COLUMN["envelope_q"]] == pytest.approx(0.9 * bound.q, rel=1e-6)
+    for q, v in outside:
+        step = core.update(q, v, first.q_v, Q1, ObstacleSet.empty(), expected=first.expected)
         assert step.braking and step.diagnostics[COLUMN["envelope_breach"]] == 1
-        braked, _ = core.braking_step(outside[:7], outside[7:], first.q_v,
-                                      core.rest_energy(outside[:7], ObstacleSet.empty()))
+        braked, _ = core.braking_step(q, v, first.q_v, core.rest_energy(q, ObstacleSet.empty()))
         np.testing.assert_allclose(step.q_v, braked, atol=1e-15)
     # Latched: braking continues from a state within the envelope, until at rest.
-    again = core.update(within[:7], np.full(7, 0.2), step.q_v, Q1, ObstacleSet.empty(),
+    again = core.update(within[0], np.full(7, 0.2), step.q_v, Q1, ObstacleSet.empty(),
                         braking=True, expected=None)
     assert again.braking and again.diagnostics[COLUMN["envelope_breach"]] == 0
+
+
+def test_with_a_holding_failsafe_a_state_outside_the_envelope_holds_q_v(exp1_position):
+    """Over LCM in position mode the executed failsafe is the driver's: hold the last q_v.
+    Outside the envelope the governor holds q_v (no step, no braking reference: one computed
+    from late states would feed them back through the loop's delay) and verifies afresh at
+    the next tick."""
+    core = make_governor(exp1_position, controller_plant_for(exp1_position)).core
+    first, within, outside = _envelope_cases(core, exp1_position.erg.envelope)
+    step = core.update(*within, first.q_v, Q1, ObstacleSet.empty(), expected=first.expected)
+    assert step.diagnostics[COLUMN["envelope_breach"]] == 0 and np.any(step.q_v != first.q_v)
+    for q, v in outside:
+        step = core.update(q, v, first.q_v, Q1, ObstacleSet.empty(), expected=first.expected)
+        assert not step.braking and step.diagnostics[COLUMN["braking"]] == 0
+        assert step.diagnostics[COLUMN["envelope_breach"]] == 1
+        np.testing.assert_array_equal(step.q_v, first.q_v)
+        assert np.all(np.isnan(step.expected))  # nothing verified: the next tick does not judge
+
+
+def test_the_envelope_is_judged_at_the_time_the_state_was_measured(exp1_position):
+    """A late tick (the process fell behind) measures a state the held q_v has driven for
+    longer than one period: it is compared with the prediction for its own time (state_time
+    against the expectation's start), not with the one-period prediction — that would be a
+    false breach. The states are a Drake simulation of the plant holding q_v."""
+    core = make_governor(exp1_position, controller_plant_for(exp1_position)).core
+    q, v = Q0, np.array([0.6, -0.4, 0.5, 0.6, -0.8, 0.7, 0.9])
+    first = core.update(q, v, q, Q1, ObstacleSet.empty(), state_time=0.0)
+    assert first.expected[-1] == 0.0  # verified from the state at t = 0
+    for late in (0.05, 0.2):
+        Q, V, _ = simulate_hold(exp1_position, q, v, first.q_v, late)
+        on_time = core.update(Q[-1], V[-1], first.q_v, Q1, ObstacleSet.empty(),
+                              expected=first.expected, state_time=late)
+        assert on_time.diagnostics[COLUMN["envelope_breach"]] == 0
+        assert on_time.diagnostics[COLUMN["envelope_q"]] < 1e-6
+        assert on_time.diagnostics[COLUMN["envelope_v"]] < 1e-6
+    misdated = core.update(Q[-1], V[-1], first.q_v, Q1, ObstacleSet.empty(),
+                           expected=first.expected, state_time=0.01)
+    assert misdated.diagnostics[COLUMN["envelope_breach"]] == 1  # judged at the wrong time
+    # A status from before the q_v acted (older than the expectation's start) is not judged.
+    before = core.update(Q[-1], V[-1], first.q_v, Q1, ObstacleSet.empty(),
+                         expected=first.expected, state_time=-0.002)
+    assert np.isnan(before.diagnostics[COLUMN["envelope_q"]])
 
 
 def test_an_aged_state_is_advanced_as_the_plant_moves(exp1_position):

@@ -19,11 +19,13 @@ from erg_drake import names
 from erg_drake.run.simulate import run_scenario
 from lcm_bytes import status_bytes  # tests/lcm_bytes.py
 
-# The largest joint difference from the direct run over 4 s of exp. 1 in torque mode
-# (measured 4.7 mrad before libfranka's rate limiter was modelled: τ(x_k) acts one 1 ms
-# period later, and the ERG starts at its second tick, 10 ms later, having had no state
-# at its first).
-EXP1_BOUND = 0.01  # [rad]
+# The largest joint difference from the direct run over 4 s of exp. 1 in torque mode:
+# τ(x_k) acts one 1 ms period later (libfranka's rate limiter between) and the ERG starts at
+# its second tick, having had no state at its first, so the governor's steps differ a little
+# when the reference jumps at 1 s (measured 13.5 mrad at 1.17 s with the per-joint rest
+# bounds, 7.2 mrad before them); settled, the runs agree within 1 mrad.
+EXP1_BOUND = 0.02  # [rad]
+EXP1_SETTLED_BOUND = 0.001  # [rad], 2–3.5 s
 
 
 def scenario(name):
@@ -40,8 +42,11 @@ def test_exp1_over_lcm_in_torque_mode_matches_the_direct_run():
     direct = run_scenario(s, duration=4.0, quiet=True).log
     seam = run_scenario(s, duration=4.0, quiet=True, lcm_url="memq://").log
     assert np.abs(direct["q"] - seam["q"]).max() <= EXP1_BOUND
+    assert np.abs(direct["q"] - seam["q"])[2000:3500].max() <= EXP1_SETTLED_BOUND
     np.testing.assert_array_equal(seam["lcm_status_counts"][-1], [4000, 0, 0])
-    np.testing.assert_array_equal(seam["lcm_command_counts"][-1], [4000, 0, 0])
+    # Sent in the outbox's update at 3.9995 s, the last command is still in flight at 4 s.
+    assert seam["lcm_outbox_counts"][-1][0] == 4000
+    np.testing.assert_array_equal(seam["lcm_command_counts"][-1], [3999, 0, 0])
     robot = robot_record(seam)
     assert robot["reflex"].max() == 0 and robot["exited"].max() == 0
     assert robot["expired_ticks"][-1] == 0 and robot["clipped_ticks"][-1] == 0

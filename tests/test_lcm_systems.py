@@ -13,6 +13,7 @@ from erg_drake.lcm_io import driver
 from erg_drake.lcm_io.robot import FRANKA_DRIVER_DIAGNOSTICS, FrankaDriver, pack, unpack
 from erg_drake.lcm_io.systems import (
     MAX_QUEUE,
+    OUTBOX_COUNTS,
     POSITION_MODE,
     TORQUE_MODE,
     VELOCITY_MODE,
@@ -151,6 +152,47 @@ def test_command_outbox_never_sends_nan_or_stale_commands(case):
             lcmt_panda_command.decode(got[-1]).joint_velocity, np.zeros(N))
     else:
         assert got == [] and counts[1 if case == "nan" else 2] == 11
+
+
+@pytest.mark.parametrize("mode", [POSITION_MODE, VELOCITY_MODE])
+def test_a_command_later_than_its_schedule_is_withheld(mode):
+    """On the wall clock, a status's age at the send beyond its age on the simulator's
+    (status_age) means the process fell behind: by more than max_lateness, the command is
+    withheld and counted (velocity mode sends q̇ = 0: a stop needs no state); on time, it
+    is sent."""
+    import time
+
+    lcm = DrakeLcm("memq://")
+    outbox = CommandOutbox(lcm=lcm, channel="C", period=STEP, control_mode=mode,
+                           max_status_age=0.005, clock="wall", max_lateness=0.0005)
+    got = received(lcm, "C")
+    builder = DiagramBuilder()
+    builder.AddSystem(outbox)
+    simulator = Simulator(builder.Build())
+    context = outbox.GetMyContextFromRoot(simulator.get_mutable_context())
+    command = np.linspace(0.1, 0.7, N)
+    outbox.GetInputPort("command").FixValue(context, command)
+    outbox.GetInputPort("status_age").FixValue(context, [0.001])
+    field = "joint_position" if mode == POSITION_MODE else "joint_velocity"
+    sent = 0
+    for tick, late in enumerate((0.0, 0.002, 0.0, 0.01)):
+        outbox.GetInputPort("status_time").FixValue(context, [time.time() - 0.001 - late])
+        simulator.AdvanceTo(tick * STEP + STEP / 2)  # the tick at tick · STEP
+        lcm.HandleSubscriptions(0)
+        counts = outbox.GetOutputPort("counts").Eval(context)
+        withheld = counts[OUTBOX_COUNTS.index("withheld_late")]
+        expected = command
+        if late:
+            expected = np.zeros(N) if mode == VELOCITY_MODE else None
+        assert withheld == sum(1 for x in (0.0, 0.002, 0.0, 0.01)[:tick + 1] if x)
+        if expected is None:
+            assert len(got) == sent  # nothing new went out
+        else:
+            sent += 1
+            assert len(got) == sent
+            np.testing.assert_array_equal(getattr(lcmt_panda_command.decode(got[-1]), field),
+                                          expected)
+    assert withheld == 2 and counts[OUTBOX_COUNTS.index("sent")] == 2
 
 
 def test_torque_mode_commands_carry_no_gravity():

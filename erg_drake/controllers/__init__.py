@@ -28,8 +28,9 @@ def make_controller(scenario: Scenario, *, controller_plant, aged_obstacles: boo
                     command_delay: float = 0.0):
     """The scenario's controller subdiagram (named "controller"); `pd_on_robot` (pd, erg):
     the robot runs the PD+g on q_applied (drake-franka-driver's position mode), the
-    commands reaching it `command_latency` [s] after they are sent; `command_delay`
-    (braking_qp) [s]: how long the robot goes on with a late command."""
+    commands used by it `command_latency` [s] after the update; `command_delay`
+    (braking_qp) [s]: how long the robot may go on with a command after the state it was
+    computed from."""
     kwargs = dict(controller_plant=controller_plant, aged_obstacles=aged_obstacles)
     if pd_on_robot:
         kwargs.update(pd_on_robot=True, command_latency=command_latency)

@@ -8,6 +8,7 @@
     - q_reference
     - obstacles
     - state_age (pd_on_robot)
+    - state_time (pd_on_robot)
     output_ports:
     - actuation (not pd_on_robot)
     - q_applied
@@ -15,9 +16,9 @@
     - compute_time
 
 With `pd_on_robot` (drake-franka-driver's position mode) the robot runs the PD+g: the
-controller is the governor alone, its q_applied the command, and `state_age` [s] says how
-old the state is (the status's age; the governor advances it by that plus the command's
-latency, erg_drake.erg.core).
+controller is the governor alone, its q_applied the command, `state_age` [s] says how old
+the state is (the status's age; the governor advances it by that plus the command's
+latency, erg_drake.erg.core) and `state_time` [s] when it was measured (the status's utime).
 """
 
 from __future__ import annotations
@@ -69,6 +70,7 @@ def make_erg_controller(scenario: Scenario, *, controller_plant: MultibodyPlant,
     if pd_on_robot:
         builder.ExportInput(governor.get_state_input_port(), names.STATE_PORT)
         builder.ExportInput(governor.GetInputPort("state_age"), names.STATE_AGE_PORT)
+        builder.ExportInput(governor.GetInputPort("state_time"), names.STATE_TIME_PORT)
     else:
         pd = add_pd_gravity(builder, scenario, controller_plant, q_applied)
         export_input(builder, names.STATE_PORT, governor.get_state_input_port(),

@@ -45,7 +45,7 @@ from erg_drake.erg.predictor import Prediction, braking_setpoint, make_predictor
 from erg_drake.kernels import COMPILED_KERNELS, Kernels
 from erg_drake.model.body import Body
 from erg_drake.model.chain import (
-    ChainModel, dynamics_terms, mass_matrix, point_jacobians, smallest_mass_eigenvalue)
+    ChainModel, dynamics_terms, mass_matrix, point_jacobians)
 from erg_drake.obstacles.geometry import ObstacleSet
 
 
@@ -66,9 +66,10 @@ GOVERNOR_DIAGNOSTICS = (
 """Names of the governor's diagnostics vector, in order: Δ (eq. 43), each κΔ term, the NF
 term norms, the predicted V(T) [J], ‖step‖ [rad], guard halvings, whether the failsafe is
 being executed (1: braking, erg_drake.erg.failsafe), the count of updates with non-finite
-inputs, whether the measured state was outside the envelope of the last tick's prediction
-(1: it brakes) and how far from it it was (the largest |q − q̂| [rad] and |q̇ − q̂̇| [rad/s],
-NaN without a prediction), and the age [s] of the state the update started from.
+inputs, whether the measured state was outside the envelope of the last verified failsafe's
+prediction for the time it was measured (1: it brakes, or with a holding failsafe holds q_v)
+and how far from it it was (the largest |q − q̂| [rad] and |q̇ − q̂̇| [rad/s], NaN without a
+prediction), and the age [s] of the state the update started from.
 Ticks spent braking evaluate no margin: their Δ and terms are NaN."""
 _DIAG = {name: i for i, name in enumerate(GOVERNOR_DIAGNOSTICS)}
 
@@ -121,7 +122,8 @@ class GovernorStep:
     q_v: np.ndarray
     diagnostics: np.ndarray
     braking: bool  # braking is being executed (the failsafe, or outside the envelope)
-    # [q; q̇] the accepted q_v's verified failsafe predicts one period on (NaN: none)
+    # [q0; q̇0; t0]: the state the accepted q_v's failsafe was verified from and when it
+    # holds, on the state's clock (t0 NaN: one period before the next update); NaN: none
     expected: np.ndarray
 
 
@@ -143,13 +145,13 @@ class GovernorCore:
         self._kp = np.asarray(kp, float)
         self._kd = np.asarray(kd, float)
         self._arms = failsafe.lever_arms(self._chain, body)
-        self._gravity_lipschitz = failsafe.gravity_lipschitz(self._chain, self._arms)
+        self._gravity_lipschitz = failsafe.gravity_lipschitz(self._chain)
         self._rest_static = failsafe.rest_energy_for(params.failsafe.rest_displacement, kp,
                                                      self._arms)
         # The static terms the failsafe keeps (sm.TERMS order): V(T) and the people are not.
         enabled = dict(params.margins.enabled, terminal_energy=False, human=False)
         self._failsafe_terms = np.array([enabled[t] for t in sm.TERMS])
-        self._no_expectation = np.full(2 * self._kp.size, np.nan)
+        self._no_expectation = np.full(2 * self._kp.size + 1, np.nan)
         self._no_expectation.setflags(write=False)
 
     @property
@@ -196,26 +198,34 @@ class GovernorCore:
         return True
 
     def update(self, q, v, q_v, q_r, obstacles: ObstacleSet, braking: bool = False,
-               state_age: float = 0.0, expected=None) -> GovernorStep:
+               state_age: float = 0.0, expected=None, state_time=None) -> GovernorStep:
         """One tick: q_v ← q_v + T_s Δ ρ, the step guarded (eq. 12; module docstring).
         `braking`: braking was being executed at the previous tick; it then continues
         until the arm is at rest (V <= E_rest), and the governor resumes from there.
         `state_age` [s]: how old (q, q̇) is (a robot heard over LCM, plus the command's way
-        back): it is first advanced that long under the q_v in force. `expected`: the
-        [q; q̇] the last tick's accepted failsafe predicted for now; a state outside
-        GovernorParams.envelope around it was not predicted by any verified failsafe, and
-        the governor brakes (within the torque limits) instead of stepping from it."""
+        back): it is first advanced that long under the q_v in force. `state_time` [s]:
+        when (q, q̇) was measured, on the clock of `expected` (None: one period after it).
+        `expected`: the last tick's GovernorStep.expected, from which the state the
+        accepted failsafe predicts for `state_time` is rolled out (holding q_v: what the
+        loop executes until the next q_v, however late that is); a state outside
+        GovernorParams.envelope around it was not predicted by any verified failsafe: the
+        governor brakes (within the torque limits) instead of stepping from it, or, with a
+        holding failsafe, holds q_v (the robot's own failsafe; a braking reference computed
+        from late states would feed them back through the loop's delay)."""
         p = self.params
+        deviation = self.deviation(q, v, q_v, expected, state_time)
+        start_time = np.nan if state_time is None else float(state_time) + state_age
         if state_age > 0:
             q, v = self.advance(q, v, q_v, state_age)
         static, people = obstacles.split_people()
         human = p.human is not None and any(people.counts)
         if not human:
             static, people = obstacles, ObstacleSet.empty()
-        deviation = self.deviation(q, v, expected)
         bound = p.envelope
         breach = bool(not braking and bound is not None
                       and (deviation[0] > bound[0] or deviation[1] > bound[1]))
+        if breach and not p.failsafe.braking:
+            return self._braking_result(q_v, q_v, breach, deviation, state_age, braking=False)
         if braking or breach:
             new_q_v, still_braking = self.braking_step(q, v, q_v, self.rest_energy(q, people))
             if still_braking:  # not yet at rest
@@ -237,8 +247,10 @@ class GovernorCore:
         step = p.period * delta * parts.sum(axis=0)
         halvings, braking, expected = 0, False, self._no_expectation
         if p.step_guard and p.guard == "failsafe":
-            step, halvings, braking, new_q_v, expected = self._failsafe_guard(
+            step, halvings, braking, new_q_v, verified = self._failsafe_guard(
                 q, v, q_v, step, static, people)
+            if verified:
+                expected = np.concatenate([q, v, [start_time]])
         elif p.step_guard and np.any(step != 0):
             while not self.is_safe_to_hold(q, v, q_v + step, obstacles):
                 if halvings == p.max_step_halvings:
@@ -263,33 +275,45 @@ class GovernorCore:
         prediction = self._predictors[0].rollout(q, v, q_v, duration / steps, steps)
         return prediction.q[-1].copy(), prediction.v[-1].copy()
 
-    def deviation(self, q, v, expected) -> tuple[float, float]:
-        """(max |q − q̂| [rad], max |q̇ − q̂̇| [rad/s]) from `expected` = [q̂; q̂̇], the last
-        tick's prediction for now (NaN, NaN when there is none)."""
-        if expected is None or not np.all(np.isfinite(expected)):
-            return np.nan, np.nan
+    def deviation(self, q, v, q_v, expected, state_time=None) -> tuple[float, float]:
+        """(max |q − q̂| [rad], max |q̇ − q̂̇| [rad/s]) of the measured state from (q̂, q̂̇),
+        the state `expected` = [q0; q̇0; t0] reaches holding q_v (the q_v in force) until
+        `state_time` (None or t0 NaN: one period on). (NaN, NaN) without an expectation, or
+        for a state measured before t0 (a status from before the q_v acted) or more than
+        the failsafe's horizon after it."""
         n = q.shape[0]
-        return float(np.max(np.abs(q - expected[:n]))), float(np.max(np.abs(v - expected[n:])))
+        if expected is None or not np.all(np.isfinite(expected[:2 * n])):
+            return np.nan, np.nan
+        t0 = expected[2 * n]
+        elapsed = (self.params.period if state_time is None or not np.isfinite(t0)
+                   else float(state_time) - t0)
+        if not (-1e-9 <= elapsed <= self.params.failsafe.steps * self.params.prediction_dt):
+            return np.nan, np.nan
+        q_hat, v_hat = expected[:n], expected[n:2 * n]
+        if elapsed > 1e-9:
+            q_hat, v_hat = self.advance(q_hat, v_hat, q_v, elapsed)
+        return float(np.max(np.abs(q - q_hat))), float(np.max(np.abs(v - v_hat)))
 
     # -- the failsafe guard (erg_drake.erg.failsafe) ----------------------------------------
 
     def _braking_result(self, q_v, new_q_v, breach: bool = False, deviation=(np.nan, np.nan),
-                        state_age: float = 0.0) -> GovernorStep:
-        """A tick spent braking: Δ and the terms are not evaluated (NaN)."""
+                        state_age: float = 0.0, braking: bool = True) -> GovernorStep:
+        """A tick spent braking (or, `braking` false, holding q_v): Δ and the terms are not
+        evaluated (NaN)."""
         diagnostics = np.full(len(GOVERNOR_DIAGNOSTICS), np.nan)
         diagnostics[_DIAG["step_norm"]] = np.linalg.norm(new_q_v - q_v)
         diagnostics[_DIAG["guard_halvings"]] = 0.0
-        diagnostics[_DIAG["braking"]] = 1.0
+        diagnostics[_DIAG["braking"]] = float(braking)
         diagnostics[_DIAG["nonfinite_inputs"]] = 0.0
         diagnostics[_DIAG["envelope_breach"]] = float(breach)
         diagnostics[_DIAG["envelope_q"]], diagnostics[_DIAG["envelope_v"]] = deviation
         diagnostics[_DIAG["state_age"]] = state_age
-        return GovernorStep(q_v=new_q_v, diagnostics=diagnostics, braking=True,
+        return GovernorStep(q_v=new_q_v, diagnostics=diagnostics, braking=braking,
                             expected=self._no_expectation)
 
     def _failsafe_guard(self, q, v, q_v, step, static, people):
-        """(step, halvings, braking, new q_v, expected): the first of step, step/2, ..., 0
-        whose failsafe passes (and the state its prediction expects one period on), else
+        """(step, halvings, braking, new q_v, verified): the first of step, step/2, ..., 0
+        whose failsafe passes (verified: true), else
         the executed failsafe: braking, or with a holding failsafe (FailsafeParams.braking
         false) q_v held — the failsafe verified at the last tick, continued."""
         p = self.params
@@ -298,25 +322,23 @@ class GovernorCore:
                       else p.guard_thresholds)  # a holding failsafe grows them at its end
         candidates = [step / 2 ** k for k in range(p.max_step_halvings + 1)] \
             if np.any(step != 0) else []
+        budget = [p.failsafe.budget]  # samples a holding failsafe may still roll out
         for relaxed in (False, True):  # the recovery thresholds only when nothing passes
             limits = (self.recovery_thresholds(q, v, q_v, static, rest, thresholds) if relaxed
                       else thresholds)
             if limits is None:
                 continue
             for halvings, candidate in enumerate(candidates + [np.zeros_like(step)]):
+                if budget[0] is not None and budget[0] <= 0:
+                    break  # spent: q_v is held below (the hold verified last tick)
                 prediction = self._verified_failsafe(q, v, q_v + candidate, static, people, rest,
-                                                     limits)
+                                                     limits, budget)
                 if prediction is not None:
-                    return candidate, halvings, False, q_v + candidate, self._expected(prediction)
+                    return candidate, halvings, False, q_v + candidate, True
         if not p.failsafe.braking:
-            return np.zeros_like(step), len(candidates) + 1, False, q_v, self._no_expectation
+            return np.zeros_like(step), len(candidates) + 1, False, q_v, False
         new_q_v, _ = self.braking_step(q, v, q_v, rest)
-        return new_q_v - q_v, len(candidates) + 1, True, new_q_v, self._no_expectation
-
-    def _expected(self, prediction: Prediction) -> np.ndarray:
-        """[q; q̇] of a prediction one ERG period on."""
-        k = min(self._period_steps(), len(prediction.q) - 1)
-        return np.concatenate([prediction.q[k], prediction.v[k]])
+        return new_q_v - q_v, len(candidates) + 1, True, new_q_v, False
 
     def _extended(self, q, v, q_v, steps, hypothesis: int = 0, **failsafe):
         return self._predictors[hypothesis].rollout_extended(
@@ -337,8 +359,8 @@ class GovernorCore:
 
     def failsafe_thresholds(self, q, rest: float) -> np.ndarray:
         """The guard's thresholds grown by what may still change once V <= rest."""
-        mass_min = 0.5 * smallest_mass_eigenvalue(self._chain, q)
-        bounds = failsafe.rest_bounds(rest, self._kp, self._kd, self._arms, mass_min,
+        mobility = failsafe.joint_mobility(self._chain, q)
+        bounds = failsafe.rest_bounds(rest, self._kp, self._kd, self._arms, mobility,
                                       self._gravity_lipschitz)
         return self.params.guard_thresholds + np.array([bounds.get(t, 0.0) for t in sm.TERMS])
 
@@ -378,23 +400,48 @@ class GovernorCore:
         return self._verified_failsafe(q, v, q_v, static, people, rest, thresholds) is not None
 
     def _verified_failsafe(self, q, v, q_v, static: ObstacleSet, people: ObstacleSet,
-                           rest: float, thresholds=None) -> Prediction | None:
+                           rest: float, thresholds=None, budget=None) -> Prediction | None:
         if not self.params.failsafe.braking:
-            return self._verified_hold(q, v, q_v, static, people, thresholds)
+            return self._verified_hold(q, v, q_v, static, people, thresholds, budget)
         return self._verified_braking(q, v, q_v, static, people, rest, thresholds)
 
+    def _terminal_set(self, q_v, static: ObstacleSet, thresholds):
+        """energies ↦ whether {V <= E} about the held q_v keeps every enabled static margin
+        above `thresholds` (failsafe.terminal_set_fits, with this arm's rooms at rest)."""
+        m = self.params.margins
+        rest = self._extended(q_v, np.zeros_like(q_v), q_v, 0)  # at rest at q_v: τ = g(q_v)
+        at_rest = sm.raw_margins(rest, static, m, implementation=self.kernels.margins)
+        on = dict(zip(sm.TERMS, self._failsafe_terms))
+        limit = dict(zip(sm.TERMS, thresholds))
+        off = np.full_like(q_v, np.inf)
+        rooms = (m.tau_max - limit["torque"] if on["torque"] else off,
+                 (np.minimum(q_v - m.q_min, m.q_max - q_v) - limit["joint_range"]
+                  if on["joint_range"] else off),
+                 m.qd_max - limit["joint_speed"] if on["joint_speed"] else off)
+        ee = at_rest[sm.TERMS.index("ee_speed")] - limit["ee_speed"] if on["ee_speed"] else np.inf
+        obstacle = min((at_rest[sm.TERMS.index(t)] - limit[t] if on[t] else np.inf)
+                       for t in ("wall", "sphere", "cylinder"))
+        chain = dict(kp=self._kp, kd=self._kd, arms=self._arms,
+                     mobility=failsafe.joint_mobility(self._chain, q_v),
+                     gravity_lipschitz=self._gravity_lipschitz, q_v=q_v, tau_rest=rest.tau[0],
+                     limits_room=rooms, ee_room=ee, obstacle_room=obstacle)
+        return lambda energies: failsafe.terminal_set_fits(energies, **chain)
+
     def _verified_hold(self, q, v, q_v, static: ObstacleSet, people: ObstacleSet,
-                       thresholds=None) -> Prediction | None:
+                       thresholds=None, budget=None) -> Prediction | None:
         """A failsafe that holds q_v (FailsafeParams.braking false), verified for all time:
         the prediction holding q_v up to sample N, where N is the first ERG-period sample
-        at which the terminal certificate holds (erg_drake.erg.failsafe: V_N then bounds
-        every later state, so margins at N above the rest bounds of V_N keep every margin
-        for ever); every sample up to N above `thresholds` (default the guard's); with
+        at which the terminal certificate holds (V <= V_N from then on keeps q within δ of
+        q_v and |q̇_i| within ω_i: failsafe.terminal_set_fits, joint by joint, against the
+        arm's room at rest at q_v); every sample up to N above `thresholds`
+        (default the guard's); with
         people, V_N within the mode's rest energy and their condition up to N. None when no
         such N exists within FailsafeParams.steps samples (the whole prediction is returned:
         it predicts the next period's state). Plant hypotheses are held to
         `thresholds` grown by the static rest bounds over the whole horizon (they need not
-        settle about q_v under the model's gravity)."""
+        settle about q_v under the model's gravity). `budget`: a one-element list of the
+        samples the tick may still roll out (None inside: no limit), decremented; once it is
+        spent the hold is not verified (None)."""
         p, f = self.params, self.params.failsafe
         base = p.guard_thresholds if thresholds is None else thresholds
         human = p.human is not None and any(people.counts)
@@ -404,7 +451,8 @@ class GovernorCore:
             e_human = human_safety.rest_energy(p.human, people, J, mass_matrix(self._chain, q))
         terms = self._failsafe_terms
         period = self._period_steps()
-        mass_min = 0.5 * smallest_mass_eigenvalue(self._chain, q)
+        q_v = np.asarray(q_v, float)
+        fits = self._terminal_set(q_v, static, base)
         # Rolled out a piece at a time (from each piece's last sample), ending at the first
         # piece that holds the terminal sample; after it the certificate keeps every margin,
         # so the samples checked against `base` are the prefix up to that piece.
@@ -413,16 +461,17 @@ class GovernorCore:
         done = 0
         while done < f.steps and terminal is None:
             steps = min(chunk, f.steps - done)
+            if budget is not None and budget[0] is not None:
+                if budget[0] <= 0:
+                    return None
+                budget[0] -= steps
             part = self._extended(start[0], start[1], q_v, steps, 0, brake_start=-1,
                                   with_speeds=human)
             raw = sm.raw_margins(part, static, p.margins, implementation=self.kernels.margins)
             if np.any(terms & ~(raw >= base)):
                 return None
-            at = sm.sample_margins(part, static, p.margins, period)  # samples 0, period, ...
-            energies = part.energy[::period][:len(at)]
-            grow = failsafe.rest_bounds_vector(energies, self._kp, self._kd, self._arms,
-                                               mass_min, self._gravity_lipschitz, sm.TERMS)
-            ok = np.all((at >= base + grow) | ~terms, axis=1) & (energies <= e_human)
+            energies = part.energy[::period]  # samples 0, period, ...
+            ok = fits(energies) & (energies <= e_human)
             if np.any(ok):
                 terminal = done + int(np.argmax(ok)) * period
             parts.append(part)

@@ -17,7 +17,8 @@ Why "for all time", not only over a horizon:
     body point moved by joint i from that joint's origin, whatever the configuration).
     E_rest is chosen for a given b (`rest_energy_for`, 0.5 mm by default) and the guard's
     thresholds grow by b (obstacles), 2δ (joint range) and the torque and speed those
-    bounds allow (`rest_bounds`).
+    bounds allow (`rest_bounds`): |q̇_i| <= sqrt(2E_rest·(M⁻¹)_ii), the largest q̇_i of
+    kinetic energy E_rest (`joint_mobility`).
   recursion. The failsafe verified at tick k, continued from tick k+1, brakes at once. If
     no candidate passes at k+1 (not even holding q_v one more period), the governor executes
     that verified failsafe (`braking` diagnostic): with the exact model the plant follows the
@@ -26,8 +27,9 @@ Assumptions: the exact model (a payload hypothesis is rolled out too, erg.payloa
 vertices only); the 2 ms prediction against the 1 kHz plant and the plant's one-tick delay
 before a new q_v acts, covered by the guard's margins (measured, not proven); static
 obstacles (moving people: erg_drake.erg.human_safety adds the reachable sets); the speed
-bound after the failsafe uses the smallest eigenvalue of M at the current configuration,
-halved (M changes little over the 2δ that remains).
+bound after the failsafe uses (M⁻¹)_ii at one configuration (the measured one; a holding
+failsafe's q_v, which the resting arm is within δ of), doubled (M changes little over
+what remains).
 """
 
 from __future__ import annotations
@@ -38,20 +40,22 @@ import numpy as np
 from numba import njit
 
 from erg_drake.model.body import Body
-from erg_drake.model.chain import ChainModel
+from erg_drake.model.chain import ChainModel, inverse_mass_diagonal
 
 
 @dataclass(frozen=True)
 class FailsafeParams:
     """beta: the fraction of velocity the braking takes per ERG period; torque_fraction: of
     τ_max the braking may use; steps: prediction samples within which the failsafe must come
-    to rest; rest_displacement b [m]: how far any body point may still move once at rest."""
+    to rest; rest_displacement b [m]: how far any body point may still move once at rest;
+    budget: samples a holding failsafe's guard may roll out per tick (None: no limit)."""
 
     beta: float
     torque_fraction: float
     steps: int
     rest_displacement: float
     braking: bool  # False: the failsafe holds the new q_v (a robot that holds the last command)
+    budget: int | None
 
     @staticmethod
     def from_config(config, prediction_dt: float) -> "FailsafeParams":
@@ -61,7 +65,9 @@ class FailsafeParams:
         horizon = f.horizon if f.braking else f.hold_horizon
         return FailsafeParams(beta=f.beta, torque_fraction=f.torque_fraction,
                               steps=int(round(horizon / prediction_dt)),
-                              rest_displacement=f.rest_displacement, braking=f.braking)
+                              rest_displacement=f.rest_displacement, braking=f.braking,
+                              budget=None if f.braking else int(round(f.hold_budget
+                                                                      / prediction_dt)))
 
 
 def lever_arms(model: ChainModel, body: Body) -> np.ndarray:
@@ -89,57 +95,110 @@ def rest_energy_for(displacement: float, kp, arms) -> float:
     return 0.5 * (displacement / (2.0 * total)) ** 2 if total > 0 else np.inf
 
 
-def rest_bounds(energy: float, kp, kd, arms, mass_min: float, gravity_lipschitz: float):
+def joint_mobility(model: ChainModel, q) -> np.ndarray:
+    """2·(M(q)⁻¹)_ii (n,): the rest bounds' per-joint bound on (M⁻¹)_ii near q (doubled: M
+    changes little over the rest set, module docstring)."""
+    return 2.0 * inverse_mass_diagonal(model, q)
+
+
+def rest_bounds(energy: float, kp, kd, arms, mobility, gravity_lipschitz):
     """What can still change once V <= energy with q_v held (module docstring), as a dict of
     raw-margin terms → bound: joint_range 2δ_max [rad]; wall/sphere/cylinder Σ 2δ_i R_i [m];
-    joint_speed sqrt(2E/m_min) [rad/s]; ee_speed Σ R_i·that [m/s]; torque, per joint
-    K_P δ + K_D q̇_max + L_g Σ 2δ, the largest [N·m].
+    joint_speed max_i ω_i with ω_i = sqrt(2E·mobility_i) [rad/s]; ee_speed the larger of
+    Σ R_i ω_i [m/s] and Σ ω_i [rad/s] (the EE's linear and angular speeds);
+    torque, per joint K_P,i δ_i + K_D,i ω_i + Σ_j L_ij 2δ_j, the largest [N·m].
 
-    mass_min: a lower bound of M's eigenvalues [kg·m²]; gravity_lipschitz L_g [N·m/rad].
+    mobility (n,): upper bounds of (M⁻¹)_ii (`joint_mobility`); gravity_lipschitz L
+    (n, n) [N·m/rad] (`gravity_lipschitz`).
     """
     torque, joint_range, speed, ee_speed, travel = _rest_bounds(
         float(energy), np.asarray(kp, float), np.asarray(kd, float), np.asarray(arms, float),
-        float(mass_min), float(gravity_lipschitz))
+        np.asarray(mobility, float), np.asarray(gravity_lipschitz, float))
     return {"torque": torque, "joint_range": joint_range, "joint_speed": speed,
             "ee_speed": ee_speed, "wall": travel, "sphere": travel, "cylinder": travel}
 
 
-def rest_bounds_vector(energies, kp, kd, arms, mass_min: float, gravity_lipschitz: float,
+def rest_bounds_vector(energies, kp, kd, arms, mobility, gravity_lipschitz,
                        terms) -> np.ndarray:
     """rest_bounds of each of `energies` (K,), as rows (K, len(terms)) in `terms` order (a
     term without a bound, 0)."""
-    energies = np.asarray(energies, float)
-    kp, kd, arms = (np.asarray(a, float) for a in (kp, kd, arms))
-    delta = np.sqrt(2.0 * np.maximum(energies, 0.0)[:, None] / kp)  # (K, n)
-    travel = 2.0 * delta @ arms
-    speed = np.sqrt(2.0 * np.maximum(energies, 0.0) / mass_min)
-    torque = np.max(kp * delta + kd * speed[:, None]
-                    + gravity_lipschitz * 2.0 * delta.sum(axis=1)[:, None], axis=1)
-    columns = {"torque": torque, "joint_range": 2.0 * delta.max(axis=1), "joint_speed": speed,
-               "ee_speed": float(np.sum(arms)) * speed, "wall": travel, "sphere": travel,
-               "cylinder": travel}
+    reach = 2.0
+    energies = np.maximum(np.asarray(energies, float), 0.0)
+    kp, kd, arms, mobility = (np.asarray(a, float) for a in (kp, kd, arms, mobility))
+    delta = np.sqrt(2.0 * energies[:, None] / kp)  # (K, n)
+    travel = reach * delta @ arms
+    speed = np.sqrt(2.0 * energies[:, None] * mobility)  # (K, n): ω_i
+    torque = np.max(kp * delta + kd * speed + reach * delta @ np.asarray(gravity_lipschitz).T,
+                    axis=1)
+    # The EE's linear speed is at most Σ R_i ω_i, its angular speed Σ ω_i (eq. 37 has both).
+    ee_speed = np.maximum(speed @ arms, speed.sum(axis=1))
+    columns = {"torque": torque, "joint_range": reach * delta.max(axis=1),
+               "joint_speed": speed.max(axis=1), "ee_speed": ee_speed, "wall": travel,
+               "sphere": travel, "cylinder": travel}
     zero = np.zeros(len(energies))
     return np.column_stack([columns.get(t, zero) for t in terms])
 
 
+def terminal_set_fits(energies, *, kp, kd, arms, mobility, gravity_lipschitz, q_v, tau_rest,
+                      limits_room, ee_room: float, obstacle_room: float) -> np.ndarray:
+    """Whether {V <= E} about a held q_v keeps every margin, for each of `energies` (K,):
+    the holding failsafe's terminal certificate. There |q_i − q_v,i| <= δ_i =
+    sqrt(2E/K_P,i) and |q̇_i| <= ω_i = sqrt(2E·mobility_i), so joint by joint
+    |τ_i| <= |τ_rest,i| + K_P,i δ_i + K_D,i ω_i + Σ_j L_ij δ_j (τ_rest = g(q_v), the torque at
+    rest), the joint range and speed keep δ_i and ω_i, the EE's speeds are at most
+    max(Σ R_i ω_i, Σ ω_i) and every body point is within Σ δ_i R_i of where it is at q_v.
+
+    limits_room: (torque, joint range, joint speed) each (n,), the room at rest joint by
+    joint — τ_max − threshold, the distance of q_v to the range less its threshold, q̇_max
+    less its threshold (+inf where a term is off); ee_room, obstacle_room: the EE-speed and
+    the smallest obstacle margin at rest less their thresholds (+inf: off). Each joint is
+    held to its own room (not the smallest room against the largest bound)."""
+    energies = np.maximum(np.asarray(energies, float), 0.0)[:, None]
+    kp, kd, arms, mobility = (np.asarray(a, float) for a in (kp, kd, arms, mobility))
+    torque_room, range_room, speed_room = (np.asarray(r, float) for r in limits_room)
+    delta = np.sqrt(2.0 * energies / kp)  # (K, n)
+    speed = np.sqrt(2.0 * energies * mobility)
+    torque = np.abs(np.asarray(tau_rest, float)) + kp * delta + kd * speed \
+        + delta @ np.asarray(gravity_lipschitz, float).T
+    return (np.all(torque <= torque_room, axis=1) & np.all(delta <= range_room, axis=1)
+            & np.all(speed <= speed_room, axis=1)
+            & (np.maximum(speed @ arms, speed.sum(axis=1)) <= ee_room)
+            & (delta @ arms <= obstacle_room))
+
+
 @njit(cache=True)
-def _rest_bounds(energy, kp, kd, arms, mass_min, gravity_lipschitz):
+def _rest_bounds(energy, kp, kd, arms, mobility, gravity_lipschitz):
     """(torque, joint_range, joint_speed, ee_speed, travel) of rest_bounds."""
     n = kp.shape[0]
     delta = np.sqrt(2.0 * energy / kp)
+    speed = np.sqrt(2.0 * energy * mobility)  # ω_i
     travel = 0.0
-    total = 0.0
+    linear = 0.0
     for i in range(n):
         travel += 2.0 * delta[i] * arms[i]
-        total += 2.0 * delta[i]
-    speed = np.sqrt(2.0 * energy / mass_min)
+        linear += arms[i] * speed[i]
     torque = -np.inf
     for i in range(n):
-        torque = max(torque, kp[i] * delta[i] + kd[i] * speed + gravity_lipschitz * total)
-    return torque, 2.0 * np.max(delta), speed, np.sum(arms) * speed, travel
+        change = 0.0  # |Δg_i| <= Σ_j L_ij 2δ_j
+        for j in range(n):
+            change += gravity_lipschitz[i, j] * 2.0 * delta[j]
+        torque = max(torque, kp[i] * delta[i] + kd[i] * speed[i] + change)
+    # The EE's linear speed is at most Σ R_i ω_i, its angular speed Σ ω_i (eq. 37 has both).
+    return torque, 2.0 * np.max(delta), np.max(speed), max(linear, np.sum(speed)), travel
 
 
-def gravity_lipschitz(model: ChainModel, arms) -> float:
-    """L_g [N·m/rad]: |∂g_i/∂q_j| <= |gravity|·Σ_k m_k·R_j (every mass moved by joint j is at
-    most R_j from its axis), the largest over j."""
-    return float(np.linalg.norm(model.gravity) * np.sum(model.mass) * np.max(arms, initial=0.0))
+def gravity_lipschitz(model: ChainModel) -> np.ndarray:
+    """L [N·m/rad] (n, n): |∂g_i/∂q_j| <= L_ij = |gravity|·Σ_{k>=m} m_k·d_mk with m = max(i, j)
+    and d_mk = Σ_{l=m+1..k} |p_pf,l| + |com_k| >= |c_k − o_m| (link k's centre of mass
+    from joint m's origin). (g_i = −Σ_{k>=i} m_k gᵀ(a_i × (c_k − o_i)); joint j <= i turns
+    that moment arm rigidly, j > i moves c_k about a_j: either way by at most |c_k − o_m|.)
+    So |g_i(q') − g_i(q)| <= (L |q' − q|)_i."""
+    n = model.mass.shape[0]
+    steps = np.linalg.norm(model.p_pf, axis=1)
+    moment = np.zeros(n)  # Σ_{k>=m} m_k d_mk
+    for m in range(n):
+        for k in range(m, n):
+            moment[m] += model.mass[k] * (np.sum(steps[m + 1:k + 1])
+                                          + np.linalg.norm(model.com[k]))
+    index = np.arange(n)
+    return np.linalg.norm(model.gravity) * moment[np.maximum.outer(index, index)]

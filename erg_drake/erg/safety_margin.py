@@ -17,7 +17,7 @@ from numba import njit
 from erg_drake.kernels import COMPILED, ORACLE
 from erg_drake.model.body import Body
 from erg_drake.obstacles.geometry import (
-    capsule_to_row, cylinder_distances, min_capsule_distances, nan_min, sphere_distances,
+    cylinder_distances, min_capsule_distances, nan_min, sphere_distances,
     wall_clearance)
 
 TERMS = ("torque", "joint_range", "joint_speed", "ee_speed", "wall", "sphere", "cylinder",
@@ -227,55 +227,6 @@ def _raw_margins(TAU, Q, V, EE, E, P, terminal_index, tau_max, q_min, q_max, qd_
     out[8] = np.inf
     for t in range(out.shape[0]):
         scaled[t] = kappa[t] * out[t] if enabled[t] else np.inf
-
-
-def sample_margins(prediction, obstacles, params: SafetyMarginParams, stride: int) -> np.ndarray:
-    """The raw margins of TERMS at samples 0, stride, 2·stride, ... each on its own (not the
-    minimum over the prediction): (K, len(TERMS)), terminal energy and human +inf. One
-    compiled pass; the same numbers as raw_margins on each sample alone."""
-    body = params.body
-    count = (len(prediction.q) - 1) // stride + 1
-    out = np.empty((count, len(TERMS)))
-    d_w, d_s, d_c = params.obstacle_margins
-    _sample_margins(prediction.tau, prediction.q, prediction.v, prediction.ee_speed,
-                    prediction.points, int(stride), params.tau_max, params.q_min, params.q_max,
-                    params.qd_max, float(params.ee_linear_speed), float(params.ee_angular_speed),
-                    body.point_radii, body.capsule_a, body.capsule_b, body.radii,
-                    obstacles.walls, obstacles.spheres, obstacles.cylinders, float(d_w),
-                    float(d_s), float(d_c), out)
-    return out
-
-
-@njit(cache=True)
-def _sample_margins(TAU, Q, V, EE, P, stride, tau_max, q_min, q_max, qd_max, linear_max,
-                    angular_max, point_radii, capsule_a, capsule_b, radii, walls, spheres,
-                    cylinders, d_w, d_s, d_c, out):
-    """sample_margins' rows, sample by sample (the minima of _raw_margins, per sample)."""
-    ns = spheres.shape[0]
-    for r in range(out.shape[0]):
-        k = r * stride
-        sphere = cylinder = np.inf
-        torque, joint_range, joint_speed = _joint_terms(
-            TAU, Q, V, k, tau_max, q_min, q_max, qd_max, np.inf, np.inf, np.inf)
-        ee = nan_min(linear_max - EE[k, 0], angular_max - EE[k, 1])
-        wall = _wall_term(P, k, walls, point_radii, np.inf)
-        for c in range(radii.shape[0]):
-            for j in range(ns + cylinders.shape[0]):
-                d = capsule_to_row(P, k, capsule_a[c], capsule_b[c], j, spheres, cylinders,
-                                   radii[c])
-                if j < ns:
-                    sphere = nan_min(sphere, d)
-                else:
-                    cylinder = nan_min(cylinder, d)
-        out[r, 0] = torque
-        out[r, 1] = joint_range
-        out[r, 2] = joint_speed
-        out[r, 3] = ee
-        out[r, 4] = wall - d_w
-        out[r, 5] = sphere - d_s
-        out[r, 6] = cylinder - d_c
-        out[r, 7] = np.inf
-        out[r, 8] = np.inf
 
 
 def dynamic_safety_margin(prediction, obstacles, params: SafetyMarginParams,

@@ -29,6 +29,7 @@ class ErgGovernor(LeafSystem):
         - q_target
         - obstacles
         - state_age (optional)
+        - state_time (optional)
         output_ports:
         - q_applied
         - diagnostics
@@ -39,11 +40,13 @@ class ErgGovernor(LeafSystem):
     period: q_v (initialised to the measured q at initialization), the diagnostics (named
     by GOVERNOR_DIAGNOSTICS) and the wall-clock time of the last update [s], each the output
     of the same name, `braking` (1 while braking is executed, until the arm is at rest:
-    erg_drake.erg.failsafe) and `expected`, the [q; q̇] the accepted failsafe predicts for
-    the next update (GovernorCore.update: a state outside its envelope brakes). With
-    `state_age` (a robot heard over LCM), the input of that name [s] says how old `state`
-    is; with `state_age_offset` [s] (the command's way to the robot) added, the update
-    first advances the state by that much.
+    erg_drake.erg.failsafe) and `expected`, [q0; q̇0; t0] the state the accepted failsafe
+    was verified from and when (GovernorCore.update: a state outside the envelope of what
+    it predicts for the next measurement brakes, or holds q_v). With `state_age` (a robot
+    heard over LCM), the input of that name [s] says how old `state` is and `state_time`
+    [s] when it was measured (the status's utime; without them, the context's time); with
+    `state_age_offset` [s] (the command's way to the robot) added, the update first
+    advances the state by that much.
     Non-finite inputs are counted; with a finite state but a non-finite reference or
     obstacle set (data older than the sensing's max age), the governor continues the
     failsafe it verified last (`GovernorCore.blind_braking_step`: braking to rest, or
@@ -61,6 +64,8 @@ class ErgGovernor(LeafSystem):
         self._state_port = self.DeclareVectorInputPort(name="state", size=2 * n)
         self._age_port = (self.DeclareVectorInputPort(name="state_age", size=1) if state_age
                           else None)
+        self._time_port = (self.DeclareVectorInputPort(name="state_time", size=1) if state_age
+                           else None)
         self._age_offset = float(state_age_offset)
         self._target_port = self.DeclareVectorInputPort(name="q_target", size=n)
         self._obstacles_port = self.DeclareAbstractInputPort(
@@ -69,7 +74,7 @@ class ErgGovernor(LeafSystem):
         self._diagnostics_index = self.DeclareDiscreteState(len(GOVERNOR_DIAGNOSTICS))
         self._compute_time_index = self.DeclareDiscreteState(1)
         self._braking_index = self.DeclareDiscreteState(1)
-        self._expected_index = self.DeclareDiscreteState(np.full(2 * n, np.nan))
+        self._expected_index = self.DeclareDiscreteState(np.full(2 * n + 1, np.nan))
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=core.params.period, offset_sec=0.0, update=self._update)
         self.DeclareInitializationDiscreteUpdateEvent(update=self._initialize)
@@ -111,6 +116,8 @@ class ErgGovernor(LeafSystem):
         expected = context.get_discrete_state(self._expected_index).get_value()
         age = (0.0 if self._age_port is None
                else float(self._age_port.Eval(context)[0]) + self._age_offset)
+        measured = (context.get_time() if self._time_port is None
+                    else float(self._time_port.Eval(context)[0]))
         if not np.all(np.isfinite(q_v)) and np.all(np.isfinite(x)):
             # No state at initialization (a robot heard over LCM): start from the first one.
             q_v = x[:n].copy()
@@ -120,11 +127,12 @@ class ErgGovernor(LeafSystem):
             discrete_state.set_value(self._diagnostics_index, diagnostics)
             discrete_state.set_value(self._compute_time_index, [time.perf_counter() - start])
             return
-        expected_next = np.full(2 * n, np.nan)
+        expected_next = np.full(2 * n + 1, np.nan)
         if (np.all(np.isfinite(x)) and np.all(np.isfinite(q_r)) and obstacles.is_finite()
                 and np.isfinite(age)):
             step = self._core.update(x[:n], x[n:], q_v, q_r, obstacles, braking=braking,
-                                     state_age=age, expected=expected)
+                                     state_age=age, expected=expected,
+                                     state_time=measured if np.isfinite(measured) else None)
             q_v, diagnostics, braking = step.q_v, step.diagnostics, step.braking
             expected_next = step.expected
             diagnostics[_NONFINITE] = count

@@ -52,10 +52,12 @@ INBOX_COUNTS = ("received", "malformed", "out_of_order")
 """The `counts` output of every inbox, cumulative: valid messages taken, messages that did
 not decode or validate, and valid ones not newer (utime) than the newest taken."""
 
-OUTBOX_COUNTS = ("sent", "withheld_nonfinite", "withheld_stale", "clipped")
+OUTBOX_COUNTS = ("sent", "withheld_nonfinite", "withheld_stale", "clipped", "withheld_late")
 """CommandOutbox's `counts`, cumulative: commands sent, ticks withheld because the command
-was not finite or the status it was computed from was stale, and commands clipped to the
-robot's limits before they were sent (CommandBounds)."""
+was not finite or the status it was computed from was stale, commands clipped to the
+robot's limits before they were sent (CommandBounds), and ticks withheld because the send
+came later on the wall clock than its schedule by more than `max_lateness`."""
+_SEND, _NONFINITE, _STALE, _CLIPPED, _LATE = range(len(OUTBOX_COUNTS))
 
 _RECEIVED, _MALFORMED, _OUT_OF_ORDER, _RECEIVE_TIME, _UTIME, _LATENCY = range(6)
 
@@ -199,6 +201,8 @@ class StatusInbox(_Inbox):
         - state
         - status_age
         - counts
+        - status_time
+        - last_state
 
     `state` is [q; q̇] of the newest valid status, or NaN once that is older than
     `max_status_age` [s] (and before the first). Its age counts from the status's utime
@@ -208,7 +212,8 @@ class StatusInbox(_Inbox):
     malformed. Every controller here treats a non-finite state as no state (the ERG holds
     q_v, PD+g and the velocity interface output τ = 0, the braking QP commands q̇ = 0), and
     CommandOutbox sends nothing computed from it. `status_age` [s] is the time since that
-    status was sent.
+    status was sent, `status_time` [s] its utime (NaN before the first), `last_state` its
+    [q; q̇] whatever its age (what a command sent later was computed from).
     """
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
@@ -224,6 +229,13 @@ class StatusInbox(_Inbox):
                                STATUS_SPEED_FACTOR * np.asarray(limits.qd_max))
         self._max_age = float(max_status_age)
         self.DeclareVectorOutputPort(name="state", size=2 * num_joints, calc=self._calc_state)
+        self.DeclareVectorOutputPort(name="status_time", size=1, calc=self._calc_time)
+        self.DeclareVectorOutputPort(name="last_state", size=2 * num_joints,
+                                     calc=lambda c, o: o.SetFromVector(self._payload(c)))
+
+    def _calc_time(self, context, output):
+        utime = self._book(context)[_UTIME]
+        output.SetFromVector([utime * 1e-6 if np.isfinite(utime) else np.nan])
 
     def _decode(self, data):
         utime, x = messages.status_state(data, num_joints=self._n)
@@ -367,6 +379,7 @@ class CommandOutbox(LeafSystem):
         - command
         - status_age
         - state (with bounds)
+        - status_time (with max_lateness)
         output_ports:
         - counts
 
@@ -377,12 +390,18 @@ class CommandOutbox(LeafSystem):
     the last q): the robot's own expiry then acts (drake-franka-driver's --expire_sec:
     gravity compensation and damping, zero velocity). With `bounds` (CommandBounds) no
     command beyond the robot's limits leaves: it is clipped to them at the status state
-    `state` and counted. `counts` are cumulative, one per tick: OUTBOX_COUNTS.
+    `state` and counted. With `max_lateness` [s], a command sent later than its schedule
+    (the status's age on the wall clock, `status_time` its utime, beyond its age on the
+    simulator's, `status_age`: the process fell behind, and the command would reach the
+    robot later than the controller assumed) is withheld like one from stale status.
+    The decision, the send and the count are one discrete update (one verdict per tick).
+    `counts` are cumulative, one per tick: OUTBOX_COUNTS.
     """
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
                  control_mode: int, max_status_age: float, num_joints: int = 7,
-                 offset: float = 0.0, clock: str = "sim", bounds: CommandBounds | None = None):
+                 offset: float = 0.0, clock: str = "sim", bounds: CommandBounds | None = None,
+                 max_lateness: float | None = None):
         super().__init__()
         self._lcm, self._channel, self._mode, self._clock = lcm, channel, int(control_mode), clock
         self._max_age = float(max_status_age)
@@ -391,42 +410,45 @@ class CommandOutbox(LeafSystem):
         self._status_age = self.DeclareVectorInputPort(name="status_age", size=1)
         self._state = (self.DeclareVectorInputPort(name="state", size=2 * num_joints)
                        if bounds is not None else None)
+        self._max_lateness = None if max_lateness is None else float(max_lateness)
+        self._status_time = (self.DeclareVectorInputPort(name="status_time", size=1)
+                             if max_lateness is not None else None)
         self._counts_index = self.DeclareDiscreteState(len(OUTBOX_COUNTS))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=offset,
-                                                update=self._count)
-        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=offset,
-                                         publish=self._publish)
+                                                update=self._send)
         self.DeclareStateOutputPort("counts", self._counts_index)
 
     def _verdict(self, context) -> tuple[int, np.ndarray, bool]:
-        """(0 send, 1 withhold (non-finite), 2 withhold (stale status); the command to send;
+        """(_SEND, or the OUTBOX_COUNTS index of why it is withheld; the command to send;
         whether it was clipped)."""
         command = self._command.Eval(context)
-        if not self._status_age.Eval(context)[0] <= self._max_age:
-            return 2, command, False
+        age = self._status_age.Eval(context)[0]
+        if not age <= self._max_age:
+            return _STALE, command, False
+        if self._status_time is not None:
+            wall_age = clock_seconds(context, self._clock) - self._status_time.Eval(context)[0]
+            if not wall_age - age <= self._max_lateness:
+                return _LATE, command, False
         if not np.all(np.isfinite(command)):
-            return 1, command, False
+            return _NONFINITE, command, False
         if self._bounds is None:
-            return 0, command, False
+            return _SEND, command, False
         x = self._state.Eval(context)
         if not np.all(np.isfinite(x)):
-            return 2, command, False
+            return _STALE, command, False
         lo, hi = self._bounds(x)
         clipped = np.clip(command, lo, hi)
-        return 0, clipped, bool(np.any(clipped != command))
+        return _SEND, clipped, bool(np.any(clipped != command))
 
-    def _count(self, context, state):
-        verdict, _, clipped = self._verdict(context)
+    def _send(self, context, state):
+        verdict, command, clipped = self._verdict(context)
         counts = context.get_discrete_state(self._counts_index).get_value().copy()
         counts[verdict] += 1
-        counts[3] += float(clipped)
+        counts[_CLIPPED] += float(clipped)
         state.set_value(self._counts_index, counts)
-
-    def _publish(self, context):
-        verdict, command, _ = self._verdict(context)
-        if verdict == 2 and self._mode == VELOCITY_MODE:
-            verdict, command = 0, np.zeros_like(command)
-        if verdict == 0:
+        if verdict in (_STALE, _LATE) and self._mode == VELOCITY_MODE:
+            verdict, command = _SEND, np.zeros_like(command)  # a stop needs no state
+        if verdict == _SEND:
             self._lcm.Publish(channel=self._channel, buffer=messages.make_command(
                 utime=clock_utime(context, self._clock),
                 control_mode=self._mode, values=command))

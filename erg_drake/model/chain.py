@@ -520,15 +520,15 @@ def gravity_only(model: ChainModel, q, out=None) -> np.ndarray:
 
 
 @njit(cache=True)
-def _smallest_mass_eigenvalue(R_pf, p_pf, mass, com, I_com, gravity, q):
+def _inverse_mass_diagonal(R_pf, p_pf, mass, com, I_com, gravity, q):
     n = q.shape[0]
     M, g = np.empty((n, n)), np.empty(n)
     mass_and_gravity_kernel(R_pf, p_pf, mass, com, I_com, gravity, q, M, g)
-    return np.linalg.eigvalsh(M)[0]
+    return np.diag(np.linalg.inv(M)).copy()
 
 
-def smallest_mass_eigenvalue(model: ChainModel, q) -> float:
-    """The smallest eigenvalue of M(q) [kg·m²] (one compiled call)."""
-    return float(_smallest_mass_eigenvalue(model.R_pf, model.p_pf, model.mass, model.com,
-                                           model.I_com, model.gravity,
-                                           np.ascontiguousarray(q, dtype=float)))
+def inverse_mass_diagonal(model: ChainModel, q) -> np.ndarray:
+    """(M(q)⁻¹)_ii [1/(kg·m²)] (n,): the largest q̇_i of kinetic energy E is sqrt(2E (M⁻¹)_ii)
+    (one compiled call)."""
+    return _inverse_mass_diagonal(model.R_pf, model.p_pf, model.mass, model.com, model.I_com,
+                                  model.gravity, np.ascontiguousarray(q, dtype=float))

@@ -30,7 +30,7 @@ from erg_drake.scenario.derived import controller_plant_for
 from erg_drake.schema import Scenario
 from erg_drake.station.lcm import (
     COMMAND_INPUTS, control_mode, deployed, lcm_station_senses_aged_obstacles, make_lcm_robot,
-    make_lcm_station)
+    make_lcm_station, velocity_command_delay)
 from erg_drake.station.station import add_obstacle_source
 
 SIDES = ("robot", "people", "controller")
@@ -110,7 +110,7 @@ def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: Drake
     controller = builder.AddSystem(make_controller(
         scenario, controller_plant=controller_plant_for(scenario), aged_obstacles=aged,
         pd_on_robot=mode == "position", command_latency=scenario.lcm.command_latency,
-        command_delay=scenario.lcm.driver.expire_sec if mode == "velocity" else 0.0))
+        command_delay=velocity_command_delay(scenario) if mode == "velocity" else 0.0))
     state = station.GetOutputPort(names.STATE_PORT)
     command = station.GetInputPort(COMMAND_INPUTS[mode])
     connect_controller(builder, scenario, controller, references, state=state,
@@ -119,6 +119,8 @@ def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: Drake
     if controller.HasInputPort(names.STATE_AGE_PORT):
         builder.Connect(station.GetOutputPort(names.STATUS_AGE_PORT),
                         controller.GetInputPort(names.STATE_AGE_PORT))
+        builder.Connect(station.GetOutputPort(names.STATUS_TIME_PORT),
+                        controller.GetInputPort(names.STATE_TIME_PORT))
     log_controller(builder, scenario, controller, references)
     if kind == "braking_qp" and truth is not None:  # the people's truth beside what arrived
         log_true_separation(builder, scenario, truth, state)

@@ -193,9 +193,15 @@ def _validate_lcm(s: Scenario, source: str) -> None:
         raise InputError(source, "lcm.max_status_age",
                          f"must be at least two plant periods ({2 * step:g} s): a message "
                          f"takes one period across the seam")
-    if not 0 <= m.command_latency < s.erg.period:
+    if not step / 2 <= m.command_latency <= s.erg.period - step:
         raise InputError(source, "lcm.command_latency",
-                         f"must be in [0, erg.period), got {m.command_latency!r}")
+                         f"must be in [half a plant period, erg.period − a plant period] = "
+                         f"[{step / 2:g}, {s.erg.period - step:g}] s (sent half a period "
+                         f"before it is used, before the next status is drained), got "
+                         f"{m.command_latency!r}")
+    if not (m.max_command_lateness >= 0 and math.isfinite(m.max_command_lateness)):
+        raise InputError(source, "lcm.max_command_lateness",
+                         f"must be finite and >= 0, got {m.max_command_lateness!r}")
     d = m.driver
     if not (d.expire_sec >= 0 and math.isfinite(d.expire_sec)):
         raise InputError(source, "lcm.driver.expire_sec", f"must be >= 0, got {d.expire_sec!r}")
@@ -365,7 +371,8 @@ def _validate_erg(e: ErgConfig, source: str) -> None:
     if e.guard not in GUARDS:
         raise InputError(source, "erg.guard", f"unknown guard {e.guard!r} (known: {', '.join(GUARDS)})")
     f = e.failsafe
-    for name in ("beta", "torque_fraction", "horizon", "hold_horizon", "rest_displacement"):
+    for name in ("beta", "torque_fraction", "horizon", "hold_horizon", "hold_budget",
+                 "rest_displacement"):
         _positive(source, f"erg.failsafe.{name}", getattr(f, name))
     for name in ("beta", "torque_fraction"):
         if getattr(f, name) > 1:

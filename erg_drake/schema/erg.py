@@ -77,6 +77,11 @@ class FailsafeConfig:
     """[s] `horizon` of a failsafe that holds (braking false): within it the held PD+g must
     reach an energy below which every margin holds for ever (the terminal certificate);
     it is rolled out in pieces and ends as soon as it does."""
+    hold_budget: float = 1.0
+    """[s] of held prediction the step guard may roll out per tick over all its candidates
+    (braking false). Once spent, the tick keeps q_v: the hold the last tick verified, which
+    the robot executes anyway. It keeps one tick's compute bounded (a candidate that does
+    not settle within hold_horizon costs the whole horizon)."""
 
 
 @dc.dataclass

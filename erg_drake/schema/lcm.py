@@ -76,8 +76,15 @@ class LcmConfig:
     """[s] older robot status counts as none until status is back: the ERG holds q_v, and
     the controller sends q̇ = 0 in velocity mode, nothing in torque mode (the driver's
     expiry then acts)."""
-    command_latency: float = 0.0005
-    """[s] from this process's send to the driver's use of a command: the governor advances
-    the status it starts from by its age plus this (position mode)."""
+    command_latency: float = 0.005
+    """[s] position mode: from the governor's update to the driver's use of its command —
+    the update's compute budget (the command is sent half a plant period before). The
+    governor advances the status it starts from by its age plus this; a command whose send
+    misses its time by more than max_command_lateness is withheld (the driver holds the
+    last q, the hold verified the tick before)."""
+    max_command_lateness: float = 0.0005
+    """[s] how much later on the wall clock than its schedule a command may leave (every
+    mode): later, it is withheld (velocity mode: q̇ = 0 is sent). The process has fallen
+    behind, and the command would act on a state the controller did not plan for."""
     obstacles_period: float = 0.01
     """[s] between obstacle messages of `erg-drake people` (and of run --lcm's people)."""

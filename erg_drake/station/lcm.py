@@ -16,19 +16,22 @@ robot there are only drake-franka-driver's messages (erg_drake.lcm_io):
     - obstacles
     - obstacle_age (with people)
     - status_age
+    - status_time
     - status_counts
     - outbox_counts
     - obstacle_counts (with people)
 
 Per lcm.control_mode (`control_mode`: auto resolved):
-- position: the governor's q_v is the command, sent every ERG period right after its
-  update; drake-franka-driver runs PD+g on it at 1 kHz in its own loop and holds the last
-  one for ever. The status is drained just before each update. The governor's model is
-  that loop (`deployed`: the driver's gains, a failsafe that holds).
+- position: the governor's q_v is the command, sent every ERG period lcm.command_latency
+  after its update (less half a plant period, in time for the driver's next tick);
+  drake-franka-driver runs PD+g on it at 1 kHz in its own loop and holds the last one for
+  ever. The status is drained just before each update. The governor's model is that loop
+  (`deployed`: the driver's gains, a failsafe that holds).
 - velocity: the braking QP's q̇ every millisecond; the robot's velocity loop tracks it.
 - torque: τ without the controller model's g(q) every millisecond (libfranka adds the
   robot's own): PD+g in this process, on the 1 kHz path.
-No command beyond the robot's limits leaves (CommandBounds: clipped and counted). The
+No command beyond the robot's limits leaves (CommandBounds: clipped and counted), nor one
+later than its schedule by lcm.max_command_lateness (withheld and counted). The
 people arrive on lcm.obstacles_channel and are aged by their utime (a person expected by
 the scenario but missing from a message makes it malformed); the scenario's static
 obstacles are known to the controller.
@@ -57,7 +60,7 @@ from erg_drake.humans.systems import HumanObstacleSource
 from erg_drake.lcm_io import driver
 from erg_drake.lcm_io.robot import FRANKA_DRIVER_DIAGNOSTICS, FrankaDriver
 from erg_drake.lcm_io.systems import (
-    PANDA_CONTROL_MODES, POSITION_MODE, VELOCITY_MODE, CommandBounds, CommandInbox,
+    PANDA_CONTROL_MODES, POSITION_MODE, CommandBounds, CommandInbox,
     CommandOutbox, GravityRemoved, ObstacleInbox, StatusInbox, StatusOutbox, WithStaticObstacles)
 from erg_drake.model.chain import ChainModel
 from erg_drake.model.robot import panda_limits
@@ -125,6 +128,17 @@ def _velocity_deployed(scenario: Scenario) -> Scenario:
     return s
 
 
+def velocity_command_delay(scenario: Scenario) -> float:
+    """[s] (velocity mode) how long after the state it was computed from a q̇ command may
+    still act (the braking QP's eq. 4 response time grows by it): the state up to
+    lcm.max_status_age old when the command is sent (half a plant period after the drain,
+    up to lcm.max_command_lateness late), then re-applied by the driver until it is
+    --expire_sec old."""
+    m = scenario.lcm
+    return (m.max_status_age + scenario.plant.time_step / 2 + m.max_command_lateness
+            + m.driver.expire_sec)
+
+
 def driver_params(scenario: Scenario) -> driver.Params:
     """The robot side's driver model: lcm.driver's flags, the model's limits, the velocity
     loop of braking.interface_bandwidth, the controller's gains for the brake."""
@@ -158,9 +172,9 @@ def make_lcm_station(scenario: Scenario, lcm: DrakeLcmInterface, *, clock: str =
     controller_plant = controller_plant_for(scenario)
     limits = panda_limits(controller_plant)
     builder = DiagramBuilder()
-    if mode == POSITION_MODE:  # drained just before each governor update, sent just after
-        period = scenario.erg.period
-        status_offset, command_offset = period - step / 2, step / 2
+    if mode == POSITION_MODE:  # drained just before each governor update, sent in time for
+        period = scenario.erg.period  # its use command_latency after it
+        status_offset, command_offset = period - step / 2, m.command_latency - step / 2
     else:
         period, status_offset, command_offset = step, 0.0, step / 2
     status = builder.AddNamedSystem(names.STATUS_INBOX, StatusInbox(
@@ -188,10 +202,14 @@ def make_lcm_station(scenario: Scenario, lcm: DrakeLcmInterface, *, clock: str =
     bounds = CommandBounds(mode=mode, tau_max=limits.tau_max, qd_max=limits.qd_max,
                            gravity=ChainModel.from_plant(controller_plant, point_frames=[]),
                            kp=kp, kd=kd)
+    # The status may be max_status_age old at the drain, and it is sent that much later.
+    send_age = m.max_status_age + (command_offset - status_offset) % period
     outbox = builder.AddNamedSystem(names.COMMAND_OUTBOX, CommandOutbox(
         lcm=lcm, channel=m.command_channel, period=period, control_mode=mode,
-        max_status_age=m.max_status_age, offset=command_offset, clock=clock, bounds=bounds))
-    builder.Connect(state, outbox.GetInputPort("state"))
+        max_status_age=send_age, offset=command_offset, clock=clock, bounds=bounds,
+        max_lateness=m.max_command_lateness))
+    builder.Connect(status.GetOutputPort("last_state"), outbox.GetInputPort("state"))
+    builder.Connect(status.GetOutputPort("status_time"), outbox.GetInputPort("status_time"))
     if name == "torque":
         without_g = builder.AddNamedSystem(names.GRAVITY_REMOVED,
                                            GravityRemoved(controller_plant=controller_plant))
@@ -204,6 +222,7 @@ def make_lcm_station(scenario: Scenario, lcm: DrakeLcmInterface, *, clock: str =
     builder.ExportOutput(state, names.STATE_PORT)
     builder.ExportOutput(merged.GetOutputPort("obstacles"), names.OBSTACLES_PORT)
     builder.ExportOutput(status.GetOutputPort("status_age"), names.STATUS_AGE_PORT)
+    builder.ExportOutput(status.GetOutputPort("status_time"), names.STATUS_TIME_PORT)
     builder.ExportOutput(status.GetOutputPort("counts"), names.STATUS_COUNTS_PORT)
     builder.ExportOutput(outbox.GetOutputPort("counts"), names.OUTBOX_COUNTS_PORT)
     diagram = builder.Build()
