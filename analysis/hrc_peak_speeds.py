@@ -1,6 +1,7 @@
 """Per-marker peak speeds of Vicon CSV trials, before and after `glitches_as_gaps`.
 
-For each `*.csv` in DIR (default: the hrc recordings, /work/shared/data/mocap/hrc) prints
+For each `*.csv` in DIR (default: the shipped selection, diagrams/data/humans/hrc; the
+whole set of 22 trials: the data set named in diagrams/data/humans/README.md) prints
 one row per trial: every segment's peak speed [m/s] between consecutive valid samples (over
 the elapsed time, across gaps), how many samples the glitch rule made gaps at MAX_SPEED,
 and the peak afterwards. The table behind DEFAULT_GLITCH_SPEED (erg_drake/humans/glitches.py).
@@ -15,8 +16,9 @@ import numpy as np
 
 from erg_drake.humans.glitches import DEFAULT_GLITCH_SPEED, glitches_as_gaps
 from erg_drake.humans.vicon import read_vicon_csv
+from erg_drake.resources import diagrams_dir
 
-HRC = Path("/work/shared/data/mocap/hrc")
+HRC = diagrams_dir() / "data" / "humans" / "hrc"
 
 
 def table(directory: Path, max_speed: float) -> list[str]:

@@ -5,6 +5,7 @@
   erg-drake sim-robot SCENARIO [--lcm URL] [--duration S] [--log OUT.npz] [--rate R]
   erg-drake people SCENARIO [--lcm URL] [--duration S] [--rate R]
   erg-drake live SCENARIO [--html OUT.html] [--log OUT.npz] [--duration S] [--port P]
+  erg-drake driver-command SCENARIO [--lcm URL]
   erg-drake check LOG.npz
   erg-drake plot LOG.npz [...] --out DIR [--timing]
   erg-drake sweep SPEC.yaml --out DIR [--workers N] [--scheduler ADDRESS] [--limit N] [--save-worst N --by METRIC]
@@ -29,7 +30,7 @@ from erg_drake.judge import checks, plots
 from erg_drake.run import realtime
 from erg_drake.resources import resolve_scenario_path
 from erg_drake.scenario.load import load_scenario
-from erg_drake.station.lcm import control_mode
+from erg_drake.station.lcm import control_mode, driver_command_line
 from erg_drake.run.simulate import ReflexError, run_scenario
 from erg_drake.sweep import (
     report as sweep_report, report as report_cli, runner as sweep, runner as sweep_cli)
@@ -148,6 +149,12 @@ def _sweep(args) -> int:
     return sweep.run_from_args(args)
 
 
+def _driver_command(args) -> int:
+    _, scenario = _load(args)
+    print(driver_command_line(scenario, args.lcm))
+    return 0
+
+
 def _sweep_report(args) -> int:
 
     return sweep_report.run_from_args(args)
@@ -196,6 +203,13 @@ def make_parser() -> argparse.ArgumentParser:
         else:
             p.set_defaults(log=None)
         p.set_defaults(func=lambda a, side=side: _side(side, a))
+
+    command = sub.add_parser("driver-command",
+                             help="print drake-franka-driver's command line for a scenario "
+                                  "(its control mode and the flags the controller models)")
+    command.add_argument("scenario", help="scenario YAML file, or a shipped scenario's name")
+    command.add_argument("--lcm", metavar="URL", help="the LCM URL (default: the scenario's)")
+    command.set_defaults(func=_driver_command, duration=None)
 
     live = sub.add_parser("live", help="run a scenario at real-time rate in a live Meshcat: "
                                        "references and people under the mouse")

@@ -134,3 +134,28 @@ def test_unreachable_pose_reference_is_reported_on_stderr_and_in_the_log(tmp_pat
     err = capsys.readouterr().err
     assert "warning: far: references[0].pose: out of reach from t = 0.10 s" in err, err
     assert "out of reach" in str(np.load(log)["warnings"][0])
+
+
+def _flags(text: str) -> dict:
+    return dict((f.strip(" \\'\n").lstrip("-").split("=", 1) + ["true"])[:2]
+                for f in text.split("\\\n")[1:])
+
+
+def test_driver_command_gives_the_loop_the_governor_models(capsys):
+    """The printed flags × drake-franka-driver's own K_P/K_D tables (franka_driver.cc) are the
+    gains the position-mode governor predicts with."""
+    from erg_drake.station.lcm import deployed
+    assert main(["driver-command", "exp1_obstacle_free"]) == 0
+    flags = _flags(capsys.readouterr().out)
+    assert flags["control_mode"] == "position" and flags["use_torque_for_position"] == "true"
+    assert flags["torque_coriolis_scale"] == "0" and flags["torque_inertia_scale"] == "0"
+    assert flags["torque_zero_desired_velocity"] == "true"
+    assert flags["lcm_url"].startswith("udpm://")  # memq:// cannot reach another process
+    model = deployed(load_scenario(diagrams_dir() / "exp1_obstacle_free.yaml")).controller
+    kp_table = np.array([875, 1050, 1050, 875, 175, 350, 87.5])
+    kd_table = np.array([37.5, 50, 37.5, 25, 5, 3.75, 2.5])
+    np.testing.assert_allclose(float(flags["torque_kp_scale"]) * kp_table, model.kp)
+    np.testing.assert_allclose(float(flags["torque_kd_scale"]) * kd_table, model.kd)
+    assert main(["driver-command", "braking_human_walking"]) == 0
+    flags = _flags(capsys.readouterr().out)
+    assert flags["control_mode"] == "velocity" and float(flags["expire_sec"]) == 0.01

@@ -31,7 +31,8 @@ The bound
 DEFAULT_GLITCH_SPEED = 3.0 m/s. A human hand peaks around 2–3 m/s in tasks like these;
 ISO 13855's hand/arm approach speed K = 2.0 m/s (`ISO13855_ARM_SPEED`) is a design value
 for safety distances, not a peak, and would cut real motion. In the 22 hrc trials
-(/work/shared/data/mocap/hrc; `analysis/hrc_peak_speeds.py` prints the per-segment table)
+(the data set of diagrams/data/humans/README.md, `hrc/`; `analysis/hrc_peak_speeds.py DIR`
+prints the per-segment table)
 the 10 trials without a frame-to-frame speed above 3 m/s peak at 0.4–1.9 m/s, and the
 fastest hand anywhere is at 2.3 m/s (PickPlaceCloseHuman_3, left hand). The other 12 peak
 at 3.4–25 m/s, and every speed above 3 m/s there is a jump the segment does not keep (over

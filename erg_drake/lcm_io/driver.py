@@ -6,7 +6,7 @@ joint torque the arm's motors get, per drake-franka-driver control mode, with Fr
 reflexes. No LeafSystem here (one wraps it): plain numpy, so that every behaviour can be
 tested tick by tick.
 
-Sources (read in /work/notes/franka_driver.md): RobotLocomotion/drake-franka-driver
+Sources: RobotLocomotion/drake-franka-driver
 0a42044, `franka-driver/franka_driver.cc` (cited `F:N`, line N), built as
 `franka_driver_v5` against libfranka **0.10.0** (FR3), whose `src/control_loop.cpp`,
 `src/lowpass_filter.cpp`, `include/franka/lowpass_filter.h`, `src/rate_limiting.cpp` and
@@ -38,10 +38,11 @@ at the position where it comes to rest.
 Taken as given, not read in the sources: the robot's τ_J_d (libfranka's reference for the
 filter and the limiter) is the command it took on the last packet, zero when control
 starts; its q̈_d in velocity mode is the limiter's own acceleration. Not modelled: position
-mode through libfranka's joint-position interface, status_only, --latch (a no-op, notes
-§3), --torque_feedback_in_acceleration, --remove_gravity_compensation, the driver's throws
-on a message of another mode or size (erg_drake.lcm_io.messages rejects those before they
-get here) and the Cartesian collision thresholds.
+mode through libfranka's joint-position interface, status_only, --latch (a no-op: the
+command it would latch is only ever cleared by expiry), --torque_feedback_in_acceleration,
+--remove_gravity_compensation, the driver's throws on a message of another mode or size
+(erg_drake.lcm_io.messages rejects those before they get here) and the Cartesian
+collision thresholds.
 """
 
 from __future__ import annotations

@@ -47,6 +47,7 @@ exits; it exports the station's truth (`true_state`, `true_obstacles`, `obstacle
 from __future__ import annotations
 
 import copy
+import shlex
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -126,6 +127,34 @@ def _velocity_deployed(scenario: Scenario) -> Scenario:
     b.acceleration_cap = a_max if b.acceleration_cap is None else min(b.acceleration_cap, a_max)
     b.jerk_cap = j_max if b.jerk_cap is None else min(b.jerk_cap, j_max)
     return s
+
+
+def driver_command_line(scenario: Scenario, url: str | None = None) -> str:
+    """drake-franka-driver's command line on the robot's host for this scenario: its control
+    mode (auto resolved), channels and the flags of lcm.driver that the robot side models
+    (FR3: franka_driver_v5; FE3 Panda: _v4). Gravity stays with the robot (libfranka adds
+    it); the robot's load must be configured as the controller's payload."""
+    m, d, mode = scenario.lcm, scenario.lcm.driver, control_mode(scenario)
+    url = url or m.url
+    if url.startswith("memq"):  # in-process only: the driver is another process
+        url = "udpm://239.255.76.67:7667?ttl=0"
+    flags = ["--robot_ip_address=<ip>", f"--control_mode={mode}",
+             shlex.quote(f"--lcm_url={url}"), f"--lcm_status_channel={m.status_channel}",
+             f"--lcm_command_channel={m.command_channel}",
+             f"--low_pass_freq={d.low_pass_freq:g}", f"--joint_torque_limit={d.joint_torque_limit:g}"]
+    if mode == "position":
+        flags += ["--use_torque_for_position", f"--torque_kp_scale={d.torque_kp_scale:g}",
+                  f"--torque_kd_scale={d.torque_kd_scale:g}",
+                  f"--torque_coriolis_scale={d.torque_coriolis_scale:g}",
+                  f"--torque_inertia_scale={d.torque_inertia_scale:g}",
+                  f"--diff_low_pass_freq={d.diff_low_pass_freq:g}"]
+        if d.torque_zero_desired_velocity:
+            flags.append("--torque_zero_desired_velocity")
+    else:
+        flags.append(f"--expire_sec={d.expire_sec:g}")
+        if mode == "torque":  # the expiry's damping is K_D × this scale
+            flags.append(f"--torque_kd_scale={d.torque_kd_scale:g}")
+    return " \\\n    ".join(["bazel-bin/franka-driver/franka_driver_v5"] + flags)
 
 
 def velocity_command_delay(scenario: Scenario) -> float:
