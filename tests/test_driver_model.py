@@ -33,10 +33,13 @@ STUB = Dynamics(gravity=gravity, terms=lambda q, v: (M_STUB, C_STUB * np.asarray
 NO_GRAVITY = Dynamics(gravity=lambda q: np.zeros(N), terms=STUB.terms)
 
 
+KD_PANDA = np.array([37.5, 50, 37.5, 25, 5, 3.75, 2.5])  # the driver's K_D table
+
+
 def params(mode, **changes):
     values = dict(driver.driver_defaults(), mode=mode, tau_max=TAU_MAX, qd_max=QD_MAX,
                   velocity_bandwidth=250.0, velocity_coriolis=True, communication_ticks=20,
-                  brake_kp=KP, brake_kd=5 * KD, brake_lock_speed=0.01)
+                  brake_kp=KP, brake_time=0.01, brake_lock_speed=0.01)
     values.update(changes)
     return Params(**values)
 
@@ -66,7 +69,7 @@ def test_driver_defaults_are_the_flags():
 def test_every_parameter_is_required_and_checked():
     values = dict(driver.driver_defaults(), mode="torque", tau_max=TAU_MAX, qd_max=QD_MAX,
                   velocity_bandwidth=250.0, velocity_coriolis=True, communication_ticks=20,
-                  brake_kp=KP, brake_kd=KD, brake_lock_speed=0.01)
+                  brake_kp=KP, brake_time=0.01, brake_lock_speed=0.01)
     for name in values:
         with pytest.raises(TypeError):
             Params(**{k: x for k, x in values.items() if k != name})
@@ -335,7 +338,7 @@ def test_joint_velocity_reflex_trips_beyond_qd_max_and_latches():
     v[5] = np.nextafter(QD_MAX[5], np.inf)
     tau, state, diag = step(p, state, ZERO, NOW, NOW, Q0, v, STUB)
     assert diag.reflex == "joint_velocity" and diag.exited
-    brake = np.clip(-5 * KD * v + gravity(Q0), -TAU_MAX, TAU_MAX)  # clipped: −48.9 N·m
+    brake = np.clip(-M_STUB @ v / 0.01 + C_STUB * v + gravity(Q0), -TAU_MAX, TAU_MAX)
     np.testing.assert_allclose(tau, brake, rtol=1e-12)
     assert tau[5] == -TAU_MAX[5] and diag.clipped
     assert_latched(p, state, "joint_velocity")
@@ -420,7 +423,7 @@ def test_the_brake_holds_where_the_arm_comes_to_rest():
     v_slow = np.full(N, 0.005)
     tau, state, diag = step(p, state, ZERO, NOW, NOW, q_rest, v_slow, STUB)
     np.testing.assert_array_equal(state.hold, q)  # at rest (< 0.01 rad/s): locked
-    expected = KP * (q - q_rest) - 5 * KD * v_slow + gravity(q_rest)
+    expected = KP * (q - q_rest) - M_STUB @ v_slow / 0.01 + C_STUB * v_slow + gravity(q_rest)
     np.testing.assert_allclose(tau, expected, rtol=1e-12)
     assert diag.reflex == "joint_velocity"
 
@@ -451,3 +454,52 @@ def test_the_driver_keeps_its_own_copy_of_the_message():
     np.testing.assert_array_equal(tau, 0.5)
     tau, _, _ = step(p, state, None, NOW, NOW, Q0, ZERO, NO_GRAVITY)  # none passed: the same
     np.testing.assert_array_equal(tau, 0.5)
+
+
+def _braked_speeds(brake, v0: np.ndarray, ticks: int = 300) -> np.ndarray:
+    """Drake's 1 ms discrete Panda under a brake law τ = brake(q, q̇) clipped to ±τ_max,
+    the torque of one tick acting over the next (as the stand-in applies it)."""
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from erg_drake.model.robot import add_panda, panda_limits
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.001), builder)
+    add_panda(plant)
+    plant.Finalize()
+    tau_max = panda_limits(plant).tau_max
+    simulator = Simulator(builder.Build())
+    context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    plant.SetPositions(context, Q0)
+    plant.SetVelocities(context, v0)
+    speeds = []
+    for k in range(ticks):
+        q, v = plant.GetPositions(context), plant.GetVelocities(context)
+        speeds.append(v.copy())
+        plant.get_actuation_input_port().FixValue(context, np.clip(brake(q, v), -tau_max, tau_max))
+        simulator.AdvanceTo((k + 1) * 0.001)
+    return np.array(speeds)
+
+
+def test_the_stand_in_s_brake_stops_the_arm_without_chatter():
+    """After a reflex the stand-in brakes through M (driver._braked): from 1.5 rad/s on
+    every joint, Drake's plant stops within 0.3 s and no joint's speed alternates in sign
+    tick by tick. A diagonal damping of 5 × K_D (the law before) never stops: the wrist's
+    explicit damping chatters, tick by tick, at ±τ_max."""
+    from erg_drake.model.chain import ChainModel
+    from erg_drake.model.robot import make_panda_plant
+    model = driver.dynamics(ChainModel.from_plant(make_panda_plant(), point_frames=[]))
+    p = params("torque")
+    v0 = np.full(N, 1.5)
+
+    def brake(q, v):
+        tau, _, _ = driver._braked(p, initial_state(q), q, v, model, "joint_velocity")
+        return tau
+
+    speeds = _braked_speeds(brake, v0)
+    assert np.abs(speeds[-1]).max() < 0.01, speeds[-1]
+    moving = np.abs(speeds) > 1e-3
+    alternating = (np.sign(speeds[2:]) == np.sign(speeds[:-2])) & (np.sign(speeds[1:-1]) != np.sign(speeds[2:]))
+    assert not np.any(alternating & moving[2:]), "chatter"
+    diagonal = _braked_speeds(lambda q, v: -5 * KD_PANDA * v + model.gravity(q), v0)
+    assert np.abs(diagonal[-1]).max() > 0.1  # the law before did not stop the arm

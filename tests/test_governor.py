@@ -675,3 +675,27 @@ def test_an_aged_state_is_advanced_as_the_plant_moves(exp1_position):
     fresh = core.update(q4, v4, q_v, Q1, ObstacleSet.empty())
     np.testing.assert_array_equal(aged.q_v, fresh.q_v)
     assert aged.diagnostics[COLUMN["state_age"]] == 0.004
+
+
+def test_a_governor_over_lcm_steps_from_the_command_in_force_not_its_own(exp1_position):
+    """Position mode: while commands are withheld (late) the robot keeps the last one sent;
+    the next update must step from that q (q_in_force), not from the q_v it produced but
+    never sent — a q_v verified from another q_v in force is not verified."""
+    governor = make_governor(exp1_position, controller_plant_for(exp1_position),
+                             state_age_offset=exp1_position.lcm.command_latency)
+    context = governor.CreateDefaultContext()
+    q = np.array(exp1_position.robot.initial_q, float)
+    sent = q.copy()  # the robot holds this, at rest
+    governor.get_state_input_port().FixValue(context, np.concatenate([q, np.zeros(7)]))
+    governor.get_q_target_input_port().FixValue(context, Q1)
+    governor.get_obstacles_input_port().FixValue(context, ObstacleSet.empty())
+    governor.GetInputPort("state_age").FixValue(context, [0.001])
+    governor.GetInputPort("state_time").FixValue(context, [np.nan])
+    governor.GetInputPort("q_in_force").FixValue(context, sent)
+    unsent = q + 0.3 * (Q1 - q) / np.linalg.norm(Q1 - q)  # where withheld ticks had led it
+    context.get_mutable_discrete_state(0).set_value(unsent)
+    q_v = governor.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
+    expected = governor.core.update(q, np.zeros(7), sent, Q1, ObstacleSet.empty(),
+                                    state_age=0.001 + exp1_position.lcm.command_latency).q_v
+    np.testing.assert_allclose(q_v, expected, atol=1e-12)
+    assert np.linalg.norm(q_v - sent) < 0.1 < np.linalg.norm(q_v - unsent)  # one step of 0.07

@@ -75,7 +75,10 @@ def test_exp1_in_position_mode_follows_its_references_through_the_driver_s_loop(
     # Status stamped at the end of the step to 9 ms, drained at 9.5 ms, used at 10 ms: 1 ms
     # old, and the command's 0.5 ms to the robot (lcm.command_latency) on top.
     np.testing.assert_allclose(ages, 0.001 + s.lcm.command_latency, atol=1e-9)
-    assert all(c.passed for c in checks.check_log(log) if c.passed is not None)
+    results = checks.check_log(log)
+    assert all(c.passed for c in results if c.passed is not None)
+    withheld = [c.value for c in results if c.promise.startswith("controller side: commands withheld")]
+    assert withheld == ["0 nonfinite, 1 stale, 0 late"]  # the tick at 4.5 ms: no status yet
 
 
 def test_braking_in_velocity_mode_keeps_its_promises_over_lcm():

@@ -170,12 +170,12 @@ def test_a_command_later_than_its_schedule_is_withheld(mode):
     builder.AddSystem(outbox)
     simulator = Simulator(builder.Build())
     context = outbox.GetMyContextFromRoot(simulator.get_mutable_context())
-    command = np.linspace(0.1, 0.7, N)
-    outbox.GetInputPort("command").FixValue(context, command)
     outbox.GetInputPort("status_age").FixValue(context, [0.001])
     field = "joint_position" if mode == POSITION_MODE else "joint_velocity"
     sent = 0
     for tick, late in enumerate((0.0, 0.002, 0.0, 0.01)):
+        command = np.linspace(0.1, 0.7, N) + 0.01 * tick
+        outbox.GetInputPort("command").FixValue(context, command)
         outbox.GetInputPort("status_time").FixValue(context, [time.time() - 0.001 - late])
         simulator.AdvanceTo(tick * STEP + STEP / 2)  # the tick at tick · STEP
         lcm.HandleSubscriptions(0)
@@ -192,6 +192,9 @@ def test_a_command_later_than_its_schedule_is_withheld(mode):
             assert len(got) == sent
             np.testing.assert_array_equal(getattr(lcmt_panda_command.decode(got[-1]), field),
                                           expected)
+        # last_sent: what the robot executes (a withheld command is not), for the governor
+        np.testing.assert_array_equal(outbox.GetOutputPort("last_sent").Eval(context),
+                                      getattr(lcmt_panda_command.decode(got[-1]), field))
     assert withheld == 2 and counts[OUTBOX_COUNTS.index("sent")] == 2
 
 
@@ -233,7 +236,7 @@ def driver_params(mode, **changes):
                   torque_inertia_scale=0.0, torque_zero_desired_velocity=True,
                   joint_torque_limit=100.0, tau_max=limits.tau_max, qd_max=limits.qd_max,
                   velocity_bandwidth=250.0, velocity_coriolis=True, communication_ticks=20,
-                  brake_kp=np.full(N, 100.0), brake_kd=np.full(N, 20.0), brake_lock_speed=0.01)
+                  brake_kp=np.full(N, 100.0), brake_time=0.01, brake_lock_speed=0.01)
     kwargs.update(changes)
     return driver.Params(**kwargs)
 

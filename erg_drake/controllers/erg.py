@@ -9,6 +9,7 @@
     - obstacles
     - state_age (pd_on_robot)
     - state_time (pd_on_robot)
+    - q_in_force (pd_on_robot)
     output_ports:
     - actuation (not pd_on_robot)
     - q_applied
@@ -18,7 +19,8 @@
 With `pd_on_robot` (drake-franka-driver's position mode) the robot runs the PD+g: the
 controller is the governor alone, its q_applied the command, `state_age` [s] says how old
 the state is (the status's age; the governor advances it by that plus the command's
-latency, erg_drake.erg.core) and `state_time` [s] when it was measured (the status's utime).
+latency, erg_drake.erg.core), `state_time` [s] when it was measured (the status's utime)
+and `q_in_force` the q the robot executes (the last command sent).
 """
 
 from __future__ import annotations
@@ -71,6 +73,7 @@ def make_erg_controller(scenario: Scenario, *, controller_plant: MultibodyPlant,
         builder.ExportInput(governor.get_state_input_port(), names.STATE_PORT)
         builder.ExportInput(governor.GetInputPort("state_age"), names.STATE_AGE_PORT)
         builder.ExportInput(governor.GetInputPort("state_time"), names.STATE_TIME_PORT)
+        builder.ExportInput(governor.GetInputPort("q_in_force"), names.Q_IN_FORCE_PORT)
     else:
         pd = add_pd_gravity(builder, scenario, controller_plant, q_applied)
         export_input(builder, names.STATE_PORT, governor.get_state_input_port(),

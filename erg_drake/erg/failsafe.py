@@ -1,4 +1,5 @@
-"""The step guard's failsafe: hold the new q_v for one period, brake to rest, stay there.
+"""The step guard's failsafe: hold the new q_v for one period, brake to rest, stay there
+(or, for a robot that holds its last command, hold the new q_v for ever).
 
 Every ERG tick the governor accepts a new q_v only if the *failsafe* from the measured
 state passes: keep the new q_v for one period T, then every period set q_v to
@@ -23,6 +24,15 @@ Why "for all time", not only over a horizon:
     no candidate passes at k+1 (not even holding q_v one more period), the governor executes
     that verified failsafe (`braking` diagnostic): with the exact model the plant follows the
     verified samples, so some verified failsafe is always being followed.
+Holding (`braking` false: a robot side that holds the last command for ever, as
+drake-franka-driver's position mode does): the failsafe is "hold the new q_v for ever". It
+passes when the held rollout keeps every margin above its threshold until V <= E_rest about
+q_v (within `hold_horizon`), and the terminal set {V <= E_rest} about q_v fits every margin
+(`terminal_set_fits`, joint by joint: |q_i − q_v,i| <= δ_i, |q̇_i| <= ω_i, the torque
+K_P δ + K_D ω + L δ from g(q_v)). V̇ <= 0 keeps the arm in that set for ever, so the hold
+needs no later tick: whenever no new q_v arrives (late, lost, the governor stopped), the
+robot is executing the last verified failsafe. The verification's rollouts per tick are
+capped (FailsafeParams.budget); a tick that spends it keeps q_v, verified the tick before.
 Assumptions: the exact model (a payload hypothesis is rolled out too, erg.payload_hypotheses,
 vertices only); the 2 ms prediction against the 1 kHz plant and the plant's one-tick delay
 before a new q_v acts, covered by the guard's margins (measured, not proven); static

@@ -30,6 +30,7 @@ class ErgGovernor(LeafSystem):
         - obstacles
         - state_age (optional)
         - state_time (optional)
+        - q_in_force (optional)
         output_ports:
         - q_applied
         - diagnostics
@@ -46,7 +47,10 @@ class ErgGovernor(LeafSystem):
     heard over LCM), the input of that name [s] says how old `state` is and `state_time`
     [s] when it was measured (the status's utime; without them, the context's time); with
     `state_age_offset` [s] (the command's way to the robot) added, the update first
-    advances the state by that much.
+    advances the state by that much. `q_in_force` (with state_age) is the q the robot
+    executes — the last command that left (CommandOutbox.last_sent) — from which the update
+    steps instead of its own q_v once finite: a command withheld or clipped at the seam is
+    not in force, and a q_v verified from another one would not be.
     Non-finite inputs are counted; with a finite state but a non-finite reference or
     obstacle set (data older than the sensing's max age), the governor continues the
     failsafe it verified last (`GovernorCore.blind_braking_step`: braking to rest, or
@@ -66,6 +70,8 @@ class ErgGovernor(LeafSystem):
                           else None)
         self._time_port = (self.DeclareVectorInputPort(name="state_time", size=1) if state_age
                            else None)
+        self._in_force_port = (self.DeclareVectorInputPort(name="q_in_force", size=n)
+                               if state_age else None)
         self._age_offset = float(state_age_offset)
         self._target_port = self.DeclareVectorInputPort(name="q_target", size=n)
         self._obstacles_port = self.DeclareAbstractInputPort(
@@ -118,6 +124,10 @@ class ErgGovernor(LeafSystem):
                else float(self._age_port.Eval(context)[0]) + self._age_offset)
         measured = (context.get_time() if self._time_port is None
                     else float(self._time_port.Eval(context)[0]))
+        if self._in_force_port is not None:
+            in_force = self._in_force_port.Eval(context)
+            if np.all(np.isfinite(in_force)):
+                q_v = in_force.copy()
         if not np.all(np.isfinite(q_v)) and np.all(np.isfinite(x)):
             # No state at initialization (a robot heard over LCM): start from the first one.
             q_v = x[:n].copy()

@@ -225,6 +225,10 @@ def seam_checks(log, scenario) -> list[Check]:
         checks.append(Check("controller side: commands clipped to the robot's limits at the seam",
                             f"{clipped:.0f} of {counts.get('sent', 0):.0f} sent",
                             bool(clipped == 0) if promised else None))
+        withheld = {k[len("withheld_"):]: v for k, v in counts.items() if k.startswith("withheld_")}
+        checks.append(Check("controller side: commands withheld (reported; the robot keeps "
+                            "its last)", ", ".join(f"{v:.0f} {k}" for k, v in withheld.items()),
+                            None))
     return checks
 
 

@@ -198,9 +198,11 @@ class Params:
     thresholds of every joint, F:346–356), then: the robot's `tau_max` and `qd_max` (the
     reflex thresholds), the velocity-loop model's `velocity_bandwidth` λ and
     `velocity_coriolis` (add c(q, q̇)), `communication_ticks` (COMMUNICATION_REFLEX_TICKS)
-    and the brake after a reflex: τ = `brake_kp`∘(q_hold − q) − `brake_kd`∘q̇ + g(q), the
+    and the brake after a reflex: τ = `brake_kp`∘(q_hold − q) − M(q)q̇/`brake_time` + c + g(q)
+    (each joint's speed decays with time constant brake_time: damping through M, since a
+    diagonal damping the 1 ms plant takes explicitly chatters on the light wrist), the
     hold following q until every |q̇_i| < `brake_lock_speed` (erg_drake.station.lcm: the
-    controller's kp and 5 × its kd, 0.01 rad/s).
+    controller's kp, 10 ms, 0.01 rad/s). Without the model's terms, M = I and c = 0.
     """
 
     mode: str
@@ -219,7 +221,7 @@ class Params:
     velocity_coriolis: bool
     communication_ticks: int
     brake_kp: np.ndarray
-    brake_kd: np.ndarray
+    brake_time: float
     brake_lock_speed: float
     # Derived once (the step runs every millisecond).
     expire_usec: int = field(init=False, repr=False)
@@ -236,7 +238,7 @@ class Params:
         if not (self.expire_sec >= 0 and np.isfinite(self.expire_sec)):  # F:804–805
             raise ValueError(f"expire_sec must be finite and >= 0, got {self.expire_sec!r}")
         for name in ("low_pass_freq", "diff_low_pass_freq", "joint_torque_limit",
-                     "brake_lock_speed"):
+                     "brake_lock_speed", "brake_time"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):  # lowpass_filter.cpp:15–18
                 raise ValueError(f"{name} must be finite and positive, got {value!r}")
@@ -249,7 +251,7 @@ class Params:
             raise ValueError(f"communication_ticks must be a positive integer, "
                              f"got {self.communication_ticks!r}")
         put = object.__setattr__
-        for name in ("tau_max", "qd_max", "velocity_bandwidth", "brake_kp", "brake_kd"):
+        for name in ("tau_max", "qd_max", "velocity_bandwidth", "brake_kp"):
             put(self, name, _joint_array(name, getattr(self, name)))
         put(self, "torque_zero_desired_velocity", bool(self.torque_zero_desired_velocity))
         put(self, "velocity_coriolis", bool(self.velocity_coriolis))
@@ -516,7 +518,8 @@ def _braked(p: Params, state: State, q, v, model: Dynamics, cause: str):
     arm is at rest, so it stops where the damping stops it; clipped to τ_max."""
     if np.max(np.abs(v)) > p.brake_lock_speed:
         state = _replace(state, hold=q.copy())
-    tau = p.brake_kp * (state.hold - q) - p.brake_kd * v + model.gravity(q)
+    M, c = model.terms(q, v) if model.terms is not None else (np.eye(len(q)), 0.0)
+    tau = p.brake_kp * (state.hold - q) - M @ v / p.brake_time + c + model.gravity(q)
     tau = np.where(np.isfinite(tau), tau, 0.0)
     clipped = bool((np.abs(tau) > p.tau_max).any())
     return (np.clip(tau, -p.tau_max, p.tau_max), state,

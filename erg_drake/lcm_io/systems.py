@@ -382,6 +382,7 @@ class CommandOutbox(LeafSystem):
         - status_time (with max_lateness)
         output_ports:
         - counts
+        - last_sent
 
     `command` is τ without g(q) (torque mode), q̇ (velocity mode) or q (position mode). A
     command that is not finite is never sent. While the status is older than
@@ -395,7 +396,9 @@ class CommandOutbox(LeafSystem):
     simulator's, `status_age`: the process fell behind, and the command would reach the
     robot later than the controller assumed) is withheld like one from stale status.
     The decision, the send and the count are one discrete update (one verdict per tick).
-    `counts` are cumulative, one per tick: OUTBOX_COUNTS.
+    `counts` are cumulative, one per tick: OUTBOX_COUNTS; `last_sent` the values of the
+    last command that left (NaN before the first): what the robot executes, which a
+    governor whose command was withheld or clipped must plan from.
     """
 
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
@@ -414,9 +417,11 @@ class CommandOutbox(LeafSystem):
         self._status_time = (self.DeclareVectorInputPort(name="status_time", size=1)
                              if max_lateness is not None else None)
         self._counts_index = self.DeclareDiscreteState(len(OUTBOX_COUNTS))
+        self._sent_index = self.DeclareDiscreteState(np.full(num_joints, np.nan))
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=offset,
                                                 update=self._send)
         self.DeclareStateOutputPort("counts", self._counts_index)
+        self.DeclareStateOutputPort("last_sent", self._sent_index)
 
     def _verdict(self, context) -> tuple[int, np.ndarray, bool]:
         """(_SEND, or the OUTBOX_COUNTS index of why it is withheld; the command to send;
@@ -449,6 +454,7 @@ class CommandOutbox(LeafSystem):
         if verdict in (_STALE, _LATE) and self._mode == VELOCITY_MODE:
             verdict, command = _SEND, np.zeros_like(command)  # a stop needs no state
         if verdict == _SEND:
+            state.set_value(self._sent_index, command)
             self._lcm.Publish(channel=self._channel, buffer=messages.make_command(
                 utime=clock_utime(context, self._clock),
                 control_mode=self._mode, values=command))

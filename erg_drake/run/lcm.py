@@ -121,6 +121,8 @@ def _add_controller_side(builder: DiagramBuilder, scenario: Scenario, lcm: Drake
                         controller.GetInputPort(names.STATE_AGE_PORT))
         builder.Connect(station.GetOutputPort(names.STATUS_TIME_PORT),
                         controller.GetInputPort(names.STATE_TIME_PORT))
+        builder.Connect(station.GetOutputPort(names.COMMAND_SENT_PORT),
+                        controller.GetInputPort(names.Q_IN_FORCE_PORT))
     log_controller(builder, scenario, controller, references)
     if kind == "braking_qp" and truth is not None:  # the people's truth beside what arrived
         log_true_separation(builder, scenario, truth, state)

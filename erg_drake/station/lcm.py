@@ -19,6 +19,7 @@ robot there are only drake-franka-driver's messages (erg_drake.lcm_io):
     - status_time
     - status_counts
     - outbox_counts
+    - command_sent
     - obstacle_counts (with people)
 
 Per lcm.control_mode (`control_mode`: auto resolved):
@@ -30,6 +31,24 @@ Per lcm.control_mode (`control_mode`: auto resolved):
 - velocity: the braking QP's q̇ every millisecond; the robot's velocity loop tracks it.
 - torque: τ without the controller model's g(q) every millisecond (libfranka adds the
   robot's own): PD+g in this process, on the 1 kHz path.
+Across the seam in position mode, who executes what (the argument of
+erg_drake.erg.failsafe, "Holding", carried over the messages):
+- the 1 kHz loop is the driver's C++ PD+g, never Python: it applies the newest q it has
+  received, and holds it for ever when nothing newer comes (no expiry in this mode);
+- every q_v that leaves was verified, before it left, to be safe to hold for ever from the
+  status it was computed from, advanced by that status's age plus lcm.command_latency
+  (when the driver first applies it) under the q_v then in force;
+- so whatever fails, the driver is executing a verified hold: a late status (older than
+  lcm.max_status_age: the governor holds q_v), stale people (the governor holds q_v), an
+  update that overran its schedule (its command is withheld, CommandOutbox), a command
+  lost on the wire, or the governor process stopped or killed — in each case the driver
+  keeps the last q_v that arrived, which was verified from a state the arm had;
+- a status outside the envelope of the verified prediction (the model or the timing was
+  wrong) makes the governor hold q_v rather than plan from a state it never predicted
+  (GovernorParams.envelope); the next ticks resume from the measured state.
+What is proven rests on the exact model of the arm and the driver's law (the gains of
+lcm.driver); the loop's timing (statuses every millisecond, the driver's packets on time) is
+measured (`erg-drake bench seam`), not proven.
 No command beyond the robot's limits leaves (CommandBounds: clipped and counted), nor one
 later than its schedule by lcm.max_command_lateness (withheld and counted). The
 people arrive on lcm.obstacles_channel and are aged by their utime (a person expected by
@@ -71,7 +90,7 @@ from erg_drake.scenario.derived import controller_plant_for
 from erg_drake.schema import Scenario
 from erg_drake.station.station import aged_obstacles, make_station
 
-BRAKE_DAMPING = 5.0  # × the controller's kd: the stand-in's brake after a reflex
+BRAKE_TIME = 0.01  # [s] the stand-in's brake after a reflex: speed decay time constant
 
 COMMAND_INPUTS = {"position": "q_command", "velocity": names.VELOCITY_COMMAND_PORT,
                   "torque": names.ACTUATION_PORT}
@@ -183,7 +202,7 @@ def driver_params(scenario: Scenario) -> driver.Params:
         velocity_bandwidth=scenario.braking.interface_bandwidth, velocity_coriolis=True,
         communication_ticks=driver.COMMUNICATION_REFLEX_TICKS,
         brake_kp=np.asarray(s.controller.kp, float),
-        brake_kd=BRAKE_DAMPING * np.asarray(s.controller.kd, float),
+        brake_time=BRAKE_TIME,
         brake_lock_speed=0.01)
 
 
@@ -254,6 +273,7 @@ def make_lcm_station(scenario: Scenario, lcm: DrakeLcmInterface, *, clock: str =
     builder.ExportOutput(status.GetOutputPort("status_time"), names.STATUS_TIME_PORT)
     builder.ExportOutput(status.GetOutputPort("counts"), names.STATUS_COUNTS_PORT)
     builder.ExportOutput(outbox.GetOutputPort("counts"), names.OUTBOX_COUNTS_PORT)
+    builder.ExportOutput(outbox.GetOutputPort("last_sent"), names.COMMAND_SENT_PORT)
     diagram = builder.Build()
     diagram.set_name(names.LCM_STATION)
     return diagram
