@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 
 from pydrake.geometry import Meshcat, MeshcatParams
@@ -26,10 +27,12 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from erg_drake.bench import erg as bench
 from erg_drake.bench import seam as seam_bench
 from erg_drake.errors import InputError
+from erg_drake.files import check_output_file
 from erg_drake.judge import checks, plots
 from erg_drake.run import realtime
 from erg_drake.resources import resolve_scenario_path
 from erg_drake.scenario.load import load_scenario
+from erg_drake.scenario.validate import check_lcm_url
 from erg_drake.station.lcm import control_mode, driver_command_line
 from erg_drake.run.simulate import ReflexError, run_scenario
 from erg_drake.sweep import (
@@ -40,10 +43,13 @@ def _load(args):
     """The scenario of args.scenario with --duration (and --rate) checked; InputError."""
     path = resolve_scenario_path(args.scenario)
     scenario = load_scenario(path)
-    if args.duration is not None and not args.duration > 0:
-        raise InputError(str(path), "--duration", f"must be > 0, got {args.duration}")
-    if getattr(args, "rate", None) is not None and not args.rate > 0:
-        raise InputError(str(path), "--rate", f"must be > 0, got {args.rate}")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise InputError(str(path), "--duration", f"must be a finite number > 0, got {args.duration}")
+    if getattr(args, "rate", None) is not None and not (math.isfinite(args.rate) and args.rate > 0):
+        raise InputError(str(path), "--rate", f"must be a finite number > 0, got {args.rate}")
+    check_lcm_url(getattr(args, "lcm", None) or scenario.lcm.url, str(path), "--lcm")
+    for option in ("html", "log"):  # before anything runs: a failed run writes nothing
+        check_output_file(getattr(args, option, None), f"--{option}")
     return path, scenario
 
 
@@ -60,6 +66,9 @@ def _run(args) -> int:
     try:
         result = run_scenario(scenario, duration=args.duration, html=args.html, log=args.log,
                               quiet=args.quiet, lcm_url=args.lcm)
+    except KeyboardInterrupt:
+        print(f"interrupted: {path}: nothing written", file=sys.stderr)
+        return 130
     except ReflexError as e:
         saved = f" (log up to the stop: {args.log})" if args.log else ""
         print(f"error: {path}: {e}{saved}", file=sys.stderr)
@@ -110,7 +119,11 @@ def _live(args) -> int:
     except InputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    meshcat = Meshcat(MeshcatParams(port=args.port)) if args.port else Meshcat()
+    try:
+        meshcat = Meshcat(MeshcatParams(port=args.port)) if args.port else Meshcat()
+    except RuntimeError as e:  # the port is in use, or not one Meshcat may take
+        print(f"error: --port: {args.port}: {str(e).splitlines()[0]}", file=sys.stderr)
+        return 2
     print(f"live: {scenario.name} at {meshcat.web_url()} (open it in a browser; the controls "
           f"are top right; press Stop there, or Ctrl-C, to end)", flush=True)
     try:

@@ -216,6 +216,17 @@ MUTATIONS = (
              "        if False:\n",
              "an aged state is advanced by its age under the q_v in force",
              (f"{T_GOVERNOR}::test_an_aged_state_is_advanced_as_the_plant_moves",)),
+    Mutation("command_in_force_ignored", "erg_drake/erg/systems.py",
+             "                q_v = in_force.copy()\n",
+             "                pass\n",
+             "over LCM the governor steps from the command the robot executes (a withheld or "
+             "clipped one is not in force)",
+             (f"{T_GOVERNOR}::test_a_governor_over_lcm_steps_from_the_command_in_force_not_its_own",)),
+    Mutation("lcm_last_sent_withheld", LCM,
+             "            state.set_value(self._sent_index, command)\n",
+             "            pass\n        state.set_value(self._sent_index, command)\n",
+             "the outbox reports as in force only a command that left",
+             (f"{T_LCM}::test_a_command_later_than_its_schedule_is_withheld[1]",)),
     Mutation("failsafe_torque_fraction", PREDICTOR,
              "room = torque_fraction * tau_max[i] - abs(g[i] + c[i])",
              "room = tau_max[i] - abs(g[i] + c[i])",
@@ -399,8 +410,8 @@ MUTATIONS = (
 
     # -- the judge's hull set and contact metrics ----------------------------------------
     Mutation("judge_without_payload_hulls", METRICS,
-             "robot_hulls(payload))",
-             "robot_hulls())",
+             "moving_hulls(payload))",
+             "moving_hulls())",
              "the judge's volume includes the hand's and the payload's hulls",
              (f"{T_JUDGE}::test_the_judge_measures_every_hull_of_the_robot[franka_hand_0p7kg]",
               f"{T_JUDGE}::test_the_judge_measures_every_hull_of_the_robot[flange_mass_2p5kg]")),

@@ -224,12 +224,14 @@ def test_every_hull_vertex_is_inside_its_capsules_at_random_configurations(paylo
 def test_the_loaded_body_contains_every_hull_vertex(payload):
     """The Body a scenario's controller gets (robot_body: capsule ends and radii as loaded,
     the payload's capsules added), placed by the plant at random configurations, holds
-    every vertex of every hull and payload part 1 mm inside one of its capsules."""
+    every vertex of every moving hull and payload part 1 mm inside one of its capsules (the
+    base, panda_link0, stands on its mounting: left out of the controller's body)."""
     body = robot_body(RobotConfig(payload=payload))
     plant = make_panda_plant(payload=payload)
     context = plant.CreateDefaultContext()
     rng = np.random.default_rng(20261216)
-    parts = [(frame, np.vstack(points)) for _, frame, points, _ in regions(payload)]
+    parts = [(frame, np.vstack(points)) for _, frame, points, _ in regions(payload)
+             if frame != "panda_link0"]
     for q in rng.uniform(plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits(),
                          (40, plant.num_positions())):
         plant.SetPositions(context, q)

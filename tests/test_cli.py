@@ -68,7 +68,7 @@ def test_missing_file(tmp_path, capsys):
 
 def test_bad_duration_flag(tmp_path, capsys):
     assert main(["run", str(PD_SCENARIO), "--duration", "-1"]) != 0
-    assert "--duration: must be > 0" in capsys.readouterr().err
+    assert "--duration: must be a finite number > 0" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("path", sorted(diagrams_dir().glob("*.yaml")), ids=lambda p: p.stem)
@@ -159,3 +159,67 @@ def test_driver_command_gives_the_loop_the_governor_models(capsys):
     assert main(["driver-command", "braking_human_walking"]) == 0
     flags = _flags(capsys.readouterr().out)
     assert flags["control_mode"] == "velocity" and float(flags["expire_sec"]) == 0.01
+
+
+def _bad_arguments(tmp: Path) -> dict:
+    """case -> (argv, the part of the one-line error it must give); each is refused before
+    anything runs, so nothing is written."""
+    (tmp / "a_file").write_text("x")
+    (tmp / "a_folder").mkdir()
+    locked = Path("/proc")  # not writable, not even by root
+    log = diagrams_dir() / "pd_steps.yaml"  # any scenario: it is never run
+    return {
+        "duration_inf": (["run", "pd_steps", "--duration", "1e400"], "--duration: must be a finite"),
+        "duration_nan": (["run", "pd_steps", "--duration", "nan"], "--duration: must be a finite"),
+        "rate_inf": (["serve", "pd_steps", "--rate", "inf"], "--rate: must be a finite"),
+        "html_folder": (["run", "pd_steps", "--html", str(tmp / "a_folder")], "--html: is a folder"),
+        "html_unwritable": (["run", "pd_steps", "--html", str(locked / "x.html")],
+                            "--html: cannot write in"),
+        "log_under_a_file": (["run", "pd_steps", "--log", str(tmp / "a_file" / "x.npz")],
+                             "--log: "),
+        "serve_log_unwritable": (["serve", "pd_steps", "--log", str(locked / "x.npz")],
+                                 "--log: cannot write in"),
+        "lcm_unknown_provider": (["run", "pd_steps", "--lcm", "notaurl://x"], "unknown LCM URL"),
+        "lcm_not_multicast": (["serve", "pd_steps", "--lcm", "udpm://10.0.0.1:7667"],
+                              "multicast IPv4 address"),
+        "people_unknown_provider": (["people", "exp6_plate_and_human", "--lcm", "udp://x"],
+                                    "unknown LCM URL"),
+        "plot_out_a_file": (["plot", str(log), "--out", str(tmp / "a_file")],
+                            "--out: "),
+        "sweep_out_a_file": (["sweep", str(diagrams_dir() / "sweeps" / "static_safety.yaml"),
+                              "--out", str(tmp / "a_file")], "--out: "),
+    }
+
+
+BAD_ARGUMENT_CASES = ("duration_inf", "duration_nan", "rate_inf", "html_folder",
+                      "html_unwritable", "log_under_a_file", "serve_log_unwritable",
+                      "lcm_unknown_provider", "lcm_not_multicast", "people_unknown_provider",
+                      "plot_out_a_file", "sweep_out_a_file")
+
+
+@pytest.mark.parametrize("case", BAD_ARGUMENT_CASES)
+def test_bad_arguments_are_refused_before_anything_runs(case, tmp_path, capsys):
+    argv, expected = _bad_arguments(tmp_path)[case]
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and expected in err[0], err
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before  # nothing written
+
+
+def test_a_bad_lcm_url_in_a_scenario_is_an_input_error(tmp_path, capsys):
+    path = tmp_path / "s.yaml"
+    path.write_text((diagrams_dir() / "pd_steps.yaml").read_text() + "lcm: {url: 'tcpq://x'}\n")
+    assert main(["run", str(path)]) == 2
+    assert "lcm.url: unknown LCM URL 'tcpq://x'" in capsys.readouterr().err
+
+
+def test_plot_of_two_logs_of_one_name_writes_both(tmp_path):
+    logs = []
+    for k in (1, 2):
+        (tmp_path / f"d{k}").mkdir()
+        logs.append(tmp_path / f"d{k}" / "run.npz")
+        assert main(["run", "pd_steps", "--duration", "0.2", "--log", str(logs[-1]), "--quiet"]) == 0
+    assert main(["plot", *map(str, logs), "--out", str(tmp_path / "plots")]) == 0
+    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == ["1_run", "2_run"]
+    assert main(["plot", str(logs[0]), "--timing", "--out", str(tmp_path / "t")]) == 2

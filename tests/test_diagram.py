@@ -190,7 +190,7 @@ def test_body_capsules_are_drawn_on_request():
     diagram = build_diagram(scenario, meshcat=meshcat)
     assert "body_capsules" in subsystem_names(diagram)
     diagram.ForcedPublish(diagram.CreateDefaultContext())
-    assert all(meshcat.HasPath(f"body_capsules/{name}") for name in ("link0", "link5", "payload"))
+    assert all(meshcat.HasPath(f"body_capsules/{name}") for name in ("link1", "link5", "payload"))
 
 
 class _StateProbe(LeafSystem):

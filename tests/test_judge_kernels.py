@@ -61,11 +61,14 @@ def test_compiled_clearance_series_equals_numpy(kinematics, rng):
 
 
 def reference_vertices(plant, context, payload, q):
-    """Every hull vertex in the world at q: (V, 3) and each one's frame name, from the OBJ
-    files and the hand's and payload's parts as tests/test_body.py builds them."""
+    """Every hull vertex of the moving robot in the world at q: (V, 3) and each one's frame
+    name, from the OBJ files and the hand's and payload's parts as tests/test_body.py
+    builds them; the base (panda_link0) stands on its mounting and is not judged."""
     plant.SetPositions(context, q)
     points, frames = [], []
     for _, frame, parts, _ in regions(payload):
+        if frame == "panda_link0":
+            continue
         X = plant.GetFrameByName(frame).CalcPoseInWorld(context)
         for part in parts:
             points.append(transformed(X, part))

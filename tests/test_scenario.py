@@ -1,5 +1,6 @@
 """The scenario loader: every bad input gives one "file: field: problem" error, at the loader."""
 
+import numpy as np
 import pytest
 from bad_inputs import BAD_INPUTS, BASE, GOOD_NUMBERS
 
@@ -86,6 +87,14 @@ def test_a_scenario_extends_its_base_file(tmp_path):
         load_scenario(tmp_path / "b.yaml")
 
 
+def test_a_base_may_be_a_shipped_scenario_s_bare_name(tmp_path):
+    (tmp_path / "c.yaml").write_text("base: exp1_obstacle_free\nname: c\n")
+    c = load_scenario(tmp_path / "c.yaml")
+    from erg_drake.resources import diagrams_dir
+    shipped = load_scenario(diagrams_dir() / "exp1_obstacle_free.yaml")
+    assert c.name == "c" and c.references == shipped.references and c.erg == shipped.erg
+
+
 def test_typed_load_without_the_text_round_trip_is_drake_s(rng):
     """typed_yaml.typed_from_tree merges the checked tree straight into the schema; it must
     give what Drake's yaml_load_typed gives on the same tree dumped to text, for every
@@ -106,3 +115,24 @@ def test_typed_load_without_the_text_round_trip_is_drake_s(rng):
         direct = typed_from_tree(checked, Scenario)
         public = yaml_load_typed(schema=Scenario, data=yaml.safe_dump(checked))
         assert dump_scenario(direct) == dump_scenario(public)
+
+
+def test_a_table_under_the_robot_is_an_ordinary_setup(tmp_path):
+    """The mounting plane as a wall (free side z >= 0): the fixed base stands on it, so it
+    is left out of the controller's body and the judge's hulls (it cannot move); the links
+    that move are kept off it."""
+    from erg_drake.judge.hulls import moving_hulls, robot_hulls
+    from erg_drake.model.body import FIXED_FRAMES, franka_body, robot_body
+    from erg_drake.resources import diagrams_dir
+    path = tmp_path / "t.yaml"
+    path.write_text("base: exp1_obstacle_free_capsules\n"
+                    "obstacles: {walls: [{normal: [0, 0, -1], offset: 0}]}\n")
+    s = load_scenario(path)  # accepted
+    body, full = robot_body(s.robot), franka_body(payload=s.robot.payload)
+    assert "panda_link0" in FIXED_FRAMES and "panda_link0" in full.point_frames
+    assert "panda_link0" not in body.point_frames
+    assert body.num_capsules == full.num_capsules - 1  # only the base's capsule left out
+    np.testing.assert_array_equal(body.radii, full.radii[1:])
+    assert [f for f in robot_hulls().frames if f not in moving_hulls().frames] == ["panda_link0"]
+    shipped = load_scenario(diagrams_dir() / "table_reach_down.yaml")
+    assert shipped.obstacles.walls[0].normal == [0, 0, -1]

@@ -30,6 +30,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from erg_drake.model.robot import FLANGE_FRAME, NO_PAYLOAD
+from erg_drake.model.body import FIXED_FRAMES
 from erg_drake.resources import models_dir
 
 ARM_HULLS = tuple(f"link{i}" for i in range(8))
@@ -132,6 +133,16 @@ def robot_hulls(payload: str = NO_PAYLOAD) -> HullSet:
     for v in vertices:
         v.setflags(write=False)
     return HullSet(tuple(frames), tuple(vertices), tuple(regions), tuple(radius))
+
+
+@functools.cache
+def moving_hulls(payload: str = NO_PAYLOAD) -> HullSet:
+    """robot_hulls(payload) without the hulls fixed to the world (model.body.FIXED_FRAMES):
+    what the judge measures, as the controller keeps only the moving part clear."""
+    hulls = robot_hulls(payload)
+    keep = [g for g, frame in enumerate(hulls.frames) if frame not in FIXED_FRAMES]
+    return HullSet(*(tuple(field[g] for g in keep) for field in
+                     (hulls.frames, hulls.vertices, hulls.regions, hulls.face_radius)))
 
 
 def face_miss_bound(hulls: HullSet, primitive_radius: float) -> float:

@@ -17,7 +17,7 @@ from numba import njit
 
 from erg_drake.obstacles.geometry import cylinder_distances, sphere_distances
 from erg_drake.humans.model import body_region, energy_limit
-from erg_drake.judge.hulls import HullKinematics, effective_mass, face_miss_bound, robot_hulls
+from erg_drake.judge.hulls import HullKinematics, effective_mass, face_miss_bound, moving_hulls
 from erg_drake.model.body import Body, paper_body
 from erg_drake.model.chain import ChainModel, kinetic_energy, trajectory_points
 from erg_drake.model.robot import make_panda_plant, panda_limits
@@ -47,7 +47,7 @@ def hardware_limits():
 @functools.cache
 def _hull_kinematics(payload: str, payload_kg) -> HullKinematics:
     return HullKinematics(make_panda_plant(payload=payload, payload_kg=payload_kg),
-                          robot_hulls(payload))
+                          moving_hulls(payload))
 
 
 def logged_body(log) -> Body:

@@ -23,6 +23,8 @@ from erg_drake.model.chain import ChainModel  # noqa: E402
 from erg_drake.model.robot import make_panda_plant  # noqa: E402
 from erg_drake.scenario.load import scenario_from_log  # noqa: E402
 from erg_drake.runlog import load_log  # noqa: E402
+from erg_drake.errors import InputError  # noqa: E402
+from erg_drake.files import check_output_dir  # noqa: E402
 
 
 def _save(fig, out: Path, name: str) -> Path:
@@ -179,8 +181,16 @@ def plot_timing(logs: dict[str, dict], out) -> Path:
 
 def main(logs, out, timing=False) -> int:
 
-    loaded = {Path(p).stem: load_log(p) for p in logs}  # every file read before any is drawn
+    check_output_dir(out, "--out")
+    stems = [Path(p).stem for p in logs]
+    if len(set(stems)) < len(stems):  # logs of one name in other folders: one set each
+        stems = [f"{k + 1}_{stem}" for k, stem in enumerate(stems)]
+    loaded = {stem: load_log(p) for stem, p in zip(stems, logs)}  # all read before any is drawn
     if timing:
+        for (stem, log), p in zip(loaded.items(), logs):
+            if "erg_compute_s" not in log:
+                raise InputError(str(p), "--timing", "the log has no governor updates "
+                                 "(not an ERG run)")
         print(plot_timing(loaded, out))
         return 0
     for name, log in loaded.items():

@@ -135,10 +135,30 @@ def make_body(kind: str, *, payload: str = NO_PAYLOAD, segment_radii=None) -> Bo
     raise ValueError(f"unknown body {kind!r} (known: {', '.join(BODIES)})")
 
 
+FIXED_FRAMES = frozenset({"panda_link0"})
+"""Frames welded to the world: the base stands on what it is mounted on (a table under the
+robot touches it by design), and no command changes its clearance to anything."""
+
+
+def moving_part(body: Body) -> Body:
+    """`body` without the capsules fixed to the world (both ends in FIXED_FRAMES)."""
+    keep = [k for k in range(body.num_capsules)
+            if not (body.point_frames[body.capsule_a[k]] in FIXED_FRAMES
+                    and body.point_frames[body.capsule_b[k]] in FIXED_FRAMES)]
+    used = sorted({int(body.capsule_a[k]) for k in keep} | {int(body.capsule_b[k]) for k in keep})
+    index = {old: new for new, old in enumerate(used)}
+    return Body(point_frames=tuple(body.point_frames[i] for i in used),
+                point_offsets=np.asarray(body.point_offsets)[used],
+                capsule_a=np.array([index[int(body.capsule_a[k])] for k in keep], int),
+                capsule_b=np.array([index[int(body.capsule_b[k])] for k in keep], int),
+                radii=np.asarray(body.radii)[keep], names=tuple(body.names[k] for k in keep))
+
+
 def robot_body(robot) -> Body:
     """The body a controller keeps off obstacles, from a scenario's `robot:` block
     (erg_drake.schema.RobotConfig): its `body` kind, with the capsules of the
     payload the controller models (`controller_payload`, else `payload`) or the paper
-    chain's `segment_radii`."""
+    chain's `segment_radii`; the moving part only (`moving_part`: the fixed base's
+    clearance is the mounting's, not the controller's)."""
     payload = robot.payload if robot.controller_payload is None else robot.controller_payload
-    return make_body(robot.body, payload=payload, segment_radii=robot.segment_radii)
+    return moving_part(make_body(robot.body, payload=payload, segment_radii=robot.segment_radii))

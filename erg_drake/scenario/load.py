@@ -34,6 +34,8 @@ def _merged(base: dict, child: dict) -> dict:
 def _resolve_base(name: str, base_dir, source: str) -> Path:
     candidates = [Path(base_dir) / name] if base_dir is not None else []
     candidates += [diagrams_dir() / name]
+    if not name.endswith((".yaml", ".yml")):  # a shipped scenario's bare name, as the CLI takes
+        candidates += [diagrams_dir() / f"{name}.yaml"]
     for candidate in candidates:
         if candidate.is_file():
             return candidate.resolve()

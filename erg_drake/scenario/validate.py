@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
@@ -132,8 +133,11 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
             _vector(source, f"plate.waypoints[{i}].rpy_deg", w.rpy_deg, 3)
     for i, wall in enumerate(s.obstacles.walls):
         n = _vector(source, f"obstacles.walls[{i}].normal", wall.normal, 3)
-        if np.linalg.norm(n) < 1e-9:
-            raise InputError(source, f"obstacles.walls[{i}].normal", "must not be zero")
+        length = float(np.linalg.norm(n))
+        if abs(length - 1.0) > 1e-3:  # rescaling it would move the plane n·p = offset
+            raise InputError(source, f"obstacles.walls[{i}].normal",
+                             f"must be a unit normal, got length {length:g} (divide the normal "
+                             f"and the offset by it)")
     for i, sphere in enumerate(s.obstacles.spheres):
         _vector(source, f"obstacles.spheres[{i}].center", sphere.center, 3)
         _positive(source, f"obstacles.spheres[{i}].radius", sphere.radius)
@@ -173,8 +177,25 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
         make_motion(human, source=source, field=f"humans[{i}]")  # reads and checks its file
 
 
+def check_lcm_url(url: str, source: str, field: str) -> None:
+    """DrakeLcm's providers: memq:// (in-process) and udpm://IPv4:PORT[?ttl=N] (UDP
+    multicast); "" is LCM's default udpm URL. DrakeLcm itself only prints an error for
+    another one and goes on talking to nobody: InputError instead."""
+    if url == "" or url.startswith("memq://"):
+        return
+    match = re.fullmatch(r"udpm://(\d{1,3}(?:\.\d{1,3}){3}):(\d{1,5})(\?.*)?", url)
+    if match is None:
+        raise InputError(source, field, f"unknown LCM URL {url!r} (memq:// or "
+                         f"udpm://ADDRESS:PORT[?ttl=N], e.g. udpm://239.255.76.67:7667?ttl=0)")
+    octets, port = [int(o) for o in match.group(1).split(".")], int(match.group(2))
+    if not (224 <= octets[0] <= 239 and max(octets) <= 255 and 0 < port < 65536):
+        raise InputError(source, field, f"{url!r}: udpm needs a multicast IPv4 address "
+                         f"(224.0.0.0–239.255.255.255) and a port in 1–65535")
+
+
 def _validate_lcm(s: Scenario, source: str) -> None:
     m = s.lcm
+    check_lcm_url(m.url, source, "lcm.url")
     if m.control_mode not in LCM_CONTROL_MODES:
         raise InputError(source, "lcm.control_mode",
                          f"must be one of {', '.join(LCM_CONTROL_MODES)}, got {m.control_mode!r}")

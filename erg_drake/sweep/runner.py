@@ -82,7 +82,7 @@ import typing
 from pathlib import Path
 
 from erg_drake.errors import InputError
-from erg_drake.files import atomic_write
+from erg_drake.files import atomic_write, check_output_dir
 from erg_drake.runlog import save_log
 from erg_drake.sweep.cases import Case, Sweep
 from erg_drake.sweep.journal import (
@@ -359,6 +359,7 @@ def run_from_args(args) -> int:
         print(f"error: --timeout: must be > 0 s, got {args.timeout}", file=sys.stderr)
         return 2
     try:
+        check_output_dir(args.out, "--out")
         rows = run_sweep(args.spec, args.out, workers=args.workers, scheduler=args.scheduler,
                          limit=args.limit, save_logs_for=(args.save_worst, args.by),
                          html=not args.no_html, progress=not args.no_progress,
