@@ -176,6 +176,7 @@ def test_a_command_later_than_its_schedule_is_withheld(mode):
     for tick, late in enumerate((0.0, 0.002, 0.0, 0.01)):
         command = np.linspace(0.1, 0.7, N) + 0.01 * tick
         outbox.GetInputPort("command").FixValue(context, command)
+        time.sleep(0.003)  # a status 1 ms old is newer than the last command + 1 ms
         outbox.GetInputPort("status_time").FixValue(context, [time.time() - 0.001 - late])
         simulator.AdvanceTo(tick * STEP + STEP / 2)  # the tick at tick · STEP
         lcm.HandleSubscriptions(0)
@@ -196,6 +197,33 @@ def test_a_command_later_than_its_schedule_is_withheld(mode):
         np.testing.assert_array_equal(outbox.GetOutputPort("last_sent").Eval(context),
                                       getattr(lcmt_panda_command.decode(got[-1]), field))
     assert withheld == 2 and counts[OUTBOX_COUNTS.index("sent")] == 2
+
+
+def test_a_position_command_from_a_status_older_than_the_last_command_is_withheld():
+    """A process catching up after a stall runs its ticks back to back: each would be a
+    command planned as if the one before had been held a period. Position mode sends only
+    a command whose status was measured after the last one sent had acted (1 ms)."""
+    lcm = DrakeLcm("memq://")
+    outbox = CommandOutbox(lcm=lcm, channel="C", period=0.01, control_mode=POSITION_MODE,
+                           max_status_age=1.0, clock="sim", max_lateness=1.0)
+    got = received(lcm, "C")
+    builder = DiagramBuilder()
+    builder.AddSystem(outbox)
+    simulator = Simulator(builder.Build())
+    context = outbox.GetMyContextFromRoot(simulator.get_mutable_context())
+    outbox.GetInputPort("command").FixValue(context, np.linspace(0.1, 0.7, N))
+    outbox.GetInputPort("status_age").FixValue(context, [0.001])
+    late = OUTBOX_COUNTS.index("withheld_late")
+    # (status measured at [s], sent?) for the ticks at 0, 10, 20, 30 ms
+    for k, (measured, sent) in enumerate(((-0.001, True), (0.0005, False), (0.0010, True),
+                                          (0.0105, False))):
+        outbox.GetInputPort("status_time").FixValue(context, [measured])
+        simulator.AdvanceTo(k * 0.01 + 0.005)
+        lcm.HandleSubscriptions(0)
+        counts = outbox.GetOutputPort("counts").Eval(context)
+        assert len(got) == sum(x[1] for x in ((-0.001, True), (0.0005, False), (0.0010, True),
+                                              (0.0105, False))[:k + 1]), k
+        assert counts[late] == (k + 1) - len(got)
 
 
 def test_torque_mode_commands_carry_no_gravity():

@@ -34,6 +34,8 @@ from erg_drake import names
 from erg_drake.files import atomic_write
 from erg_drake.judge.checks import check_log, format_table
 from erg_drake.resources import resolve_scenario_path
+from erg_drake.lcm_io.systems import OUTBOX_COUNTS
+from erg_drake.run.realtime import samples_of_killed_run
 from erg_drake.runlog import load_log
 from erg_drake.scenario.load import dump_scenario, load_scenario
 from erg_drake.schema import Scenario
@@ -147,13 +149,17 @@ def run_trial(scenario_name: str, *, minutes: float, out: Path, stress: int, sto
         arrivals = robot_log["lcm_t"][1:][np.diff(received) > 0]
         figures["command_interval"] = percentiles(np.diff(arrivals))
         figures["command_age"] = percentiles(robot_log["lcm_command_age"])
-    controller = np.load(out / "controller.npz") if (out / "controller.npz").exists() else None
+    controller = (np.load(out / "controller.npz") if (out / "controller.npz").exists()
+                  else samples_of_killed_run(out / "controller.npz"))  # killed: its chunks
     if controller is not None:
         status = controller[names.LOG_LCM_STATUS]
         figures["status_age"] = percentiles(status[:, 0])
-        if names.LOG_ERG_COMPUTE_TIME in controller.files:
+        if names.LOG_ERG_COMPUTE_TIME in controller:
             figures["update"] = percentiles(controller[names.LOG_ERG_COMPUTE_TIME][:, 0])
-        figures["controller_ticks"] = percentiles(np.diff(controller["timing_wall_t"]))
+        if "timing_wall_t" in controller:
+            figures["controller_ticks"] = percentiles(np.diff(controller["timing_wall_t"]))
+        if names.LOG_LCM_OUTBOX in controller:
+            figures["outbox"] = dict(zip(OUTBOX_COUNTS, controller[names.LOG_LCM_OUTBOX][-1]))
     figures["robot"] = dict(zip([str(n) for n in robot_log["lcm_robot_names"]],
                                 robot_log["lcm_robot"][-1]))
     for line in ([f"{base.name}: {minutes:g} min, {stress} stress processes; "

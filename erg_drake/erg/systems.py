@@ -108,7 +108,11 @@ class ErgGovernor(LeafSystem):
         # kernels the first tick would (a cold cache compiles them) before the run's clock.
         q_r, obstacles = self._target_port.Eval(context), self._obstacles_port.Eval(context)
         if np.all(np.isfinite(x)) and np.all(np.isfinite(q_r)) and obstacles.is_finite():
-            self._core.update(x[: self._n], x[self._n:], x[: self._n], q_r, obstacles)
+            # Every path a live tick takes: an aged state, an expectation to compare with.
+            age = 0.0 if self._age_port is None else self._age_offset + 1e-3
+            self._core.update(x[: self._n], x[self._n:], x[: self._n], q_r, obstacles,
+                              state_age=age, expected=np.concatenate([x, [0.0]]),
+                              state_time=1e-3)
 
     def _update(self, context, discrete_state):
         start = time.perf_counter()

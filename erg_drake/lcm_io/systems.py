@@ -394,7 +394,11 @@ class CommandOutbox(LeafSystem):
     `state` and counted. With `max_lateness` [s], a command sent later than its schedule
     (the status's age on the wall clock, `status_time` its utime, beyond its age on the
     simulator's, `status_age`: the process fell behind, and the command would reach the
-    robot later than the controller assumed) is withheld like one from stale status.
+    robot later than the controller assumed) is withheld like one from stale status; in
+    position mode so is a command computed from a status measured before the last command
+    sent had acted (`status_time` < its send + `unseen_margin`): a process catching up
+    after a stall would otherwise send one command per tick in a burst, each planned as if
+    the one before had been held for a period.
     The decision, the send and the count are one discrete update (one verdict per tick).
     `counts` are cumulative, one per tick: OUTBOX_COUNTS; `last_sent` the values of the
     last command that left (NaN before the first): what the robot executes, which a
@@ -404,7 +408,7 @@ class CommandOutbox(LeafSystem):
     def __init__(self, *, lcm: DrakeLcmInterface, channel: str, period: float,
                  control_mode: int, max_status_age: float, num_joints: int = 7,
                  offset: float = 0.0, clock: str = "sim", bounds: CommandBounds | None = None,
-                 max_lateness: float | None = None):
+                 max_lateness: float | None = None, unseen_margin: float = 1e-3):
         super().__init__()
         self._lcm, self._channel, self._mode, self._clock = lcm, channel, int(control_mode), clock
         self._max_age = float(max_status_age)
@@ -418,6 +422,8 @@ class CommandOutbox(LeafSystem):
                              if max_lateness is not None else None)
         self._counts_index = self.DeclareDiscreteState(len(OUTBOX_COUNTS))
         self._sent_index = self.DeclareDiscreteState(np.full(num_joints, np.nan))
+        self._sent_time_index = self.DeclareDiscreteState(np.full(1, -np.inf))
+        self._unseen_margin = float(unseen_margin)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=period, offset_sec=offset,
                                                 update=self._send)
         self.DeclareStateOutputPort("counts", self._counts_index)
@@ -431,8 +437,12 @@ class CommandOutbox(LeafSystem):
         if not age <= self._max_age:
             return _STALE, command, False
         if self._status_time is not None:
-            wall_age = clock_seconds(context, self._clock) - self._status_time.Eval(context)[0]
+            measured = self._status_time.Eval(context)[0]
+            wall_age = clock_seconds(context, self._clock) - measured
             if not wall_age - age <= self._max_lateness:
+                return _LATE, command, False
+            last = context.get_discrete_state(self._sent_time_index).get_value()[0]
+            if self._mode == POSITION_MODE and not measured >= last + self._unseen_margin:
                 return _LATE, command, False
         if not np.all(np.isfinite(command)):
             return _NONFINITE, command, False
@@ -455,6 +465,7 @@ class CommandOutbox(LeafSystem):
             verdict, command = _SEND, np.zeros_like(command)  # a stop needs no state
         if verdict == _SEND:
             state.set_value(self._sent_index, command)
+            state.set_value(self._sent_time_index, [clock_seconds(context, self._clock)])
             self._lcm.Publish(channel=self._channel, buffer=messages.make_command(
                 utime=clock_utime(context, self._clock),
                 control_mode=self._mode, values=command))

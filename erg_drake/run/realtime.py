@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import gc
 import os
+import shutil
 import sys
 import time
 from dataclasses import dataclass, field
@@ -154,6 +155,9 @@ def run_realtime(scenario: Scenario, sides, *, url: str, duration: float | None 
             simulator.AdvanceTo(t)
             if t < duration - 1e-12:
                 chunks.append(drain_sinks(diagram, simulator.get_context()))
+                if log is not None and "robot" not in sides:  # a killed process leaves these
+                    _write_samples(Path(f"{log}.parts") / f"chunk_{len(chunks):05d}.npz",
+                                   chunks[-1])
     except KeyboardInterrupt:
         print(f"stopped at {simulator.get_context().get_time():.3f} s", file=stream)
     finally:
@@ -175,7 +179,33 @@ def run_realtime(scenario: Scenario, sides, *, url: str, duration: float | None 
             for name, (t, x) in sinks.items():
                 record[f"{name}_t"], record[name] = t, x
         atomic_write(Path(log), lambda f: np.savez_compressed(f, **record))
+        shutil.rmtree(Path(f"{log}.parts"), ignore_errors=True)
     return sinks, timing
+
+
+def _write_samples(path: Path, chunk: dict) -> None:
+    """One drained chunk of a side without the robot, {name_t, name} arrays
+    (`samples_of_killed_run` reads them back)."""
+    arrays = {}
+    for name, (t, x) in chunk.items():
+        arrays[f"{name}_t"], arrays[name] = t, x
+    atomic_write(path, lambda f: np.savez(f, **arrays))
+
+
+def samples_of_killed_run(log) -> dict[str, np.ndarray] | None:
+    """The samples a side without the robot wrote before it was killed (LOG.parts/), merged
+    ({name_t, name} as its log would hold them, no timing), or None."""
+    parts = sorted(Path(f"{log}.parts").glob("chunk_*.npz"))
+    if not parts:
+        return None
+    chunks = []
+    for path in parts:
+        with np.load(path) as data:
+            chunks.append({k[:-2]: (data[k], data[k[:-2]]) for k in data.files if k.endswith("_t")})
+    out = {}
+    for name, (t, x) in merge_chunks(chunks).items():
+        out[f"{name}_t"], out[name] = t, x
+    return out
 
 
 def print_timing(label: str, timing: Timing, stream=None) -> None:
