@@ -136,6 +136,18 @@ def test_unreachable_pose_reference_is_reported_on_stderr_and_in_the_log(tmp_pat
     assert "out of reach" in str(np.load(log)["warnings"][0])
 
 
+def test_a_joint_reference_outside_the_range_is_a_warning_for_a_governor(tmp_path, capsys):
+    """An ERG keeps the arm in its range short of such a reference (it runs); the warning
+    names the joint and the range (pd refuses it: no governor, tests/bad_inputs.py)."""
+    scenario = tmp_path / "wide.yaml"
+    scenario.write_text("name: wide\nduration: 0.2\ncontroller: {type: erg}\nreferences:\n"
+                        "  - {t: 0.1, q: [0, 0, 0, -0.01, 0, 1.5, 0.7]}\n")
+    assert main(["run", str(scenario), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert ("warning: wide: references[0].q: joint 4 = -0.01 rad is outside the joint range "
+            "[-3.072, -0.0698]") in err, err
+
+
 def _flags(text: str) -> dict:
     return dict((f.strip(" \\'\n").lstrip("-").split("=", 1) + ["true"])[:2]
                 for f in text.split("\\\n")[1:])

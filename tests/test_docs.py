@@ -30,3 +30,27 @@ def test_the_own_diagram_example_reaches_its_reference():
 
     q_r = np.array(load_scenario(resolve_scenario_path("exp3_wall_with_dsm")).references[0].q)
     assert np.abs(q - q_r).max() < 0.02, printed
+
+
+def test_the_readme_s_cli_block_lists_every_option_of_every_command():
+    """The README's CLI block names each command's options exactly as `--help` has them."""
+    import re
+    from erg_drake.cli import make_parser
+    if not README.exists():
+        pytest.skip("an installed package without its README")
+    text = README.read_text()
+    block = text[text.index("## CLI\n\n```\n"):]
+    block = block[block.index("```\n") + 4:block.index("\n```", 10)]
+    documented: dict[str, set] = {}
+    command = None
+    for line in block.splitlines():
+        line = line.split("#")[0]
+        match = re.match(r"erg-drake ([a-z-]+)", line)
+        if match:
+            command = match.group(1)
+        documented.setdefault(command, set()).update(re.findall(r"--[a-z-]+", line))
+    parser = make_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    actual = {name: {o for a in p._actions for o in a.option_strings
+                     if o.startswith("--") and o != "--help"} for name, p in sub.choices.items()}
+    assert documented == actual

@@ -281,3 +281,17 @@ def test_bad_mapping_file_names_the_file_and_field(text, field, problem, tmp_pat
     with pytest.raises(InputError) as error:
         read_marker_mapping(path)
     assert str(error.value).startswith(str(InputError(path, field, problem))), error.value
+
+
+def test_a_c3d_cut_short_is_an_error_naming_how_much_it_holds(tmp_path):
+    """ezc3d reads a truncated file's whole frames without a word (and shortens its parsed
+    header to match); the header's own words say how many frames were written."""
+    from erg_drake.errors import InputError
+    from erg_drake.humans.recorded import read_c3d
+    from erg_drake.resources import diagrams_dir
+    whole = diagrams_dir() / "data" / "humans" / "upper_limb_box_lift.c3d"
+    assert len(read_c3d(whole).times) == 580
+    cut = tmp_path / "cut.c3d"
+    cut.write_bytes(whole.read_bytes()[:1_125_000])
+    with pytest.raises(InputError, match=r"cut\.c3d: truncated: 288 of the 580 frames"):
+        read_c3d(cut)

@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
+import struct
 from pathlib import Path
 from typing import Mapping
 
@@ -143,6 +144,23 @@ def marker_validity(points, residuals=None, *, zeros_are_gaps: bool = True) -> n
     return valid
 
 
+def _c3d_declared_frames(path) -> int | None:
+    """The frame count a C3D file's header declares (words 4–5: first and last frame,
+    1-based, in the byte order of the parameter section's processor type), or None where
+    the header cannot say (not a C3D header, or a count beyond its 16 bits)."""
+    with open(path, "rb") as f:
+        header = f.read(512)
+        if len(header) < 512 or header[1] != 0x50:
+            return None
+        f.seek(512 * (header[0] - 1))
+        parameters = f.read(4)
+    order = ">" if len(parameters) == 4 and parameters[3] == 86 else "<"  # 86: MIPS
+    first, last = struct.unpack(order + "2H", header[6:10])
+    if not 1 <= first <= last or last == 0xFFFF:
+        return None
+    return last - first + 1
+
+
 def read_c3d(path, *, zeros_are_gaps: bool = True) -> MarkerData:
     """Marker trajectories of a C3D file [m] (module docstring)."""
     import ezc3d
@@ -172,6 +190,10 @@ def read_c3d(path, *, zeros_are_gaps: bool = True) -> MarkerData:
     if not (math.isfinite(rate) and rate > 0):
         raise InputError(source, "POINT:RATE", f"must be > 0, got {rate!r}")
     data = c3d["data"]["points"]  # (4, M, N)
+    declared = _c3d_declared_frames(path)
+    if declared is not None and data.shape[2] < declared:  # ezc3d reads what is there
+        raise InputError(source, "", f"truncated: {data.shape[2]} of the {declared} frames "
+                         f"its header declares")
     points = np.moveaxis(np.asarray(data[:3], float), (0, 1, 2), (2, 1, 0))  # (N, M, 3)
     residuals = None
     meta = c3d["data"].get("meta_points") or {}

@@ -108,10 +108,24 @@ class RunResult:
 
 
 def reference_warnings(scenario: Scenario, log) -> list[str]:
-    """Pose references the IK could not attain (out of reach), one line each:
+    """Joint references outside the joint range (a governor keeps the arm within it, short
+    of them: a warning, not an error — an inadmissible reference is what a governor is
+    for) and pose references the IK could not attain (out of reach), one line each:
     "scenario: field: out of reach from t0 to t1 s (closest x m, y rad away) ..."."""
+    out = []
+    limits = panda_limits(make_panda_plant())
+    for i, ref in enumerate(scenario.references):
+        if ref.q is None:
+            continue
+        q = np.asarray(ref.q, float)
+        outside = (q < limits.q_min) | (q > limits.q_max)
+        if np.any(outside):
+            j = int(np.argmax(outside))
+            out.append(f"{scenario.name}: references[{i}].q: joint {j + 1} = {q[j]:.4g} rad is "
+                       f"outside the joint range [{limits.q_min[j]:.4g}, {limits.q_max[j]:.4g}]; "
+                       f"the controller holds the arm within it, short of the reference")
     if "ik_diagnostics" not in log:
-        return []
+        return out
     columns = [str(n) for n in log["ik_diagnostic_names"]]
     diag, t = log["ik_diagnostics"], log["ik_t"]
     # The sample at t = 0 is the IK's initial state, logged before its first solve.
@@ -122,7 +136,6 @@ def reference_warnings(scenario: Scenario, log) -> list[str]:
         starts = [ref.t for ref in scenario.references]
         fields = [(f"references[{i}].pose", start, starts[i + 1] if i + 1 < len(starts) else np.inf)
                   for i, start in enumerate(starts)]
-    out = []
     for name, start, end in fields:
         # IK ticks that solved this reference (a tick at t solves the pose in force at t).
         ticks = unreachable & (t >= start - 1e-9) & (t < end - 1e-9)
