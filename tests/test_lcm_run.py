@@ -197,3 +197,30 @@ def test_serve_and_sim_robot_run_at_real_time(tmp_path, capsys):
     assert robot["commanded"].max() == 0  # no controller: the driver held its start position
     assert np.abs(record["q"] - record["q"][0]).max() < 1e-3
     assert main(["check", str(tmp_path / "robot.npz")]) == 0  # the robot's log is a run log
+
+
+@pytest.mark.slow
+def test_two_processes_keep_their_promises_with_the_governor_stopped_and_killed(tmp_path):
+    """`sim-robot` and `serve` over UDP on loopback (bench seam's trial, unloaded and at
+    normal priority): the governor stopped 0.2 s and 2 s (SIGSTOP, SIGCONT), then killed
+    (SIGKILL). The driver holds the last verified q_v each time: no reflex, no command
+    beyond the limits reaches the robot, the robot's own log passes erg-drake check, and
+    after the kill the arm is at rest where it was held."""
+    import io
+    from erg_drake.bench.seam import run_trial
+    from erg_drake.runlog import load_log
+    figures = run_trial("exp1_obstacle_free", minutes=1.5, out=tmp_path, stress=0,
+                        stops=[(50.0, 0.2), (60.0, 2.0)], kill_at=75.0, after_kill=5.0,
+                        robot_priority=None, controller_priority=None, stream=io.StringIO())
+    assert figures["events"] == ["controller stopped 200 ms at 50 s",
+                                 "controller stopped 2000 ms at 60 s", "controller killed at 75 s"]
+    robot = figures["robot"]
+    assert robot["reflex"] == 0 and robot["exited"] == 0 and robot["clipped_ticks"] == 0
+    assert all(c.passed is not False for c in figures["checks"])
+    # The outbox's torque bound is taken at the status, up to command_latency older than the
+    # state the governor verified the command from: a command at the edge may be withheld
+    # (the verified hold stays in force). Measured: 1 of 5911.
+    outbox = figures["outbox"]
+    assert outbox["sent"] > 1000 and outbox["clipped"] <= 0.001 * outbox["sent"]
+    log = load_log(tmp_path / "robot.npz")
+    assert np.abs(log["v"][-1]).max() < 1e-3  # held at rest after the kill

@@ -372,7 +372,8 @@ def test_franka_driver_trips_on_a_torque_beyond_the_limits_and_stops_the_status(
 @pytest.mark.parametrize("mode", [TORQUE_MODE, VELOCITY_MODE, POSITION_MODE])
 def test_no_command_beyond_the_limits_leaves_the_controller(mode):
     """CommandOutbox clips to CommandBounds (by hand: |τ| <= τ_max with libfranka's g added;
-    |q̇| <= q̇_max; the driver's K_P(q_cmd − q) − K_D q̇ + g within ±τ_max) and counts it."""
+    |q̇| <= q̇_max) and counts it; in position mode a q_cmd whose driver torque
+    K_P(q_cmd − q) − K_D q̇ + g leaves ±τ_max is withheld and counted."""
     plant = make_panda_plant()
     limits = panda_limits(plant)
     kp, kd = driver.KP_TABLE * 0.3, driver.KD_TABLE
@@ -394,6 +395,22 @@ def test_no_command_beyond_the_limits_leaves_the_controller(mode):
     outbox.GetInputPort("state").FixValue(context, x)
     simulator.AdvanceTo(0.0025)
     lcm.HandleSubscriptions(0)
+    if mode == POSITION_MODE:
+        # beyond the driver's torque bound: withheld (a clipped q_v was never verified);
+        # just inside it (by hand), sent as it is
+        assert got == [] and outbox.GetOutputPort("counts").Eval(context)[3] == 3
+        hi = Q0 + (limits.tau_max + kd * x[N:] - g) / kp
+        inside = hi - 1e-9
+        outbox.GetInputPort("command").FixValue(context, inside)
+        simulator.AdvanceTo(0.0035)
+        lcm.HandleSubscriptions(0)
+        assert len(got) == 1, "a command within the bound was withheld"
+        np.testing.assert_array_equal(lcmt_panda_command.decode(got[-1]).joint_position, inside)
+        outbox.GetInputPort("command").FixValue(context, hi + 1e-6)
+        simulator.AdvanceTo(0.0045)
+        lcm.HandleSubscriptions(0)
+        assert len(got) == 1 and outbox.GetOutputPort("counts").Eval(context)[3] == 4
+        return
     decoded = lcmt_panda_command.decode(got[-1])
     if mode == TORQUE_MODE:
         sent = np.asarray(decoded.joint_torque)
@@ -402,13 +419,9 @@ def test_no_command_beyond_the_limits_leaves_the_controller(mode):
     elif mode == VELOCITY_MODE:
         np.testing.assert_allclose(np.asarray(decoded.joint_velocity),
                                    np.sign(wild) * limits.qd_max, atol=1e-12)
-    else:
-        sent = np.asarray(decoded.joint_position)
-        tau = kp * (sent - Q0) - kd * x[N:] + g
-        np.testing.assert_allclose(np.abs(tau), limits.tau_max, atol=1e-9)
     counts = outbox.GetOutputPort("counts").Eval(context)
     assert counts[0] == 3 and counts[3] == 3  # sent, and clipped each time
-    outbox.GetInputPort("command").FixValue(context, np.zeros(N) if mode != POSITION_MODE else Q0)
+    outbox.GetInputPort("command").FixValue(context, np.zeros(N))
     simulator.AdvanceTo(0.0045)
     assert outbox.GetOutputPort("counts").Eval(context)[3] == 3  # within limits: untouched
 

@@ -222,7 +222,8 @@ def seam_checks(log, scenario) -> list[Check]:
         counts = dict(zip(names, log["lcm_outbox_counts"][-1]))
         clipped = counts.get("clipped", 0.0)
         promised = scenario.controller.type != "pd"
-        checks.append(Check("controller side: commands clipped to the robot's limits at the seam",
+        checks.append(Check("controller side: commands beyond the robot's limits at the seam "
+                            "(clipped; position mode: withheld)",
                             f"{clipped:.0f} of {counts.get('sent', 0):.0f} sent",
                             bool(clipped == 0) if promised else None))
         withheld = {k[len("withheld_"):]: v for k, v in counts.items() if k.startswith("withheld_")}

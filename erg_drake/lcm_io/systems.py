@@ -391,7 +391,8 @@ class CommandOutbox(LeafSystem):
     the last q): the robot's own expiry then acts (drake-franka-driver's --expire_sec:
     gravity compensation and damping, zero velocity). With `bounds` (CommandBounds) no
     command beyond the robot's limits leaves: it is clipped to them at the status state
-    `state` and counted. With `max_lateness` [s], a command sent later than its schedule
+    `state` and counted (position mode: withheld and counted as clipped — a clipped q is
+    not the one whose hold was verified, the last one sent is). With `max_lateness` [s], a command sent later than its schedule
     (the status's age on the wall clock, `status_time` its utime, beyond its age on the
     simulator's, `status_age`: the process fell behind, and the command would reach the
     robot later than the controller assumed) is withheld like one from stale status; in
@@ -453,7 +454,12 @@ class CommandOutbox(LeafSystem):
             return _STALE, command, False
         lo, hi = self._bounds(x)
         clipped = np.clip(command, lo, hi)
-        return _SEND, clipped, bool(np.any(clipped != command))
+        beyond = bool(np.any(clipped != command))
+        if beyond and self._mode == POSITION_MODE:
+            # A clipped q_v is one the governor never verified: the driver keeps the last
+            # one, whose hold was verified (counted as clipped, not sent).
+            return _CLIPPED, command, False
+        return _SEND, clipped, beyond
 
     def _send(self, context, state):
         verdict, command, clipped = self._verdict(context)

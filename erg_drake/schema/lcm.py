@@ -76,7 +76,7 @@ class LcmConfig:
     """[s] older robot status counts as none until status is back: the ERG holds q_v, and
     the controller sends q̇ = 0 in velocity mode, nothing in torque mode (the driver's
     expiry then acts)."""
-    command_latency: float = 0.008
+    command_latency: float = 0.005
     """[s] position mode: from the governor's update to the driver's use of its command —
     the update's compute budget (the command is sent half a plant period before). The
     governor advances the status it starts from by its age plus this; a command whose send
