@@ -7,7 +7,8 @@ while `--stress` busy processes keep every core loaded at normal priority. The r
 runs under SCHED_FIFO (`--robot-priority`: it stands in for hardware that never falls
 behind); the controller at normal priority unless `--controller-priority` is given. The
 scenario's references (and its people's motion) are repeated for `--minutes`. During the
-run the controller is stopped (SIGSTOP) for each of `--stops` seconds and resumed
+run (timed from the controller's first logged chunk, once it runs) the controller is
+stopped (SIGSTOP) for each of `--stops` seconds and resumed
 (SIGCONT), then killed (SIGKILL, `--kill-at`), and the robot side goes on for
 `--after-kill` seconds: a driver in position mode holds the last q.
 
@@ -31,17 +32,20 @@ from pathlib import Path
 import numpy as np
 
 from erg_drake import names
+from erg_drake.erg.core import GOVERNOR_DIAGNOSTICS
 from erg_drake.files import atomic_write
 from erg_drake.judge.checks import check_log, format_table
 from erg_drake.resources import resolve_scenario_path
 from erg_drake.lcm_io.systems import OUTBOX_COUNTS
 from erg_drake.run.realtime import samples_of_killed_run
+from erg_drake.run.simulate import LOG_CHUNK_SECONDS
 from erg_drake.runlog import load_log
 from erg_drake.scenario.load import dump_scenario, load_scenario
 from erg_drake.schema import Scenario
 
 URL = "udpm://239.255.76.67:7667?ttl=0"
 PERCENTILES = (50, 99, 99.9)
+STARTUP_ALLOWANCE = 120.0  # [s] the robot runs on while the controller starts
 
 
 def repeated(scenario: Scenario, duration: float) -> Scenario:
@@ -98,7 +102,10 @@ def run_trial(scenario_name: str, *, minutes: float, out: Path, stress: int, sto
     out.mkdir(parents=True, exist_ok=True)
     base = load_scenario(resolve_scenario_path(scenario_name))
     controller_time = minutes * 60.0
-    robot_time = controller_time + (after_kill if kill_at is not None else 0.0) + 5.0
+    # The controller's start-up comes first (STARTUP_ALLOWANCE); after a kill the robot is
+    # stopped (SIGINT: it writes its log) `after_kill` seconds on.
+    robot_time = controller_time + (after_kill if kill_at is not None else 0.0) + 5.0 \
+        + STARTUP_ALLOWANCE
     scenario = repeated(base, robot_time)
     path = out / f"{base.name}_{minutes:g}min.yaml"
     atomic_write(path, lambda f: f.write(dump_scenario(scenario).encode()))
@@ -117,9 +124,14 @@ def run_trial(scenario_name: str, *, minutes: float, out: Path, stress: int, sto
         robot = subprocess.Popen(robot_args, stdout=open(out / "robot.out", "w"),
                                  stderr=subprocess.STDOUT)
         time.sleep(3.0)  # its kernels load, its status flows
-        start = time.monotonic()
         serve = subprocess.Popen(serve_args, stdout=open(out / "controller.out", "w"),
                                  stderr=subprocess.STDOUT)
+        # The schedule counts from the controller's first logged chunk (LOG_CHUNK_SECONDS of
+        # its clock): its start-up (imports, warm-up) takes from seconds to a minute.
+        first = out / "controller.npz.parts" / "chunk_00001.npz"
+        while not first.exists() and serve.poll() is None:
+            time.sleep(0.05)
+        start = time.monotonic() - LOG_CHUNK_SECONDS
         schedule = sorted([(at, "stop", seconds) for at, seconds in stops]
                           + ([(kill_at, "kill", 0.0)] if kill_at is not None else []))
         for at, what, seconds in schedule:
@@ -134,6 +146,9 @@ def run_trial(scenario_name: str, *, minutes: float, out: Path, stress: int, sto
             else:
                 serve.kill()
                 events.append(f"controller killed at {at:g} s")
+                serve.wait()
+                time.sleep(after_kill)
+                robot.send_signal(signal.SIGINT)
         serve.wait()
         robot.wait()
     finally:
@@ -152,8 +167,12 @@ def run_trial(scenario_name: str, *, minutes: float, out: Path, stress: int, sto
     controller = (np.load(out / "controller.npz") if (out / "controller.npz").exists()
                   else samples_of_killed_run(out / "controller.npz"))  # killed: its chunks
     if controller is not None:
-        status = controller[names.LOG_LCM_STATUS]
-        figures["status_age"] = percentiles(status[:, 0])
+        if names.LOG_ERG_DIAGNOSTICS in controller:  # at each update, as the governor used it
+            age = (controller[names.LOG_ERG_DIAGNOSTICS][:, GOVERNOR_DIAGNOSTICS.index("state_age")]
+                   - scenario.lcm.command_latency)
+            figures["status_age_at_update"] = percentiles(age[np.isfinite(age)])
+        else:  # sampled every logger period between drains
+            figures["status_age"] = percentiles(controller[names.LOG_LCM_STATUS][:, 0])
         if names.LOG_ERG_COMPUTE_TIME in controller:
             figures["update"] = percentiles(controller[names.LOG_ERG_COMPUTE_TIME][:, 0])
         if "timing_wall_t" in controller:
