@@ -126,7 +126,10 @@ class ErgConfig:
     kappa_scale: float = 0.1
     """Multiplies every κ. The authors' code advanced q_v by ρΔ·1 ms once per 10 ms tick, so
     the printed κ assume q̇_v = ρΔ/10: 0.1 reproduces the paper's behaviour; 1.0 takes ten
-    times its steps (the guard keeps them safe, by braking between them)."""
+    times its steps: the guard then halves and brakes between them, and its margins for the
+    2 ms prediction against the 1 kHz plant are measured at 0.1, not proven — at 1.0 a
+    review found joint speed 1.004–1.009 × q̇_max for 1 ms after large steps
+    (hrc_pick_place_close)."""
     eta: float = 0.05
     """η of the attraction field (eq. 14) [rad]."""
     prediction_dt: float = 0.002
