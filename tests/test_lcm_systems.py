@@ -121,6 +121,17 @@ def received(lcm, channel):
     return got
 
 
+def simulated_outbox(**kwargs):
+    """(lcm, a CommandOutbox on channel C, the messages it sends, its simulator, its context)."""
+    lcm = DrakeLcm("memq://")
+    outbox = CommandOutbox(lcm=lcm, channel="C", **kwargs)
+    got = received(lcm, "C")
+    builder = DiagramBuilder()
+    builder.AddSystem(outbox)
+    simulator = Simulator(builder.Build())
+    return lcm, outbox, got, simulator, outbox.GetMyContextFromRoot(simulator.get_mutable_context())
+
+
 @pytest.mark.parametrize("case", ["valid", "nan", "stale", "stale_velocity"])
 def test_command_outbox_never_sends_nan_or_stale_commands(case):
     lcm = DrakeLcm("memq://")
@@ -162,14 +173,8 @@ def test_a_command_later_than_its_schedule_is_withheld(mode):
     is sent."""
     import time
 
-    lcm = DrakeLcm("memq://")
-    outbox = CommandOutbox(lcm=lcm, channel="C", period=STEP, control_mode=mode,
-                           max_status_age=0.005, clock="wall", max_lateness=0.0005)
-    got = received(lcm, "C")
-    builder = DiagramBuilder()
-    builder.AddSystem(outbox)
-    simulator = Simulator(builder.Build())
-    context = outbox.GetMyContextFromRoot(simulator.get_mutable_context())
+    lcm, outbox, got, simulator, context = simulated_outbox(
+        period=STEP, control_mode=mode, max_status_age=0.005, clock="wall", max_lateness=0.0005)
     outbox.GetInputPort("status_age").FixValue(context, [0.001])
     field = "joint_position" if mode == POSITION_MODE else "joint_velocity"
     sent = 0
@@ -203,14 +208,8 @@ def test_a_position_command_from_a_status_older_than_the_last_command_is_withhel
     """A process catching up after a stall runs its ticks back to back: each would be a
     command planned as if the one before had been held a period. Position mode sends only
     a command whose status was measured after the last one sent had acted (1 ms)."""
-    lcm = DrakeLcm("memq://")
-    outbox = CommandOutbox(lcm=lcm, channel="C", period=0.01, control_mode=POSITION_MODE,
-                           max_status_age=1.0, clock="sim", max_lateness=1.0)
-    got = received(lcm, "C")
-    builder = DiagramBuilder()
-    builder.AddSystem(outbox)
-    simulator = Simulator(builder.Build())
-    context = outbox.GetMyContextFromRoot(simulator.get_mutable_context())
+    lcm, outbox, got, simulator, context = simulated_outbox(
+        period=0.01, control_mode=POSITION_MODE, max_status_age=1.0, clock="sim", max_lateness=1.0)
     outbox.GetInputPort("command").FixValue(context, np.linspace(0.1, 0.7, N))
     outbox.GetInputPort("status_age").FixValue(context, [0.001])
     late = OUTBOX_COUNTS.index("withheld_late")
@@ -377,16 +376,10 @@ def test_no_command_beyond_the_limits_leaves_the_controller(mode):
     plant = make_panda_plant()
     limits = panda_limits(plant)
     kp, kd = driver.KP_TABLE * 0.3, driver.KD_TABLE
-    lcm = DrakeLcm("memq://")
     bounds = CommandBounds(mode=mode, tau_max=limits.tau_max, qd_max=limits.qd_max,
                            gravity=ChainModel.from_plant(plant, point_frames=[]), kp=kp, kd=kd)
-    outbox = CommandOutbox(lcm=lcm, channel="C", period=STEP, control_mode=mode,
-                           max_status_age=0.005, bounds=bounds)
-    got = received(lcm, "C")
-    builder = DiagramBuilder()
-    builder.AddSystem(outbox)
-    simulator = Simulator(builder.Build())
-    context = outbox.GetMyContextFromRoot(simulator.get_mutable_context())
+    lcm, outbox, got, simulator, context = simulated_outbox(
+        period=STEP, control_mode=mode, max_status_age=0.005, bounds=bounds)
     x = np.r_[Q0, np.linspace(-1.0, 1.0, N)]
     g = drake_gravity(plant, Q0)
     wild = np.full(N, 1e3) * (-1) ** np.arange(N)

@@ -20,7 +20,7 @@ from erg_drake.humans.model import body_region, energy_limit
 from erg_drake.judge.hulls import HullKinematics, effective_mass, face_miss_bound, moving_hulls
 from erg_drake.model.body import Body, paper_body
 from erg_drake.model.chain import ChainModel, kinetic_energy, trajectory_points
-from erg_drake.model.robot import make_panda_plant, panda_limits
+from erg_drake.model.robot import arm_limits, make_panda_plant
 from erg_drake.obstacles.geometry import nan_min, wall_clearance
 from erg_drake.scenario.load import scenario_from_log
 from erg_drake.schema import Scenario
@@ -39,9 +39,8 @@ def dynamic_model(payload: str, payload_kg, frames: tuple[str, ...]) -> ChainMod
     return ChainModel.from_plant(make_panda_plant(payload=payload, payload_kg=payload_kg), frames)
 
 
-@functools.cache
 def hardware_limits():
-    return panda_limits(make_panda_plant())
+    return arm_limits()
 
 
 @functools.cache

@@ -32,6 +32,18 @@ def model_parameters() -> dict:
     return yaml.safe_load((models_dir() / "panda_parameters.yaml").read_text())
 
 
+@functools.cache
+def arm_limits() -> PandaLimits:
+    """panda_limits of the bare arm (built once: the limits do not depend on the payload)."""
+    return panda_limits(make_panda_plant())
+
+
+def first_outside_range(q, limits: PandaLimits) -> int | None:
+    """The first joint of q outside [q_min, q_max], or None."""
+    outside = (np.asarray(q) < limits.q_min) | (np.asarray(q) > limits.q_max)
+    return int(np.argmax(outside)) if np.any(outside) else None
+
+
 def payload_names() -> list[str]:
     """Payload variants shipped in models/payloads/ (plus "none")."""
     return sorted(p.stem for p in (models_dir() / "payloads").glob("*.urdf")) + [NO_PAYLOAD]

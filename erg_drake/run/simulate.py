@@ -22,7 +22,7 @@ from erg_drake import names
 from erg_drake.files import atomic_write
 from erg_drake.model.body import paper_body
 from erg_drake.model.chain import ChainModel, trajectory_points
-from erg_drake.model.robot import NUM_JOINTS, make_panda_plant, panda_limits
+from erg_drake.model.robot import NUM_JOINTS, arm_limits, first_outside_range, make_panda_plant
 from erg_drake.run.diagram import build_diagram, obstacle_layout
 from erg_drake.run.lcm import build_lcm_diagram
 from erg_drake.run.live import STOP_BUTTON, StopWatch
@@ -59,7 +59,7 @@ def _first_of(monitors):
 
 def reflex_monitor(diagram, trips: list):
     """A Simulator monitor that ends the run at the first limit a Franka would refuse."""
-    limits = panda_limits(make_panda_plant())
+    limits = arm_limits()
     chain = ChainModel.from_body(make_panda_plant(), paper_body())  # its last point: the flange
     state_port = diagram.GetOutputPort(names.STATE_PORT)
     actuation_port = diagram.GetOutputPort(names.ACTUATION_PORT)
@@ -113,14 +113,13 @@ def reference_warnings(scenario: Scenario, log) -> list[str]:
     for) and pose references the IK could not attain (out of reach), one line each:
     "scenario: field: out of reach from t0 to t1 s (closest x m, y rad away) ..."."""
     out = []
-    limits = panda_limits(make_panda_plant())
+    limits = arm_limits()
     for i, ref in enumerate(scenario.references):
         if ref.q is None:
             continue
         q = np.asarray(ref.q, float)
-        outside = (q < limits.q_min) | (q > limits.q_max)
-        if np.any(outside):
-            j = int(np.argmax(outside))
+        j = first_outside_range(q, limits)
+        if j is not None:
             out.append(f"{scenario.name}: references[{i}].q: joint {j + 1} = {q[j]:.4g} rad is "
                        f"outside the joint range [{limits.q_min[j]:.4g}, {limits.q_max[j]:.4g}]; "
                        f"the controller holds the arm within it, short of the reference")

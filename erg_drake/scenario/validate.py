@@ -19,7 +19,8 @@ from erg_drake.kernels import COMPILED, IMPLEMENTATIONS
 from erg_drake.model.body import BODIES, paper_body, robot_body
 from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.model.robot import (
-    NO_PAYLOAD, NUM_JOINTS, make_panda_plant, panda_limits, payload_names)
+    NO_PAYLOAD, NUM_JOINTS, arm_limits, first_outside_range, make_panda_plant,
+    payload_names)
 from erg_drake.obstacles.geometry import (
     ObstacleSet, cylinder_distances, sphere_distances, wall_clearance)
 from erg_drake.schema import (
@@ -84,10 +85,9 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
     _positive(source, "plant.time_step", s.plant.time_step)
     _positive(source, "visualization.publish_period", s.visualization.publish_period)
 
-    limits = panda_limits(make_panda_plant())
-    inside = (q0 >= limits.q_min) & (q0 <= limits.q_max)
-    if not np.all(inside):
-        j = int(np.argmin(inside))
+    limits = arm_limits()
+    j = first_outside_range(q0, limits)
+    if j is not None:
         raise InputError(source, "robot.initial_q",
                             f"joint {j + 1} = {q0[j]:.4g} rad is outside "
                             f"[{limits.q_min[j]:.4g}, {limits.q_max[j]:.4g}]")
@@ -110,9 +110,8 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
         q = _vector(source, f"{field}.q", ref.q, NUM_JOINTS)
         if c.type == "pd":
             # Without a governor the reference goes straight to the PD+g layer.
-            outside = (q < limits.q_min) | (q > limits.q_max)
-            if np.any(outside):
-                j = int(np.argmax(outside))
+            j = first_outside_range(q, limits)
+            if j is not None:
                 raise InputError(
                     source, f"{field}.q",
                     f"joint {j + 1} = {q[j]:.4g} rad is outside the joint range "
