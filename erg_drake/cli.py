@@ -34,7 +34,7 @@ from erg_drake.resources import resolve_scenario_path
 from erg_drake.scenario.load import load_scenario
 from erg_drake.scenario.validate import check_lcm_url
 from erg_drake.station.lcm import control_mode, driver_command_line
-from erg_drake.run.simulate import ReflexError, run_scenario
+from erg_drake.run.simulate import Interrupted, ReflexError, run_scenario
 from erg_drake.sweep import (
     report as sweep_report, report as report_cli, runner as sweep, runner as sweep_cli)
 
@@ -66,6 +66,10 @@ def _run(args) -> int:
     try:
         result = run_scenario(scenario, duration=args.duration, html=args.html, log=args.log,
                               quiet=args.quiet, lcm_url=args.lcm)
+    except Interrupted as e:
+        print(f"interrupted: {path}: at t = {e.sim_time:.2f} s; the log of the simulated "
+              f"part: {e.log_path} (no recording written)", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
         print(f"interrupted: {path}: nothing written", file=sys.stderr)
         return 130

@@ -135,6 +135,15 @@ def merge_chunks(chunks) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return out
 
 
+def truncate_sinks(sinks) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Every logger cut at the last time both the state and the actuation logger reached:
+    a run stopped inside a step (Ctrl-C) may have logged one of them and not the other."""
+    per_tick = [n for n in (names.LOG_STATE, names.LOG_ACTUATION, names.LOG_Q_APPLIED)
+                if n in sinks and len(sinks[n][0])]
+    t_end = min(sinks[n][0][-1] for n in per_tick)
+    return {name: (t[t <= t_end], x[t <= t_end]) for name, (t, x) in sinks.items()}
+
+
 def collect_log(sinks, scenario: Scenario, layout: ObstacleLayout) -> dict[str, np.ndarray]:
     """The run log of a scenario diagram from its merged logger samples (`sinks`)."""
     t, x = sinks[names.LOG_STATE]

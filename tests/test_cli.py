@@ -235,3 +235,42 @@ def test_plot_of_two_logs_of_one_name_writes_both(tmp_path):
     assert main(["plot", *map(str, logs), "--out", str(tmp_path / "plots")]) == 0
     assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == ["1_run", "2_run"]
     assert main(["plot", str(logs[0]), "--timing", "--out", str(tmp_path / "t")]) == 2
+
+
+def _interrupt_a_run(tmp_path, extra):
+    """`erg-drake run pd_steps` for a long duration, SIGINT once it has simulated a while."""
+    import signal
+    import time
+    exe = shutil.which("erg-drake")
+    command = [exe] if exe else [sys.executable, "-m", "erg_drake.cli"]
+    proc = subprocess.Popen(command + ["run", "pd_steps", "--duration", "1000"] + extra,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path)
+    seen = b""
+    deadline = time.monotonic() + 120
+    while b"simulated   " not in seen and time.monotonic() < deadline:  # the progress line
+        seen += proc.stderr.read1(256)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    progress_free = (seen + err).decode().replace("\r", "\n").splitlines()
+    return proc.returncode, [line for line in progress_free
+                             if line.strip() and not line.startswith("pd_steps: simulated")]
+
+
+def test_ctrl_c_with_a_log_keeps_the_simulated_part_and_says_so(tmp_path):
+    code, lines = _interrupt_a_run(tmp_path, ["--log", "r.npz", "--html", "r.html"])
+    assert code == 130
+    assert len(lines) == 1 and lines[0].startswith("interrupted: ") and "r.npz" in lines[0], lines
+    data = np.load(tmp_path / "r.npz")
+    t_stop = float(data["interrupted_at"])
+    assert 0.1 < t_stop < 1000 and data["t"][-1] == pytest.approx(t_stop, abs=0.002)
+    assert len(data["t"]) == len(data["q"]) == len(data["tau"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.npz"]  # no recording, no parts
+    assert main(["check", str(tmp_path / "r.npz")]) in (0, 1)
+
+
+def test_ctrl_c_without_a_log_writes_nothing(tmp_path):
+    code, lines = _interrupt_a_run(tmp_path, [])
+    assert code == 130
+    assert lines == [f"interrupted: {diagrams_dir() / 'pd_steps.yaml'}: nothing written"], lines
+    assert list(tmp_path.iterdir()) == []

@@ -28,3 +28,29 @@ def test_plot_of_a_pd_run_has_no_dsm_panel(tmp_path):
                  "--log", str(log), "--quiet"]) == 0
     assert main(["plot", str(log), "--out", str(tmp_path / "f")]) == 0
     assert sorted(p.name for p in (tmp_path / "f").iterdir()) == ["joints.png", "usage.png"]
+
+
+def test_the_dsm_legend_names_only_the_run_s_terms_and_figures_name_the_scenario(
+        tmp_path, monkeypatch):
+    from erg_drake.judge import plots
+    from erg_drake.runlog import load_log
+    log_path = tmp_path / "exp3.npz"
+    assert main(["run", "exp3_wall_with_dsm", "--duration", "0.3", "--log", str(log_path),
+                 "--quiet"]) == 0
+    drawn = {}
+    real_save = plots._save
+
+    def capture(fig, out, name, title):
+        drawn[name] = (title, [t.get_text() for ax in fig.axes if ax.get_legend()
+                               for t in ax.get_legend().get_texts()])
+        return real_save(fig, out, name, title)
+
+    monkeypatch.setattr(plots, "_save", capture)
+    log = load_log(log_path)
+    plots.plot_log(log, tmp_path / "f")
+    legend = drawn["dsm"][1]
+    finite = {str(n) for i, n in enumerate(log["dsm_names"])
+              if np.isfinite(log["dsm_terms"][1:, i]).any()}
+    assert {t.removeprefix("κΔ ") for t in legend if t.startswith("κΔ")} == finite
+    assert "wall" in finite and "sphere" not in finite  # exp. 3: a wall, no sphere
+    assert all(title.startswith("exp3_wall_with_dsm") for title, _ in drawn.values()), drawn

@@ -236,6 +236,10 @@ def seam_checks(log, scenario) -> list[Check]:
 def check_log(log) -> list[Check]:
     scenario = scenario_from_log(log)
     seam = seam_checks(log, scenario)
+    if "interrupted_at" in log:  # Ctrl-C: the checks judge the part that was simulated
+        seam = [Check("run interrupted (the checks cover the simulated part)",
+                      f"at t = {float(log['interrupted_at']):.2f} of {scenario.duration:.2f} s",
+                      None)] + seam
     if "dsm" in log:
         return erg_checks(log) + seam
     if "braking_diagnostics" in log:

@@ -27,7 +27,13 @@ from erg_drake.errors import InputError  # noqa: E402
 from erg_drake.files import check_output_dir  # noqa: E402
 
 
-def _save(fig, out: Path, name: str) -> Path:
+def _title(log, what: str) -> str:
+    """The figure's title: the scenario it shows and what is drawn."""
+    return f"{scenario_from_log(log).name}: {what}"
+
+
+def _save(fig, out: Path, name: str, title: str) -> Path:
+    fig.suptitle(title, fontsize=10)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name}.png"
     fig.tight_layout()
@@ -55,16 +61,17 @@ def plot_joints(log, out: Path) -> Path:
                     max(hi, limits.q_max[j]) + 0.1 if limits.q_max[j] - hi < 0.3 else hi + 0.2)
     axes[0].legend(loc="upper right", fontsize=8, ncol=3)
     axes[-1].set_xlabel("t [s]")
-    return _save(fig, out, "joints")
+    return _save(fig, out, "joints", _title(log, "joint positions"))
 
 
 def plot_dsm(log, out: Path) -> Path:
     """Δ and every κΔ term (Figs. 4, 6, 8 bottom)."""
     fig, ax = plt.subplots(figsize=(8, 4))
     t = log["erg_t"]
+    updated = np.any(log["dsm_terms"] != 0, axis=1)  # the row before the first update is all 0
     for i, name in enumerate(log["dsm_names"]):
         values = log["dsm_terms"][:, i]
-        if np.all(np.isinf(values)):
+        if np.all(np.isinf(values[updated])):  # a term absent from the run (no wall, ...)
             continue
         ax.plot(t, values, lw=1, label=f"κΔ {name}")
     ax.plot(t, log["dsm"], color="k", lw=2, label="Δ (eq. 43)")
@@ -75,7 +82,7 @@ def plot_dsm(log, out: Path) -> Path:
     ax.set_xlabel("t [s]")
     ax.set_ylabel("dynamic safety margin [-]")
     ax.legend(fontsize=8, ncol=3)
-    return _save(fig, out, "dsm")
+    return _save(fig, out, "dsm", _title(log, "dynamic safety margin"))
 
 
 def plot_usage(log, out: Path) -> Path:
@@ -91,7 +98,7 @@ def plot_usage(log, out: Path) -> Path:
         ax.set_ylabel(label)
     axes[0].legend(fontsize=7, ncol=7)
     axes[1].set_xlabel("t [s]")
-    return _save(fig, out, "usage")
+    return _save(fig, out, "usage", _title(log, "limit usage"))
 
 
 def plot_clearance(log, out: Path) -> Path | None:
@@ -123,7 +130,7 @@ def plot_clearance(log, out: Path) -> Path | None:
     ax.set_xlabel("t [s]")
     ax.set_ylabel("minimum clearance [m]")
     ax.legend(fontsize=7)
-    return _save(fig, out, "clearance")
+    return _save(fig, out, "clearance", _title(log, "clearances"))
 
 
 def plot_braking(log, out: Path, joint: int = 3) -> Path:
@@ -150,7 +157,7 @@ def plot_braking(log, out: Path, joint: int = 3) -> Path:
     axes[2].plot(t, d[:, c["time_scale"]], label="trajectory rate ṡ")
     axes[2].set_xlabel("t [s]")
     axes[2].legend(fontsize=8)
-    return _save(fig, out, "braking")
+    return _save(fig, out, "braking", _title(log, "braking QP"))
 
 
 def plot_log(log, out) -> list[Path]:
@@ -176,7 +183,7 @@ def plot_timing(logs: dict[str, dict], out) -> Path:
     ax.axhline(10, color="red", lw=0.8, label="ERG period 10 ms")
     ax.set_ylabel("governor update [ms]")
     ax.legend(fontsize=8)
-    return _save(fig, Path(out), "timing")
+    return _save(fig, Path(out), "timing", "governor update time: " + ", ".join(names))
 
 
 def main(logs, out, timing=False) -> int:

@@ -4,6 +4,7 @@ drained in chunks, the run log and the Meshcat recording written only on success
 
 from __future__ import annotations
 
+import logging
 import math
 import shutil
 import sys
@@ -26,7 +27,8 @@ from erg_drake.model.robot import NUM_JOINTS, arm_limits, first_outside_range, m
 from erg_drake.run.diagram import build_diagram, obstacle_layout
 from erg_drake.run.lcm import build_lcm_diagram
 from erg_drake.run.live import STOP_BUTTON, StopWatch
-from erg_drake.runlog import collect_log, drain_sinks, merge_chunks, read_chunks, save_log, write_chunk
+from erg_drake.runlog import (collect_log, drain_sinks, merge_chunks, read_chunks, save_log,
+                              truncate_sinks, write_chunk)
 from erg_drake.schema import Scenario
 from erg_drake.station.lcm import deployed
 
@@ -40,6 +42,27 @@ class ReflexError(RuntimeError):
 
 class WallTimeout(RuntimeError):
     """A run took longer than its wall-clock limit (checked between simulation chunks)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during a run with a log path: the simulated part was written to `log_path`."""
+
+    def __init__(self, sim_time: float, log_path: Path):
+        super().__init__(f"interrupted at t = {sim_time:.3f} s")
+        self.sim_time = sim_time
+        self.log_path = log_path
+
+
+def recording_meshcat() -> Meshcat:
+    """A Meshcat used only to record a headless run: its "listening at URL" line is not
+    printed, since nobody is meant to open a page that vanishes with the run."""
+    drake_logger = logging.getLogger("drake")
+    level = drake_logger.level
+    drake_logger.setLevel(logging.WARNING)
+    try:
+        return Meshcat()
+    finally:
+        drake_logger.setLevel(level)
 
 
 def _first_of(monitors):
@@ -178,7 +201,7 @@ def run_scenario(
         diagram = build_diagram(scenario, meshcat=meshcat, live=True)
     else:
         duration = scenario.duration if duration is None else duration
-        meshcat = Meshcat() if html is not None else None
+        meshcat = recording_meshcat() if html is not None else None
         if lcm_url is None:
             diagram = build_diagram(scenario, meshcat=meshcat)
         else:  # controller, robot and people joined only by LCM messages
@@ -218,34 +241,50 @@ def run_scenario(
     chunks: list = []
     last_drain = 0.0
     t = 0.0
-    while t < duration - 1e-12 and not trips:
-        t = min(t + chunk, duration)
-        simulator.AdvanceTo(t)
-        if stop is not None and stop.stopped_by:
-            break
-        if wall_timeout is not None and time.perf_counter() - start > wall_timeout:
+    interrupted = False
+    try:
+        while t < duration - 1e-12 and not trips:
+            t = min(t + chunk, duration)
+            simulator.AdvanceTo(t)
+            if stop is not None and stop.stopped_by:
+                break
+            if wall_timeout is not None and time.perf_counter() - start > wall_timeout:
+                if parts is not None and parts.exists():
+                    shutil.rmtree(parts)
+                raise WallTimeout(f"{scenario.name}: stopped at {t:.2f} of {duration:.2f} s simulated, "
+                                  f"over the wall-clock limit of {wall_timeout:g} s")
+            if t - last_drain >= LOG_CHUNK_SECONDS - 1e-9 and t < duration - 1e-12:
+                drained = drain_sinks(diagram, simulator.get_context())
+                if parts is None:
+                    chunks.append(drained)
+                else:
+                    write_chunk(parts, drained, scenario, layout)
+                last_drain = t
+            if show_progress:
+                wall = time.perf_counter() - start
+                print(f"\r{scenario.name}: simulated {t:6.2f} / {duration:.2f} s "
+                      f"(real-time factor {t / wall:5.2f})", end="", file=stream, flush=True)
+    except KeyboardInterrupt:
+        # Ctrl-C: without a log nothing is written; with one, what was simulated is kept
+        # (the loggers hold every sample up to the last completed step).
+        if show_progress:
+            print(file=stream)  # the message goes on a line of its own
+            show_progress = False
+        if log is None or live is not None:
             if parts is not None and parts.exists():
                 shutil.rmtree(parts)
-            raise WallTimeout(f"{scenario.name}: stopped at {t:.2f} of {duration:.2f} s simulated, "
-                              f"over the wall-clock limit of {wall_timeout:g} s")
-        if t - last_drain >= LOG_CHUNK_SECONDS - 1e-9 and t < duration - 1e-12:
-            drained = drain_sinks(diagram, simulator.get_context())
-            if parts is None:
-                chunks.append(drained)
-            else:
-                write_chunk(parts, drained, scenario, layout)
-            last_drain = t
-        if show_progress:
-            wall = time.perf_counter() - start
-            print(f"\r{scenario.name}: simulated {t:6.2f} / {duration:.2f} s "
-                  f"(real-time factor {t / wall:5.2f})", end="", file=stream, flush=True)
+            raise
+        interrupted = True
     wall = time.perf_counter() - start
     if show_progress:
         print(file=stream)
     context = simulator.get_context()
-    diagram.ForcedPublish(context)  # the loggers' sample at t = duration
+    if not interrupted:  # (an interrupted step may have left the context half-updated)
+        diagram.ForcedPublish(context)  # the loggers' sample at t = duration
     chunks.append(drain_sinks(diagram, context))
     sinks = merge_chunks(read_chunks(parts) + chunks if parts is not None else chunks)
+    if interrupted:
+        sinks = truncate_sinks(sinks)
     result = RunResult(log=collect_log(sinks, scenario, layout), wall_time_s=wall,
                        sim_time_s=context.get_time(), startup_s=startup)
     if stop is not None:
@@ -255,11 +294,15 @@ def run_scenario(
         result.log["warnings"] = np.array(warnings)
         for line in warnings:
             print(f"warning: {line}", file=stream)
+    if interrupted:
+        result.log["interrupted_at"] = result.log["t"][-1]
     if log is not None:
         result.log_path = Path(log)
         save_log(result.log_path, result.log)
         if parts is not None and parts.exists():
             shutil.rmtree(parts)
+    if interrupted:  # the recording is not written: only the log was asked to keep a part
+        raise Interrupted(float(result.log["t"][-1]), result.log_path)
     if visualizer is not None:
         visualizer.StopRecording()
         visualizer.PublishRecording()
