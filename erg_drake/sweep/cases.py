@@ -31,7 +31,8 @@ def _random_kinds():
 
     return {"static_obstacles": random_cases.random_static_case,
             "human_approach": random_cases.random_human_approach_case,
-            "human_task": random_cases.random_human_task_case}
+            "human_task": random_cases.random_human_task_case,
+            "certify_human": random_cases.random_certify_human_case}
 
 
 @dc.dataclass

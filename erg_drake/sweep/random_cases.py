@@ -268,3 +268,88 @@ def random_human_task_case(base: Scenario, seed: int, *, duration: float = 10.0)
     scenario.name = f"{base.name}_{seed}_{task}_{len(people)}p_{'+'.join(leads)}"
     validate(scenario, source=scenario.name)
     return scenario
+
+
+# The shipped scenarios whose recorded people the certification family places at random.
+RECORDED_TRIALS = ("hrc_hammering", "hrc_handover", "hrc_pick_place_close", "hrc_stacking_bvh")
+
+
+def _recorded_person(rng, name: str, points, body) -> HumanConfig | None:
+    """The whole recorded person of a shipped hrc scenario, turned about the robot's base by
+    a random yaw, moved up to 0.15 m and started 0–20 s into its recording; None if 20 such
+    placements all start within 10 cm of the robot."""
+    from erg_drake.scenario.load import load_scenario
+
+    shipped = load_scenario(diagrams_dir() / f"{name}.yaml").humans[0]
+    for _ in range(20):
+        person = copy.deepcopy(shipped)
+        yaw = rng.uniform(-np.pi, np.pi)
+        c, s = np.cos(yaw), np.sin(yaw)
+        x, y, z = shipped.xyz
+        shift = rng.uniform(-0.15, 0.15, 2)
+        person.xyz = [float(c * x - s * y + shift[0]), float(s * x + c * y + shift[1]), float(z)]
+        # rpy_deg: fixed-axis roll, pitch, yaw, so a turn about world z adds to the yaw.
+        person.rpy_deg = [shipped.rpy_deg[0], shipped.rpy_deg[1],
+                          float(shipped.rpy_deg[2] + np.degrees(yaw))]
+        person.time_offset = float(rng.uniform(0.0, 20.0))
+        if _clear_at_start(person, points, body, 0.10):
+            return person
+    return None
+
+
+def _sensing_faults(rng, scenario: Scenario) -> str:
+    """Obstacle-sensing faults inside the bounds the controllers are told (faults.*): a
+    capture every 10–33 ms, 0–50 ms latency, σ 0–1 cm noise (accuracy 4σ), 0–20 % captures
+    lost. Returns a short label."""
+    f = scenario.faults
+    f.obstacle_period = float(rng.uniform(0.01, 0.033))
+    f.obstacle_latency = float(rng.uniform(0.0, 0.05))
+    f.obstacle_noise = float(rng.uniform(0.0, 0.01))
+    f.obstacle_drop_rate = float(rng.uniform(0.0, 0.2))
+    f.obstacle_seed = int(rng.integers(1 << 30))
+    f.obstacle_speed_bound = max(f.obstacle_speed_bound, scenario.erg.human_safety.speed)
+    return "sensing"
+
+
+def random_certify_human_case(base: Scenario, seed: int, *, duration: float = 10.0) -> Scenario:
+    """`base` (an ERG scenario) with a task (`_task`) and one or two people (two in 35 %):
+    each a scripted person (`_scripted_person`: head first, hand or arm, from any side,
+    at a peak speed drawn up to erg.human_safety.speed, the v_h the governor assumes) or,
+    one in four, a recorded whole person of RECORDED_TRIALS placed at random
+    (`_recorded_person`); in half the cases, sensing faults within their stated bounds
+    (`_sensing_faults`). The name says what it is:
+    <base>_<seed>_<task>_<people>p_<leads>[_sensing]."""
+    rng = np.random.default_rng(seed)
+    scenario = copy.deepcopy(base)
+    scenario.duration = duration
+    chain = ChainModel.from_body(make_panda_plant(), paper_body())
+    task, flanges = _task(rng, scenario, chain)
+    body = robot_body(scenario.robot)
+    points, _ = point_jacobians(ChainModel.from_body(make_panda_plant(), body),
+                                np.asarray(scenario.robot.initial_q, float))
+    v_h = scenario.erg.human_safety.speed
+    people, leads = [], []
+    count = 2 if rng.random() < 0.35 else 1
+    while len(people) < count:
+        if rng.random() < 0.25:
+            name = RECORDED_TRIALS[int(rng.integers(len(RECORDED_TRIALS)))]
+            person = _recorded_person(rng, name, points, body)
+            if person is not None:
+                people.append(person)
+                leads.append(name.removeprefix("hrc_"))
+                continue
+        for _ in range(20):
+            k = int(rng.integers(len(flanges)))
+            aim = flanges[k] if rng.random() < 0.6 else 0.5 * (flanges[k] + flanges[-1])
+            aim = aim + rng.uniform(-0.05, 0.05, 3)
+            lead = STUDY_LEADS[int(rng.integers(len(STUDY_LEADS)))]
+            person = _scripted_person(rng, aim, lead, rng.uniform(1.0, v_h))
+            if _clear_at_start(person, points, body, 0.10):
+                break
+        people.append(person)
+        leads.append(lead)
+    scenario.humans = people
+    faults = f"_{_sensing_faults(rng, scenario)}" if rng.random() < 0.5 else ""
+    scenario.name = f"{base.name}_{seed}_{task}_{len(people)}p_{'+'.join(leads)}{faults}"
+    validate(scenario, source=scenario.name)
+    return scenario

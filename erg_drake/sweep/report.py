@@ -9,6 +9,11 @@ or by METRIC), the counts of ok, failed and violating runs, the worst value of e
 metric, and writes PNG plots into DIR/report/: a histogram of each main metric and, for
 grid sweeps, every main metric against each grid parameter.
 
+Runs judged by erg_drake.judge.promises add the promises' table: per promise, the runs
+that make it, how many broke it, a one-sided 95 % Clopper–Pearson upper bound on the rate,
+the worst value and its run, the task done and the median task time (--markdown FILE
+without --group-by writes it as Markdown).
+
 --group-by summarises the runs per value of the given row columns (variant axes, grid
 paths, random.seed): runs, failed runs, runs violating a constraint their controller
 enforces (and which), the worst enforced violation depth and usage, and the smallest
@@ -170,6 +175,18 @@ def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool =
         lines += ["", "worst value of each metric over the ok runs:",
                   _table(["metric", "worst", "run", "median"], body)]
 
+    if any(k.startswith("promise_") for r in ok for k in r):
+        lines += ["", "promises (erg_drake.judge.promises; judged on the real hulls and the "
+                  "true people):", certification_table(rows)]
+        if markdown is not None and not group_by:
+            atomic_write(Path(markdown), text=True,
+                         write=lambda f: f.write(certification_table(rows, markdown=True)))
+            lines += [f"table: {markdown}"]
+        broken_ids = [i for c in certification(rows) for i in c["broken runs"]]
+        if broken_ids:
+            lines.append(f"runs breaking a promise: {', '.join(broken_ids[:top])}"
+                         + (" ..." if len(broken_ids) > top else ""))
+
     warm = [r for r in ok if r.get("warm", True)]
     if warm:
         wall = sorted(_finite(warm, "wall_time_s"))
@@ -195,6 +212,62 @@ def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool =
         paths = write_plots(out / REPORT, ok, meta.get("variants", []) + meta.get("grid", []))
         lines += ["", f"plots: {len(paths)} PNG files in {out / REPORT}"]
     return "\n".join(lines)
+
+
+CONFIDENCE = 0.95
+
+
+def clopper_pearson_upper(broken: int, runs: int, confidence: float = CONFIDENCE) -> float:
+    """One-sided upper confidence bound on a rate from `broken` of `runs` (Clopper–Pearson:
+    the p at which P(X <= broken | runs, p) = 1 − confidence); 0 of n gives 1 − 0.05^(1/n)
+    ≈ 3/n."""
+    from scipy.stats import beta
+
+    if runs <= 0:
+        return math.nan
+    if broken >= runs:
+        return 1.0
+    return float(beta.ppf(confidence, broken + 1, runs - broken))
+
+
+def certification(rows: list[dict]) -> list[dict]:
+    """Per promise (erg_drake.judge.promises) over the ok runs that make it: runs, broken,
+    the upper bound on the rate, the worst value and its run, its limit, the task done and
+    the median task time."""
+    from erg_drake.judge.promises import PROMISES, broken
+
+    ok = [r for r in rows if r.get("status") == "ok"]
+    out = []
+    for name in PROMISES:
+        key = f"promise_{name}"
+        runs = [r for r in ok if _number(r.get(key)) is not None]
+        if not runs:
+            continue
+        bad = [r for r in runs if broken(r[key], r[f"{key}_limit"])]
+        worst = max(runs, key=lambda r: r[key] if math.isfinite(r[key]) else math.inf)
+        times = sorted(_finite(runs, "task_time"))
+        out.append({"promise": name, "runs": len(runs), "broken": len(bad),
+                    "upper": clopper_pearson_upper(len(bad), len(runs)),
+                    "worst": worst[key], "worst run": worst["id"],
+                    "limit": worst[f"{key}_limit"],
+                    "task done": len(times), "task time": times[len(times) // 2] if times else math.nan,
+                    "broken runs": [r["id"] for r in bad]})
+    return out
+
+
+def certification_table(rows: list[dict], markdown: bool = False) -> str:
+    from erg_drake.judge.promises import UNITS
+
+    header = ["promise", "runs", "broken", f"rate ≤ ({CONFIDENCE:.0%}, one-sided)", "worst",
+              "limit", "unit", "worst run", "task done", "median task time [s]"]
+    body = [[c["promise"], str(c["runs"]), str(c["broken"]), f"{c['upper']:.2e}",
+             f"{c['worst']:.4g}", f"{c['limit']:g}", UNITS[c["promise"]], c["worst run"],
+             f"{c['task done']} of {c['runs']}", _cell(c["task time"])]
+            for c in certification(rows)]
+    if markdown:
+        return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+                         + ["| " + " | ".join(r) + " |" for r in body]) + "\n"
+    return _table(header, body)
 
 
 GROUP_COLUMNS = ("runs", "failed", "violating", "violated constraints", "worst depth",
@@ -322,14 +395,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--group-by", metavar="COLUMNS",
                         help="comma-separated row columns to summarise by (e.g. fault,mitigation)")
     parser.add_argument("--markdown", metavar="FILE",
-                        help="with --group-by: also write the summary as a Markdown table")
+                        help="also write a Markdown table: the --group-by summary, else the "
+                             "promises' table")
 
 
 def run_from_args(args) -> int:
     group_by = [c.strip() for c in args.group_by.split(",") if c.strip()] if args.group_by else None
-    if args.markdown and not group_by:
-        print("error: --markdown: needs --group-by", file=sys.stderr)
-        return 2
     try:
         print(sweep_report(args.dir, by=args.by, top=args.top, plots=not args.no_plots,
                            group_by=group_by, markdown=args.markdown))

@@ -42,7 +42,7 @@ class SweepSpec:
     random: typing.Optional[RandomCases] = None
 
 
-RANDOM_KIND_NAMES = ("static_obstacles", "human_approach", "human_task")
+RANDOM_KIND_NAMES = ("static_obstacles", "human_approach", "human_task", "certify_human")
 
 ROW_KEYS = ("id", "case", "name", "status", "error")  # row columns a variant axis cannot be named
 SPEC_KEYS = tuple(f.name for f in dc.fields(SweepSpec))

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from erg_drake.judge.metrics import braking_metrics, promised_depths, run_metrics
+from erg_drake.judge.promises import promise_columns
 from erg_drake.scenario.load import load_scenario_text, scenario_from_log
 from erg_drake.run.simulate import run_scenario
 
@@ -73,6 +74,7 @@ def metrics_row(log: dict) -> dict:
     row["enforced_violation_depth"] = max([0.0] + [d for d in depths.values() if math.isfinite(d)])
     usage = [row[k] for k in row if k.endswith("_usage") and _constraint_of(k) in depths]
     row["enforced_usage"] = max(usage) if usage else math.nan
+    row.update(promise_columns({**metrics, "violations": violations}, scenario))
     if "braking_diagnostics" in log:  # Joseph et al.'s promises, as braking_* columns
 
         row.update({f"braking_{k}": float(v) for k, v in braking_metrics(log).items()})
