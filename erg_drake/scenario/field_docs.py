@@ -3,8 +3,11 @@
     python -m erg_drake.scenario.field_docs > diagrams/REFERENCE.md
 
 Every field of `Scenario` and of the dataclasses and Drake config structs it nests, with
-its type, its default and its docstring (the string literal after the field in
-erg_drake/schema/). tests/test_scenario.py keeps the checked-in file in sync.
+its type, its default and its meaning: the docstring after the field in erg_drake/schema/
+(the string literal after it in the class body); for a field without one that holds a
+nested struct, that struct's first sentence and where its section is; for Drake's structs,
+DRAKE_FIELD_DOCS. tests/test_scenario.py keeps the checked-in file in sync and every
+meaning non-empty. `reference` serves any root struct (erg_drake.sweep.spec_docs).
 """
 
 from __future__ import annotations
@@ -12,7 +15,12 @@ from __future__ import annotations
 import ast
 import dataclasses as dc
 import inspect
+import re
 import typing
+from importlib import metadata
+
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
 
 from erg_drake import schema
 from erg_drake.scenario.load import BASE_KEY
@@ -30,9 +38,64 @@ else a shipped scenario in `diagrams/`) and merge this file over it, mapping by 
 lists and values replace the base's.
 """
 
+# pybind structs have no field docstrings to parse: one line per field, summarised from
+# Drake 1.51's documentation (pydrake's docstrings of the setters each field configures,
+# systems/analysis/simulator_config.h). A field Drake adds shows up with no meaning, which
+# tests/test_scenario.py refuses, so the table cannot fall behind silently.
+DRAKE_FIELD_DOCS = {
+    MultibodyPlantConfig: {
+        "time_step": "[s] period of the discrete plant's update (MultibodyPlant's time_step; "
+                     "0 would make it continuous, which the scenario check refuses).",
+        "use_sampled_output_ports": "Discrete plant: the output ports report what was sampled "
+                                    "at its last update (true) or are computed from the "
+                                    "current state when evaluated (false) "
+                                    "(SetUseSampledOutputPorts).",
+        "penetration_allowance": "[m] sets the point-contact stiffness and Hunt & Crossley "
+                                 "dissipation estimates (set_penetration_allowance).",
+        "stiction_tolerance": "[m/s] the slip the regularized (Stribeck) friction allows in "
+                              "stiction (set_stiction_tolerance).",
+        "contact_model": "\"point\", \"hydroelastic\" or \"hydroelastic_with_fallback\" "
+                         "(hydroelastic where supported, else point contact) "
+                         "(set_contact_model).",
+        "discrete_contact_approximation": "\"tamsi\", \"sap\", \"similar\" or \"lagged\": the "
+                                          "discrete contact solver's model; all but tamsi are "
+                                          "convex (set_discrete_contact_approximation).",
+        "sap_near_rigid_threshold": "β of SAP's near-rigid regime (dimensionless, typically "
+                                    "0-1): contact stiffer than it allows saturates; 1 "
+                                    "avoids ill-conditioning but may soften contact, 0 "
+                                    "does not soften.",
+        "contact_surface_representation": "\"triangle\" or \"polygon\": the mesh of "
+                                          "hydroelastic contact surfaces "
+                                          "(set_contact_surface_representation).",
+        "adjacent_bodies_collision_filters": "Filter collisions between two bodies joined "
+                                             "by a joint (not a 6-dof one, nor one to the "
+                                             "world), at Finalize "
+                                             "(set_adjacent_bodies_collision_filters).",
+    },
+    SimulatorConfig: {
+        "integration_scheme": "The integrator of the continuous states, by name (e.g. "
+                              "\"runge_kutta3\", \"implicit_euler\", \"radau3\"; "
+                              "GetIntegrationSchemes()).",
+        "max_step_size": "[s] the integrator's nominal largest step (every step's, with "
+                         "use_error_control false).",
+        "accuracy": "The error-controlled integrator's target accuracy, about "
+                    "10^−(significant digits).",
+        "use_error_control": "Variable steps under error control; false: fixed steps of "
+                             "max_step_size.",
+        "start_time": "[s] the context time when the simulation starts.",
+        "target_realtime_rate": "Slow down to about this multiple of real time; 0: as fast as "
+                                "possible (`erg-drake live` uses 1).",
+        "publish_every_time_step": "A forced publish after every step and at initialization; "
+                                   "deprecated by Drake (removal 2026-06-01).",
+    },
+}
+
 
 def field_docs(cls) -> dict[str, str]:
-    """Field name → the docstring written after it in the class body."""
+    """Field name → the meaning written for it: the docstring after it in the class body,
+    or DRAKE_FIELD_DOCS for a Drake struct."""
+    if cls in DRAKE_FIELD_DOCS:
+        return dict(DRAKE_FIELD_DOCS[cls])
     try:
         tree = ast.parse(inspect.getsource(cls))
     except (OSError, TypeError):
@@ -47,13 +110,42 @@ def field_docs(cls) -> dict[str, str]:
     return docs
 
 
-def type_name(tp) -> str:
+def class_doc(cls) -> str:
+    """A struct's own docstring on one line ('' for a dataclass without one, whose __doc__
+    is its generated signature)."""
+    doc = cls.__doc__ or ""
+    if dc.is_dataclass(cls) and doc.startswith(cls.__name__ + "("):
+        return ""
+    return " ".join(doc.split())
+
+
+# A period ends a sentence unless it closes an abbreviation the docstrings use.
+_SENTENCE_END = re.compile(
+    r"(?<!\bal)(?<!\be\.g)(?<!\bi\.e)(?<!\beq)(?<!\beqs)(?<!\bexp)(?<!\bexps)\.(?=\s|$)")
+
+
+def summary(cls) -> str:
+    """The first sentence of a struct's docstring ('' without one)."""
+    text = class_doc(cls)
+    end = _SENTENCE_END.search(text)
+    return text[:end.end()] if end else text
+
+
+def type_name(tp, nested: bool = False) -> str:
     origin = typing.get_origin(tp)
     if origin is typing.Union:
-        options = [a for a in typing.get_args(tp) if a is not type(None)]
-        return " or ".join(type_name(a) for a in options) + " (or null)"
+        args = typing.get_args(tp)
+        options = [type_name(a, True) for a in args if a is not type(None)]
+        optional = type(None) in args
+        if not nested:
+            return " or ".join(options) + (" (or null)" if optional else "")
+        options += ["null"] if optional else []
+        return options[0] if len(options) == 1 else "(" + " or ".join(options) + ")"
     if origin is list:
-        return f"list of {type_name(typing.get_args(tp)[0])}"
+        return f"list of {type_name(typing.get_args(tp)[0], True)}"
+    if origin is dict:
+        key, value = typing.get_args(tp)
+        return f"mapping of {type_name(key, True)} to {type_name(value, True)}"
     return getattr(tp, "__name__", str(tp))
 
 
@@ -75,33 +167,53 @@ def _nested(tp):
     return [t for a in args for t in _nested(a)]
 
 
-def markdown() -> str:
-    out = [HEADER]
-    seen = []
-    queue = [("", schema.Scenario)]
+def _holds_list(tp) -> bool:
+    return typing.get_origin(tp) is list or any(
+        typing.get_origin(a) is list for a in typing.get_args(tp))
+
+
+def _drake_version() -> str:
+    try:
+        return "Drake " + ".".join(metadata.version("drake").split(".")[:2]) + "'s"
+    except metadata.PackageNotFoundError:
+        return "Drake's"
+
+
+def reference(root, header: str) -> str:
+    """Markdown: `header`, then a section per struct reachable from `root` (breadth first,
+    titled by the first field path that reaches it) with a row per field."""
+    out = [header]
+    sections = {root: ""}  # struct -> the path of its section
+    queue = [root]
     while queue:
-        path, cls = queue.pop(0)
-        if cls in seen:
-            continue
-        seen.append(cls)
-        fields = struct_fields(cls)
+        cls = queue.pop(0)
+        path = sections[cls]
         docs = field_docs(cls)
         title = f"`{path}`" if path else "top level"
         out.append(f"\n## {title} ({cls.__name__})\n")
-        if dc.is_dataclass(cls) and cls.__doc__ and not cls.__doc__.startswith(cls.__name__ + "("):
-            out.append(" ".join(cls.__doc__.split()) + "\n")
-        elif not dc.is_dataclass(cls):
-            out.append(f"Drake's own `{cls.__name__}` (pydrake); see Drake's documentation of "
-                       "its fields.\n")
+        if not dc.is_dataclass(cls):
+            out.append(f"Drake's own `{cls.__name__}` (pydrake); the meanings summarise "
+                       f"{_drake_version()} documentation of its fields.\n")
+        elif class_doc(cls):
+            out.append(class_doc(cls) + "\n")
         out.append("| field | type | default | meaning |\n|---|---|---|---|")
-        for name, tp in fields.items():
-            out.append(f"| `{name}` | {type_name(tp)} | {_default(cls, name)} | "
-                       f"{docs.get(name, '')} |")
+        for name, tp in struct_fields(cls).items():
+            item = "[i]" if _holds_list(tp) else ""
+            where = []
             for nested in _nested(tp):
-                item = "[i]" if typing.get_origin(tp) is list or any(
-                    typing.get_origin(a) is list for a in typing.get_args(tp)) else ""
-                queue.append((f"{path}.{name}{item}" if path else f"{name}{item}", nested))
+                if nested not in sections:
+                    sections[nested] = f"{path}.{name}{item}" if path else f"{name}{item}"
+                    queue.append(nested)
+                side = "below" if nested in queue else "above"
+                where.append(" ".join(filter(None, [summary(nested),
+                                                    f"See `{sections[nested]}` {side}."])))
+            meaning = docs.get(name) or " ".join(where)
+            out.append(f"| `{name}` | {type_name(tp)} | {_default(cls, name)} | {meaning} |")
     return "\n".join(out) + "\n"
+
+
+def markdown() -> str:
+    return reference(schema.Scenario, HEADER)
 
 
 if __name__ == "__main__":
