@@ -11,18 +11,29 @@ import typing  # noqa: F401
 
 @dc.dataclass
 class ErgTerms:
-    """Which margins enter the dynamic safety margin (Merckaert et al. eqs. 33, 41)."""
+    """Which margins enter the dynamic safety margin (Merckaert et al. eqs. 33, 41).
+
+    A term turned off is also left out of the step guard's and the failsafe's checks.
+    """
 
     torque: bool = True
+    """Δ^τ, the actuator-torque margin (eq. 34)."""
     joint_range: bool = True
+    """Δ^q, the joint-range margin (eq. 35)."""
     joint_speed: bool = True
+    """Δ^q̇, the joint-speed margin (eq. 36)."""
     ee_speed: bool = True
-    """Merckaert et al. leaves it out in exps. 2-3."""
+    """Δ^ẋe, the EE linear and angular speed margin (eq. 37); Merckaert et al. leaves it out
+    in exps. 2-3."""
     wall: bool = True
-    """Exp. 2 leaves it out (the wall acts through the navigation field only)."""
+    """Δ^w, the wall margin (eq. 38); exp. 2 leaves it out (the wall acts through the
+    navigation field only)."""
     sphere: bool = True
+    """Δ^s, the sphere margin (eq. 39)."""
     cylinder: bool = True
+    """Δ^c, the cylinder margin (eq. 40)."""
     terminal_energy: bool = True
+    """Δ_V, the terminal-energy margin E_term − V(T) (eq. 41)."""
     human: bool = True
     """The people's reachable sets (erg.human_safety, modes ssm and pfl)."""
 
@@ -139,33 +150,50 @@ class ErgConfig:
     e_term: float = 12.0
     """E_term of the terminal energy term (eq. 41) [J]."""
     kappa_tau: float = 9.0
+    """κ^τ: gain on the torque margin Δ^τ in Δ (eqs. 33-34) [rad/s per N·m]."""
     delta_q: float = 0.1
     """δ_q: the joint-range field is 1 at δ_q from a limit (eqs. 16-17) [rad]."""
     zeta_q: float = 0.15
     """ζ_q: influence margin of the joint-range field [rad]."""
     kappa_q: float = 115.0
+    """κ^q: gain on the joint-range margin Δ^q (eqs. 33, 35) [rad/s per rad]."""
     kappa_qd: float = 70.0
+    """κ^q̇: gain on the joint-speed margin Δ^q̇ (eqs. 33, 36) [rad/s per rad/s]."""
     kappa_ee: float = 70.0
+    """κ^ẋe: gain on the EE speed margin Δ^ẋe (eqs. 33, 37) [rad/s per m/s, or per rad/s]."""
     kappa_e: float = 7.5
+    """κ^E_term: gain on the terminal-energy margin E_term − V(T) (eq. 41) [rad/s per J]."""
     eta_w: float = 1e-3
+    """η^w: smoothing of the wall repulsion's joint-space direction J†v / max(‖J†v‖, η^w),
+    v the wall's unit normal reversed (eq. 20) [rad/m]."""
     delta_w: float = 0.01
-    """δ_w [m]"""
+    """δ^w: static safety margin; a wall repels with amplitude 1 at this clearance (eq. 21)
+    [m]."""
     zeta_w: float = 0.25
-    """ζ_w [m] (exp. 4: 0.10)"""
+    """ζ^w: influence margin; a wall farther than this does not repel (eq. 21) [m]
+    (exp. 4: 0.10)."""
     kappa_w: float = 100.0
-    """κ_w (exp. 4: 150)"""
+    """κ^w: gain on the wall margin Δ^w (eqs. 33, 38) [rad/s per m] (exp. 4: 150)."""
     eta_s: float = 1e-3
+    """η^s: smoothing of the sphere repulsion's direction J†v / max(‖J†v‖, η^s), v from the
+    centre to the closest point (eq. 24) [rad]."""
     delta_s: float = 0.01
-    """δ_s [m]"""
+    """δ^s: static safety margin; a sphere repels with amplitude 1 at this clearance
+    (eq. 25) [m]."""
     zeta_s: float = 0.40
-    """ζ_s [m]"""
+    """ζ^s: influence margin; a sphere farther than this does not repel (eq. 25) [m]."""
     kappa_s: float = 150.0
+    """κ^s: gain on the sphere margin Δ^s (eqs. 33, 39) [rad/s per m]."""
     eta_c: float = 1e-3
+    """η^c: smoothing of the cylinder repulsion's direction J†v / max(‖J†v‖, η^c), v between
+    the closest points (eq. 28) [rad]."""
     delta_c: float = 0.01
-    """δ_c [m]"""
+    """δ^c: static safety margin; a cylinder repels with amplitude 1 at this clearance
+    (eq. 29) [m]."""
     zeta_c: float = 0.40
-    """ζ_c [m]"""
+    """ζ^c: influence margin; a cylinder farther than this does not repel (eq. 29) [m]."""
     kappa_c: float = 150.0
+    """κ^c: gain on the cylinder margin Δ^c (eqs. 33, 40) [rad/s per m]."""
     terms: ErgTerms = dc.field(default_factory=ErgTerms)
     dsm_static_margins: bool = False
     """Robustness to model mismatch (off, as in the paper, whose δ act in the NF only): the
@@ -185,6 +213,10 @@ class ErgConfig:
     time on the exact model. "hold": the new q_v held over T plus guard_extension_steps
     (a longer look, not a proof; if nothing passes, q_v is held)."""
     max_step_halvings: int = 4
+    """How often the step guard halves a refused step before it tries no step at all. guard
+    "failsafe": if none passes (and the state is already inside a guard threshold), the same
+    candidates against that threshold relaxed to its current value, then the governor
+    brakes (or, failsafe.braking false, holds q_v); guard "hold": q_v is held."""
     guard_extension_steps: int = 200
     """guard "hold": the margins are also checked this many prediction steps beyond T (0.4 s
     more), because {V <= e_term} need not be constraint-admissible. 0: only the horizon T."""
