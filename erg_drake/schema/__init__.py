@@ -35,6 +35,8 @@ LCM_CONTROL_MODES = ("auto", "position", "velocity", "torque")
 
 @dc.dataclass
 class VisualizationConfig:
+    """The Meshcat drawing of a run (a recording with --html, or `erg-drake live`)."""
+
     publish_period: float = 0.02
     """Publish period of the Meshcat recording [s]."""
     ghost: bool = True
@@ -53,6 +55,9 @@ def _plant_config() -> MultibodyPlantConfig:
 
 @dc.dataclass
 class Scenario:
+    """One simulated run: the robot, its controller, references, obstacles, people and
+    faults, and Drake's plant and simulator settings."""
+
     name: str = "scenario"
     """The diagram's name, in logs and sweep tables."""
     description: str = ""
@@ -64,7 +69,7 @@ class Scenario:
     erg: ErgConfig = dc.field(default_factory=ErgConfig)
     braking: BrakingConfig = dc.field(default_factory=BrakingConfig)
     references: list[Reference] = dc.field(default_factory=list)
-    """Joint or EE pose steps; robot.initial_q until the first."""
+    """Joint or EE pose steps (one kind); with joint steps, robot.initial_q until the first."""
     plate: typing.Optional[PlateConfig] = None
     """A moving end-effector pose reference; replaces `references` (turned into q_r by IK)."""
     ik_period: float = 0.01

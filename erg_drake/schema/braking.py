@@ -24,6 +24,7 @@ class BrakingTrajectory:
     dwell: float = 0.0
     """[s] at each end."""
     cyclic: bool = True
+    """Out and back, again and again; false: once, then held at the start."""
 
 
 @dc.dataclass

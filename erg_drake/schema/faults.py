@@ -17,11 +17,14 @@ class FaultsConfig:
     friction: bool = False
     """Gaz et al.'s joint friction on the plant."""
     friction_scale: float = 1.0
+    """Multiplies Gaz et al.'s friction torque (with friction true); >= 0."""
     noise_q: float = 0.0
     """σ of the measured q [rad]."""
     noise_v: float = 0.0
     """σ of the measured q̇ [rad/s]."""
     noise_seed: int = 0
+    """Seed of the measurement noise: each draw is a function of (seed, sample index), so a
+    run repeats."""
     actuation_delay_steps: int = 0
     """Plant periods between the command and the plant."""
     obstacle_period: float = 0.0
@@ -38,6 +41,7 @@ class FaultsConfig:
     obstacle_freeze_after: typing.Optional[float] = None
     """[s]: no capture after this time."""
     obstacle_seed: int = 0
+    """Seed of the obstacle captures' noise and drops, drawn per (seed, capture index)."""
     obstacle_speed_bound: float = 2.0
     """[m/s] old data are inflated by this speed × age (for the ERG in modes ssm and pfl, by
     the faster of it and erg.human_safety.speed), and the braking QP then assumes people

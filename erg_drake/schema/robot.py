@@ -44,6 +44,8 @@ class RobotConfig:
 
 @dc.dataclass
 class ControllerConfig:
+    """Which controller drives the arm, and the gains of its PD+g control layer."""
+
     type: str = "pd"
     """"pd" (PD+g alone), "erg" (ERG + PD+g, Merckaert et al.) or "braking_qp" (Joseph et al.)."""
     kp: list[float] = dc.field(

@@ -11,6 +11,8 @@ import typing  # noqa: F401
 
 @dc.dataclass
 class Pose:
+    """An end-effector pose: the flange frame (panda_link8) in the robot base frame."""
+
     xyz: list[float] = dc.field(default_factory=lambda: [0.4, 0.0, 0.4])
     """Flange position in the base frame [m]."""
     rpy_deg: list[float] = dc.field(default_factory=lambda: [180.0, 0.0, 0.0])
@@ -22,16 +24,26 @@ class Reference:
     """A step of the reference at time t [s]: a joint configuration q or an EE pose."""
 
     t: float = 0.0
+    """[s] when this step starts; non-decreasing, a later step at the same time replaces it."""
     q: typing.Optional[list[float]] = None
-    """[rad]"""
+    """Joint configuration q_r [rad], 7 values. Give q or pose, the same kind in every step."""
     pose: typing.Optional[Pose] = None
+    """An EE pose reference, turned into q_r by the IK every ik_period; the first pose is the
+    target from t = 0."""
 
 
 @dc.dataclass
 class PlateWaypoint:
+    """The plate's pose at time t, where it is at rest (erg_drake.references.pose)."""
+
     t: float = 0.0
+    """[s]; strictly increasing over the waypoints. The plate holds still before the first
+    and after the last."""
     xyz: list[float] = dc.field(default_factory=lambda: [0.3, 0.0, 0.34])
+    """Plate centre in the base frame [m]."""
     rpy_deg: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, -45.0])
+    """Plate orientation, roll-pitch-yaw [deg] (Drake's RollPitchYaw); its +z is the normal
+    along which the flange sits `offset` away, facing the plate."""
 
 
 @dc.dataclass
@@ -40,7 +52,9 @@ class PlateConfig:
     normal (the flange faces the plate). Waypoints are joined by minimum-jerk/slerp."""
 
     waypoints: list[PlateWaypoint] = dc.field(default_factory=list)
+    """The plate's poses over time (at least one)."""
     offset: float = 0.25
+    """[m] from the plate centre to the flange along the plate normal (the paper's 25 cm)."""
 
 
 @dc.dataclass
@@ -48,14 +62,19 @@ class Wall:
     """Half-space c·p <= d allowed (Merckaert et al. eq. 6); c the unit normal into the wall."""
 
     normal: list[float] = dc.field(default_factory=lambda: [1.0, 0.0, 0.0])
+    """c: the unit normal pointing into the wall (the inadmissible side); its length must be 1."""
     offset: float = 0.5
-    """d [m]"""
+    """d [m]: the wall's plane is c·p = d."""
 
 
 @dc.dataclass
 class Sphere:
+    """A spherical obstacle (Merckaert et al. eq. 7)."""
+
     center: list[float] = dc.field(default_factory=lambda: [0.5, 0.0, 0.5])
+    """Centre c^s [m]."""
     radius: float = 0.1
+    """Radius r^s [m]."""
 
 
 @dc.dataclass
@@ -63,8 +82,11 @@ class Cylinder:
     """A capsule-ended cylinder from p0 to p1 (Merckaert et al. eq. 8)."""
 
     p0: list[float] = dc.field(default_factory=lambda: [0.5, 0.0, 0.3])
+    """One end of the axis [m]."""
     p1: list[float] = dc.field(default_factory=lambda: [0.5, 0.0, 0.7])
+    """The other end of the axis [m]."""
     radius: float = 0.05
+    """r^c [m], also of the hemispherical ends."""
 
 
 @dc.dataclass
@@ -72,8 +94,11 @@ class Obstacles:
     """Static obstacles, in the robot base frame [m]."""
 
     walls: list[Wall] = dc.field(default_factory=list)
+    """Half-spaces the robot stays out of (eq. 6)."""
     spheres: list[Sphere] = dc.field(default_factory=list)
+    """Spheres the robot stays out of (eq. 7)."""
     cylinders: list[Cylinder] = dc.field(default_factory=list)
+    """Capsule-ended cylinders the robot stays out of (eq. 8)."""
 
 
 @dc.dataclass
@@ -81,10 +106,16 @@ class HumanKeyframe:
     """Key points [m] of the human at time t [s]."""
 
     t: float = 0.0
+    """[s]; strictly increasing. Every key point passes through its keyframe at rest
+    (minimum-jerk segments between), and stands still before the first and after the last."""
     head: list[float] = dc.field(default_factory=lambda: [0.9, 0.0, 0.9])
+    """Centre of the head sphere, in the robot base frame [m]."""
     shoulder: list[float] = dc.field(default_factory=lambda: [0.8, -0.2, 0.6])
+    """Shoulder: one end of the upper-arm cylinder [m]."""
     elbow: list[float] = dc.field(default_factory=lambda: [0.6, -0.2, 0.45])
+    """Elbow: where the upper and lower arm cylinders meet [m]."""
     wrist: list[float] = dc.field(default_factory=lambda: [0.45, -0.1, 0.45])
+    """Wrist: the other end of the lower-arm cylinder [m]."""
 
 
 @dc.dataclass
@@ -92,9 +123,11 @@ class HumanApproach:
     """One approach/hold/retreat of the standing pose, min-jerk with this peak speed."""
 
     t_start: float = 0.0
+    """[s] when it leaves the standing pose; after the previous approach is back."""
     direction: list[float] = dc.field(default_factory=lambda: [-1.0, 0.0, 0.0])
+    """Direction of the motion in the base frame (normalised)."""
     distance: float = 0.3
-    """[m]"""
+    """[m] along `direction`, out and back."""
     speed: float = 1.6
     """Peak speed [m/s]."""
     hold: float = 1.0
@@ -110,8 +143,13 @@ class HumanStanding:
     """A standing person (erg_drake.humans.standing_human): right shoulder, facing."""
 
     shoulder: list[float] = dc.field(default_factory=lambda: [0.85, -0.15, 0.6])
+    """The right shoulder, in the robot base frame [m]."""
     facing: list[float] = dc.field(default_factory=lambda: [-1.0, 0.0, 0.0])
+    """The direction the person faces (its horizontal part is used): it sets the person's
+    right and left."""
     arm_direction: typing.Optional[list[float]] = None
+    """Direction of the straight right arm (0.30 m upper, 0.27 m lower arm); null: `facing`,
+    reaching forward."""
     hand: bool = False
     """Also a hand sphere (region hand), 0.08 m beyond the wrist (and beyond the left wrist,
     with left_arm)."""
@@ -141,8 +179,12 @@ class HumanConfig:
     """
 
     keyframes: list[HumanKeyframe] = dc.field(default_factory=list)
+    """A scripted person: head and right arm through these keyframes. Give exactly one of
+    keyframes, standing or file."""
     standing: typing.Optional[HumanStanding] = None
+    """A scripted standing person, still unless `approaches` move it."""
     approaches: list[HumanApproach] = dc.field(default_factory=list)
+    """With `standing`: its approaches, in time order, each from the standing pose and back."""
     file: typing.Optional[str] = None
     """A recorded motion: .c3d, .bvh or .csv (this package's long-form marker CSV or a
     Vicon Nexus export); null: scripted (keyframes or standing)."""
@@ -173,13 +215,25 @@ class HumanConfig:
     hrc_vicon.markers.yaml and hrc_bvh.markers.yaml (a whole upper body from the hrc
     segments / BVH joints)."""
     marker_prefix: typing.Optional[str] = None
+    """Prepended to every marker name of the mapping ("Daphnee:" + "ACRO_tip"); null: the
+    mapping file's marker_prefix ("" with mapping direct). A file whose marker names have no
+    subject prefix needs `marker_prefix: ""` with a mapping file that sets one
+    (upper_limb_box_lift.markers.yaml: "Daphnee:"), and so does every Vicon CSV: its reader
+    drops the subject prefix of each column ("Daphnee:LASI" → "LASI")."""
     rpy_deg: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """Recorded motion: the capture frame's orientation in the robot base frame,
+    roll-pitch-yaw [deg] (p_base = R p_capture + xyz)."""
     xyz: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    """Recorded motion: the capture frame's origin in the robot base frame [m]."""
     wrist_offset: float = 0.0
+    """[m] recorded motion: the wrist is moved this far further along elbow → wrist
+    (Merckaert et al. §V-E: their lower-arm marker sat between the elbow and the wrist)."""
     hold_time: float = 0.1
     """[s] a missing marker's last position is reported "held" this long, then "lost" (a
     label: either way its primitives grow by v_max·age from the first missing frame)."""
     time_offset: float = 0.0
+    """[s] recorded motion: recording time = simulation time + time_offset (clamped to the
+    recording: the person stands at its first or last frame outside it)."""
     head_radius: float = 0.10
     """[m] (Merckaert et al. §V-E)"""
     arm_radius: float = 0.05
