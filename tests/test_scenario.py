@@ -64,6 +64,15 @@ def test_the_checked_in_scenario_reference_is_generated_from_the_schema():
         assert field in text
 
 
+def test_every_field_in_the_scenario_reference_has_a_meaning():
+    from reference_tables import fields_without_meaning
+
+    from erg_drake.scenario.field_docs import markdown
+
+    assert fields_without_meaning(markdown()) == [], \
+        "give these a docstring in erg_drake/schema/ (Drake's: DRAKE_FIELD_DOCS in field_docs.py)"
+
+
 def test_drake_config_structs_load_from_yaml():
     scenario = load_scenario_text(BASE + "plant: {discrete_contact_approximation: sap}\n"
                                   "simulator: {target_realtime_rate: 0.5}\n")
