@@ -430,3 +430,22 @@ def test_run_case_stops_at_its_wall_clock_limit():
     assert row["status"] == "failed"
     assert row["error"].startswith("WallTimeout: exp3_wall_with_dsm: stopped at ")
     assert "of 8.00 s simulated, over the wall-clock limit of 0.01 s" in row["error"]
+
+
+def test_the_checked_in_sweep_reference_is_generated_from_the_spec():
+    from erg_drake.sweep.spec import SPEC_KEYS
+    from erg_drake.sweep.spec_docs import markdown
+
+    text = markdown()
+    assert (SWEEPS / "REFERENCE.md").read_text() == text, \
+        "regenerate: python -m erg_drake.sweep.spec_docs > diagrams/sweeps/REFERENCE.md"
+    for key in SPEC_KEYS:
+        assert f"| `{key}` |" in text
+
+
+def test_every_field_in_the_sweep_reference_has_a_meaning():
+    from reference_tables import fields_without_meaning
+
+    from erg_drake.sweep.spec_docs import markdown
+
+    assert fields_without_meaning(markdown()) == [], "give these a docstring in erg_drake/sweep/spec.py"

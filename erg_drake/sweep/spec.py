@@ -23,23 +23,39 @@ class RandomCases:
     """`count` cases of a generator in erg_drake.sweep.random_cases; case i uses seed + i."""
 
     kind: str = "static_obstacles"
+    """The generator that makes each case from the base scenario (one of the kinds above)."""
     count: int = 1
+    """How many cases (>= 1)."""
     seed: int = 0
+    """The first case's seed (>= 0); case i uses seed + i, so a case is the same in any sweep."""
 
 
 @dc.dataclass
 class SweepSpec:
-    # Base scenario file: relative to the sweep file, else a shipped one in diagrams/.
+    """A sweep file: a base scenario and the cases made from it (grid × variants × random)."""
+
     base: str = ""
+    """Required: the base scenario file, relative to the sweep file, else a shipped scenario
+    in diagrams/."""
     description: str = ""
-    # Overrides every case's duration [s].
+    """One line for a reader; `erg-drake sweep-report` prints it in its title."""
     duration: typing.Optional[float] = None
-    # Dotted Scenario field path (list items as name[i]) -> the values it takes.
+    """Overrides every case's duration [s] (> 0), random cases' included; null: each case's
+    own."""
     grid: typing.Optional[dict[str, list[GridValue]]] = None
-    # Axis name -> variant name -> {dotted field path: value (a list for a list field)};
-    # filled from the checked YAML, not by the typed loader.
+    """Dotted Scenario field path (list items as name[i], e.g. obstacles.walls[0].offset) →
+    the values it takes: every combination is a case, the last path varying fastest. A path
+    names a scalar field (a list item must exist in the base); its values are numbers,
+    booleans, strings or null, checked against the field's type, without duplicates."""
+    # Filled from the checked YAML, not by the typed loader (it has no scalar-or-list type).
     variants: typing.Optional[dict[str, dict[str, dict[str, GridValue]]]] = None
+    """Axis name → variant name → {dotted field path: value (a list for a list field)}: each
+    case takes one variant of every axis (settings that go together), and the axis's row
+    column holds the variant's name. An axis name is an identifier that is no grid path or
+    row column (id, case, name, status, error, random.seed); no two axes set the same path,
+    and no variant sets a grid path."""
     random: typing.Optional[RandomCases] = None
+    """Seeded random cases, each met by every variant and grid point; null: the base alone."""
 
 
 RANDOM_KIND_NAMES = ("static_obstacles", "human_approach", "human_task")
