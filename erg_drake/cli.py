@@ -11,6 +11,7 @@
   erg-drake sweep SPEC.yaml --out DIR [--workers N] [--scheduler ADDRESS] [--limit N] [--save-worst N --by METRIC]
   erg-drake sweep-report DIR
   erg-drake bench erg | braking | loop | lcm [--profile]
+  erg-drake bench worst [--repeats N]
 
 SCENARIO may also be the name of a shipped scenario in diagrams/ (e.g. pd_steps).
 """
@@ -26,6 +27,7 @@ from pydrake.geometry import Meshcat, MeshcatParams
 
 from erg_drake.bench import erg as bench
 from erg_drake.bench import seam as seam_bench
+from erg_drake.bench import worst as worst_bench
 from erg_drake.errors import InputError
 from erg_drake.files import check_output_file
 from erg_drake.judge import checks, plots
@@ -148,6 +150,11 @@ def _live(args) -> int:
 def _bench(args) -> int:
     if args.what == "seam":
         return seam_bench.main(args)
+    if args.what == "worst":
+        if args.repeats < 1:
+            print(f"error: --repeats: must be at least 1, got {args.repeats}", file=sys.stderr)
+            return 2
+        return worst_bench.main(repeats=args.repeats)
     return bench.main(args.what, profile=args.profile)
 
 
@@ -253,7 +260,9 @@ def make_parser() -> argparse.ArgumentParser:
     report_cli.add_arguments(report)
     report.set_defaults(func=_sweep_report)
     bench = sub.add_parser("bench", help="time controller updates and closed loops")
-    bench.add_argument("what", choices=["erg", "braking", "loop", "lcm", "seam"])
+    bench.add_argument("what", choices=["erg", "braking", "loop", "lcm", "seam", "worst"])
+    bench.add_argument("--repeats", type=int, default=3,
+                       help="worst: closed-loop runs of every case (the spread over them)")
     bench.add_argument("--profile", action="store_true",
                        help="erg: also where exp. 3's update goes; loop: where a run's time "
                             "goes, per part of the diagram")

@@ -12,6 +12,7 @@ Timings are printed, never asserted.
 from __future__ import annotations
 
 import cProfile
+import io
 import dataclasses
 import pstats
 import time
@@ -112,10 +113,55 @@ def profile(name: str = PROFILED, duration: float = 6.0) -> list[tuple[str, floa
                   key=lambda row: -row[1])
 
 
+def sweep_case_split(cases: int = 8) -> dict[str, list[float]]:
+    """Wall seconds of a 3 s static sweep case as a worker spends them — load (scenario text
+    to a validated Scenario), simulate (diagram built and run), judge (the row's metrics on
+    the hulls) — and the floor: the same case's plant under PD+g alone, holding q0 (no
+    governor, no obstacles, no judge). Seeds 0..cases-1 of sweeps/static_safety.yaml."""
+    from erg_drake.scenario.load import dump_scenario, load_scenario_text
+    from erg_drake.sweep.random_cases import random_static_case
+    from erg_drake.sweep.worker import metrics_row
+
+    base = load_scenario(diagrams_dir() / "static_safety_base.yaml")
+    split: dict[str, list[float]] = {"load": [], "simulate": [], "judge": [], "floor": []}
+    for seed in range(-1, cases):  # seed -1: a warm-up, not counted
+        text = dump_scenario(random_static_case(base, max(seed, 0)))
+        start = time.perf_counter()
+        scenario = load_scenario_text(text, source="bench")
+        loaded = time.perf_counter()
+        log = run_scenario(scenario, quiet=True, stream=io.StringIO()).log  # no warnings
+        simulated = time.perf_counter()
+        metrics_row(log)
+        judged = time.perf_counter()
+        floor = dataclasses.replace(scenario, references=[], controller=dataclasses.replace(
+            scenario.controller, type="pd"))
+        floor.obstacles = dataclasses.replace(floor.obstacles, walls=[], spheres=[], cylinders=[])
+        floor_start = time.perf_counter()
+        run_scenario(floor, quiet=True, stream=io.StringIO())
+        floor_wall = time.perf_counter() - floor_start
+        if seed >= 0:
+            for key, value in (("load", loaded - start), ("simulate", simulated - loaded),
+                               ("judge", judged - simulated), ("floor", floor_wall)):
+                split[key].append(value)
+    return split
+
+
 def main(with_profile: bool = False) -> int:
+    factors = {}
     for name, duration in LOOPS.items():
+        factors[name] = real_time_factor(name, duration)
         print(f"{name} closed loop, headless: real-time factor "
-              f"{real_time_factor(name, duration):.1f} (median of 3, {duration:g} s each)")
+              f"{factors[name]:.1f} (median of 3, {duration:g} s each)")
+    for name in ("braking_human_walking", "exp5_human_approach"):
+        print(f"{name} / pd_steps real-time factor (same run): "
+              f"{factors[name] / factors['pd_steps']:.2f}x")
+    split = sweep_case_split()
+    medians = {k: float(np.median(v)) for k, v in split.items()}
+    case = medians["load"] + medians["simulate"] + medians["judge"]
+    print(f"3 s static sweep case (medians of {len(split['load'])} seeds, s): load "
+          f"{medians['load']:.3f}, simulate {medians['simulate']:.3f}, judge "
+          f"{medians['judge']:.3f}, whole {case:.3f}; floor (its plant under PD+g alone) "
+          f"{medians['floor']:.3f}; case / floor {case / medians['floor']:.2f}x")
     compiled, reference = pd_gravity_call_times()
     print(f"PD+g actuation per call: compiled chain {compiled:.1f} µs, pydrake g(q) "
           f"{reference:.1f} µs (ratio {reference / compiled:.2f}x)")
