@@ -28,3 +28,21 @@ def test_plot_of_a_pd_run_has_no_dsm_panel(tmp_path):
                  "--log", str(log), "--quiet"]) == 0
     assert main(["plot", str(log), "--out", str(tmp_path / "f")]) == 0
     assert sorted(p.name for p in (tmp_path / "f").iterdir()) == ["joints.png", "usage.png"]
+
+
+def test_the_plot_modules_leave_the_matplotlib_backend_alone(tmp_path):
+    """Importing the plotting code (and drawing with it) keeps the process's backend: in a
+    notebook it is the inline one, and a forced Agg left its figures undisplayed."""
+    import subprocess
+    import sys
+
+    code = ("import matplotlib; matplotlib.use('svg')\n"
+            "import erg_drake.cli, erg_drake.judge.plots, erg_drake.sweep.report as r\n"
+            "from pathlib import Path\n"
+            f"r.write_plots(Path({str(tmp_path)!r}), [{{'torque_usage': 0.5}}, {{'torque_usage': 0.7}}], [])\n"
+            "print(matplotlib.get_backend())\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "svg"
+    assert list(tmp_path.glob("hist_*.png"))
+

@@ -2,44 +2,45 @@
 
     erg-drake plot LOG.npz --out DIR          joints, DSM terms, limit usage, clearances
     erg-drake plot --timing LOG.npz ... --out DIR   compute time per update (Fig. 14)
+
+The files are drawn on `matplotlib.figure.Figure`s, not through pyplot: no backend is
+chosen or changed, so importing this module in a notebook leaves its inline figures alone
+(it used to switch the process to Agg). `draw_dsm` and `draw_clearance` draw the same
+panels into any Axes (a notebook's `plt.subplots`).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from erg_drake.model.chain import trajectory_points  # noqa: E402
-from erg_drake.obstacles.geometry import cylinder_distances, sphere_distances  # noqa: E402
-from erg_drake.obstacles.geometry import wall_clearance  # noqa: E402
-from erg_drake.judge.metrics import (  # noqa: E402
-    hardware_limits, hull_metrics, logged_body)
-from erg_drake.model.chain import ChainModel  # noqa: E402
-from erg_drake.model.robot import make_panda_plant  # noqa: E402
-from erg_drake.scenario.load import scenario_from_log  # noqa: E402
-from erg_drake.runlog import load_log  # noqa: E402
-from erg_drake.errors import InputError  # noqa: E402
-from erg_drake.files import check_output_dir  # noqa: E402
+from erg_drake.model.chain import trajectory_points
+from erg_drake.obstacles.geometry import cylinder_distances, sphere_distances
+from erg_drake.obstacles.geometry import wall_clearance
+from erg_drake.judge.metrics import hardware_limits, hull_metrics, logged_body
+from erg_drake.model.chain import ChainModel
+from erg_drake.model.robot import make_panda_plant
+from erg_drake.scenario.load import scenario_from_log
+from erg_drake.runlog import load_log
+from erg_drake.errors import InputError
+from erg_drake.files import check_output_dir
 
 
-def _save(fig, out: Path, name: str) -> Path:
+def _save(fig: Figure, out: Path, name: str) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name}.png"
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
 def plot_joints(log, out: Path) -> Path:
     """q, q_v and q_r per joint (Figs. 4, 6, 8 top)."""
     limits = hardware_limits()
-    fig, axes = plt.subplots(7, 1, figsize=(8, 12), sharex=True)
+    fig = Figure(figsize=(8, 12))
+    axes = fig.subplots(7, 1, sharex=True)
     for j, ax in enumerate(axes):
         ax.axhspan(limits.q_max[j], limits.q_max[j] + 0.3, color="red", alpha=0.1)
         ax.axhspan(limits.q_min[j] - 0.3, limits.q_min[j], color="red", alpha=0.1)
@@ -60,7 +61,14 @@ def plot_joints(log, out: Path) -> Path:
 
 def plot_dsm(log, out: Path) -> Path:
     """Δ and every κΔ term (Figs. 4, 6, 8 bottom)."""
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig = Figure(figsize=(8, 4))
+    draw_dsm(fig.subplots(), log)
+    return _save(fig, out, "dsm")
+
+
+def draw_dsm(ax, log) -> None:
+    """Δ (the governor's dynamic safety margin, eq. 43) and every κΔ term of an ERG run's
+    log over time, into `ax`."""
     t = log["erg_t"]
     for i, name in enumerate(log["dsm_names"]):
         values = log["dsm_terms"][:, i]
@@ -75,13 +83,13 @@ def plot_dsm(log, out: Path) -> Path:
     ax.set_xlabel("t [s]")
     ax.set_ylabel("dynamic safety margin [-]")
     ax.legend(fontsize=8, ncol=3)
-    return _save(fig, out, "dsm")
 
 
 def plot_usage(log, out: Path) -> Path:
     """Commanded torque and joint speed over their limits (limit band at 1)."""
     limits = hardware_limits()
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig = Figure(figsize=(8, 6))
+    axes = fig.subplots(2, 1, sharex=True)
     for ax, values, limit, label in ((axes[0], log["tau"], limits.tau_max, "|τ_i| / τ_max,i"),
                                      (axes[1], log["v"], limits.qd_max, "|q̇_i| / q̇_max,i")):
         for j in range(values.shape[1]):
@@ -96,14 +104,21 @@ def plot_usage(log, out: Path) -> Path:
 
 def plot_clearance(log, out: Path) -> Path | None:
     """Minimum clearance per obstacle type over time (Figs. 7, 9): the robot's real hulls
-    (solid) and the body the controller keeps off obstacles (dashed)."""
+    (solid) and the body the controller keeps off obstacles (dashed); None without obstacles."""
+    fig = Figure(figsize=(8, 4))
+    if not draw_clearance(fig.subplots(), log):
+        return None
+    return _save(fig, out, "clearance")
+
+
+def draw_clearance(ax, log) -> bool:
+    """plot_clearance's panel into `ax`; False (nothing drawn) when the run has no obstacles."""
     scenario = scenario_from_log(log)
     body = logged_body(log)
     points, _ = trajectory_points(ChainModel.from_body(make_panda_plant(), body), log["q"], log["v"])
     hull = hull_metrics(log, scenario)["series"]
     t = log["t"]
     index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
-    fig, ax = plt.subplots(figsize=(8, 4))
     drawn = False
     model = {}
     if len(log["walls"]):
@@ -117,13 +132,12 @@ def plot_clearance(log, out: Path) -> Path | None:
         ax.plot(t, values, color=color, ls="--", lw=0.8, label=f"{kind}, controller's body")
         drawn = True
     if not drawn:
-        plt.close(fig)
-        return None
+        return False
     ax.axhspan(-0.1, 0, color="red", alpha=0.15)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("minimum clearance [m]")
     ax.legend(fontsize=7)
-    return _save(fig, out, "clearance")
+    return True
 
 
 def plot_braking(log, out: Path, joint: int = 3) -> Path:
@@ -132,7 +146,8 @@ def plot_braking(log, out: Path, joint: int = 3) -> Path:
     d = log["braking_diagnostics"]
     c = {n: i for i, n in enumerate(names)}
     t = log["braking_t"]
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig = Figure(figsize=(8, 8))
+    axes = fig.subplots(3, 1, sharex=True)
     axes[0].plot(t, np.minimum(d[:, c["t_col"]], 5), label="t_col = d_s / v_h")
     axes[0].plot(t, d[:, c["t_stop_available"]], label="t'_stop (eq. 4)")
     axes[0].set_ylabel("time [s]")
@@ -171,7 +186,8 @@ def plot_timing(logs: dict[str, dict], out) -> Path:
     names = list(logs)
     means = [1e3 * np.mean(logs[n]["erg_compute_s"][1:]) for n in names]
     stds = [1e3 * np.std(logs[n]["erg_compute_s"][1:]) for n in names]
-    fig, ax = plt.subplots(figsize=(max(4, 1.2 * len(names)), 4))
+    fig = Figure(figsize=(max(4, 1.2 * len(names)), 4))
+    ax = fig.subplots()
     ax.bar(names, means, yerr=stds, capsize=4, color="tab:blue")
     ax.axhline(10, color="red", lw=0.8, label="ERG period 10 ms")
     ax.set_ylabel("governor update [ms]")

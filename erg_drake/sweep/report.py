@@ -256,18 +256,18 @@ def _shorten(text: str, width: int = 110) -> str:
 
 
 def write_plots(folder: Path, rows: list[dict], grid: list[str]) -> list[Path]:
-    """hist_<metric>.png per main metric; <metric>_vs_<parameter>.png... per grid parameter."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """hist_<metric>.png per main metric; <metric>_vs_<parameter>.png... per grid parameter.
+    Drawn on Figures, not through pyplot: the process's matplotlib backend is left as it is
+    (a notebook's inline one included)."""
+    from matplotlib.figure import Figure
 
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     plotted = [m for m in MAIN_METRICS if _finite(rows, m)]
     for metric in plotted:
         values = _finite(rows, metric)
-        fig, ax = plt.subplots(figsize=(6, 3.5))
+        fig = Figure(figsize=(6, 3.5))
+        ax = fig.subplots()
         ax.hist(values, bins=min(40, max(5, len(values) // 5)), color="tab:blue")
         limit = 1.0 if metric.endswith("_usage") else 0.0 if metric.endswith(
             ("_margin", "_clearance", "violation_depth")) else None
@@ -285,9 +285,8 @@ def write_plots(folder: Path, rows: list[dict], grid: list[str]) -> list[Path]:
         x = [labels.index(_cell(v)) if categorical else float(v) for v in values]
         columns = 3
         count = len(plotted)
-        fig, axes = plt.subplots((count + columns - 1) // columns, columns,
-                                 figsize=(4 * columns, 2.8 * ((count + columns - 1) // columns)),
-                                 squeeze=False)
+        fig = Figure(figsize=(4 * columns, 2.8 * ((count + columns - 1) // columns)))
+        axes = fig.subplots((count + columns - 1) // columns, columns, squeeze=False)
         for ax, metric in zip(axes.flat, plotted):
             ys = [_number(r.get(metric)) for r in rows]
             points = [(xi, y) for xi, y in zip(x, ys) if y is not None and math.isfinite(y)]
@@ -305,11 +304,8 @@ def write_plots(folder: Path, rows: list[dict], grid: list[str]) -> list[Path]:
 
 
 def _save(fig, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     return path
 
 
