@@ -46,3 +46,23 @@ def test_the_plot_modules_leave_the_matplotlib_backend_alone(tmp_path):
     assert done.stdout.strip() == "svg"
     assert list(tmp_path.glob("hist_*.png"))
 
+
+def test_draw_dsm_leaves_out_the_initialization_sample():
+    """The governor's diagnostics at t = 0 are its initial zeros, logged before any update
+    (erg-drake check skips them): drawn, Δ and every term, disabled ones too, fell to 0."""
+    from matplotlib.figure import Figure
+
+    from erg_drake.erg.safety_margin import TERMS
+    from erg_drake.judge.plots import draw_dsm
+
+    terms = np.full((3, len(TERMS)), np.inf)
+    terms[:, TERMS.index("wall")] = [0.0, 2.0, 1.5]
+    terms[0] = 0.0
+    log = {"erg_t": np.array([0.0, 0.01, 0.02]), "dsm": np.array([0.0, 2.0, 1.5]),
+           "dsm_terms": terms, "dsm_names": np.array(TERMS)}
+    ax = Figure().subplots()
+    draw_dsm(ax, log)
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    assert set(lines) >= {"κΔ wall", "Δ (eq. 43)"} and "κΔ sphere" not in lines
+    np.testing.assert_array_equal(lines["Δ (eq. 43)"].get_xdata(), [0.01, 0.02])
+    np.testing.assert_array_equal(lines["Δ (eq. 43)"].get_ydata(), [2.0, 1.5])

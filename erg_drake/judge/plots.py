@@ -68,18 +68,21 @@ def plot_dsm(log, out: Path) -> Path:
 
 def draw_dsm(ax, log) -> None:
     """Δ (the governor's dynamic safety margin, eq. 43) and every κΔ term of an ERG run's
-    log over time, into `ax`."""
-    t = log["erg_t"]
+    log over time, into `ax`. The first sample is left out, as `erg-drake check` leaves it
+    out: it is the governor's initialization, logged before any update, whose zeros drew
+    Δ and every term (disabled ones too) at 0 at t = 0."""
+    ticks = slice(1, None) if len(log["erg_t"]) > 1 else slice(None)
+    t, dsm, terms = log["erg_t"][ticks], log["dsm"][ticks], log["dsm_terms"][ticks]
     for i, name in enumerate(log["dsm_names"]):
-        values = log["dsm_terms"][:, i]
+        values = terms[:, i]
         if np.all(np.isinf(values)):
             continue
         ax.plot(t, values, lw=1, label=f"κΔ {name}")
-    ax.plot(t, log["dsm"], color="k", lw=2, label="Δ (eq. 43)")
+    ax.plot(t, dsm, color="k", lw=2, label="Δ (eq. 43)")
     ax.axhline(0, color="red", lw=0.8)
-    top = np.nanmax(np.where(np.isfinite(log["dsm_terms"]), log["dsm_terms"], np.nan))
-    ax.set_ylim(min(-1, np.nanmin(log["dsm_terms"][np.isfinite(log["dsm_terms"])], initial=0)),
-                min(top, 5 * max(np.max(log["dsm"]), 1)))
+    top = np.nanmax(np.where(np.isfinite(terms), terms, np.nan))
+    ax.set_ylim(min(-1, np.nanmin(terms[np.isfinite(terms)], initial=0)),
+                min(top, 5 * max(np.max(dsm), 1)))
     ax.set_xlabel("t [s]")
     ax.set_ylabel("dynamic safety margin [-]")
     ax.legend(fontsize=8, ncol=3)
