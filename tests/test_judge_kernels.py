@@ -144,3 +144,26 @@ def test_contact_speed_and_energy_by_hand(rng):
         assert m["contact_speed"] == pytest.approx(float(n @ J @ qd), rel=1e-6)
         assert m["contact_energy"] == pytest.approx(0.5 * qd @ M @ qd, rel=1e-6)
         assert m["contact_human_region"] == "head"
+
+
+def test_the_human_series_is_the_clearance_to_the_people_alone():
+    """hull_metrics' series["human"]: per sample, the hulls' clearance to the people's
+    primitives, a nearer static sphere left out (what a robot–person plot draws); +inf
+    without people."""
+    scenario = scenario_with("flange_mass_2p5kg")
+    q = np.tile(Q0, (3, 1))
+    V = metrics._hull_kinematics(scenario.robot.payload, scenario.robot.payload_kg) \
+        .trajectory_positions(q[:1])[0]
+    top = V[np.argmax(V[:, 2])]
+    spheres = np.array([[*(top + [0, 0, 0.2]), 0.05], [*(top + [0, 0, 0.6]), 0.1]])  # static, head
+    log = {"t": np.arange(3) * 1e-3, "q": q, "v": np.zeros_like(q), "walls": np.zeros((0, 4)),
+           "obstacle_t": np.zeros(1), "spheres": spheres[None], "cylinders": np.zeros((1, 0, 7)),
+           "sphere_regions": np.array(["static", "head"]), "cylinder_regions": np.array([], dtype=str),
+           "sphere_people": np.array([-1, 0]), "cylinder_people": np.array([], dtype=int)}
+    m = metrics.hull_metrics(log, scenario)
+    to_person = np.min(np.linalg.norm(V - spheres[1, :3], axis=1)) - 0.1
+    np.testing.assert_allclose(m["series"]["human"], to_person, rtol=0, atol=1e-12)
+    assert m["human_clearance"] == pytest.approx(to_person, abs=1e-12)
+    assert np.all(m["series"]["sphere"] < m["series"]["human"] - 0.1)  # the static one is nearer
+    alone = dict(log, sphere_people=np.array([-1, -1]))
+    assert np.all(np.isinf(metrics.hull_metrics(alone, scenario)["series"]["human"]))

@@ -170,9 +170,10 @@ def hull_metrics(log, scenario: Scenario) -> dict:
     several people), contact_human_region (that part's ISO/TS 15066 region) and
     contact_robot_region, contact_speed_part (where the speed was largest), contact_parts
     (every touched part, comma-separated), contact_energy_by_region {human region: J}, the
-    in_contact sample mask and `series` {kind: per-sample clearance (K,)}. human_clearance
-    [m]: the smallest hull clearance to any person's primitive (+inf without people), at
-    closest_human_part.
+    in_contact sample mask and `series` {kind: per-sample clearance (K,)} for kind wall,
+    sphere, cylinder and human (to any person's primitive, static ones left out; +inf
+    without people). human_clearance [m]: the smallest hull clearance to any person's
+    primitive (+inf without people), at closest_human_part.
     face_miss_bound [m]: how deep a primitive of the run could cut into a hull face between
     vertices unseen (erg_drake.judge.hulls).
     """
@@ -213,7 +214,7 @@ def hull_metrics(log, scenario: Scenario) -> dict:
                 in_contact[start + k] = True
     out = {f"{kind}_clearance": float(np.min(values, initial=np.inf))
            for kind, values in series.items()}
-    out["series"] = series
+    out["series"] = {**series, "human": human_series}
     dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
     out.update({"contact_time": float(np.sum(in_contact) * dt), "contact_speed": 0.0,
                 "contact_energy": 0.0, "contact_human_region": "", "contact_human_part": "",
