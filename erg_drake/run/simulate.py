@@ -107,6 +107,18 @@ class RunResult:
         return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
 
 
+def save_recording(meshcat: Meshcat, visualizer, path: str | Path) -> int:
+    """Ends `visualizer`'s recording (a MeshcatVisualizer on `meshcat`, StartRecording()
+    called before the simulation), publishes it as Meshcat's animation and writes the
+    page, animation included, as one self-contained HTML file (atomically: a half-written
+    file is never left). Returns its size [bytes]. This is `erg-drake run --html`; a
+    diagram built by hand records the same way."""
+    visualizer.StopRecording()
+    visualizer.PublishRecording()
+    text = meshcat.StaticHtml().encode()
+    return atomic_write(Path(path), lambda f: f.write(text))
+
+
 def reference_warnings(scenario: Scenario, log) -> list[str]:
     """Joint references outside the joint range (a governor keeps the arm within it, short
     of them: a warning, not an error — an inadmissible reference is what a governor is
@@ -261,11 +273,8 @@ def run_scenario(
         if parts is not None and parts.exists():
             shutil.rmtree(parts)
     if visualizer is not None:
-        visualizer.StopRecording()
-        visualizer.PublishRecording()
-        text = meshcat.StaticHtml().encode()
         result.html_path = Path(html)
-        result.html_bytes = atomic_write(result.html_path, lambda f: f.write(text))
+        result.html_bytes = save_recording(meshcat, visualizer, result.html_path)
     if trips:
         result.log["reflex"] = np.array(trips[0])
         if result.log_path is not None:
