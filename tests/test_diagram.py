@@ -244,3 +244,35 @@ def test_the_oracle_implementation_runs_the_same_scenario():
     assert np.abs(compiled["q_v"][-1] - compiled["q_v"][0]).max() > 1e-3  # q_v moves
     np.testing.assert_allclose(oracle["q"], compiled["q"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(oracle["q_v"], compiled["q_v"], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("noise", [False, True])
+def test_a_hand_wired_station_and_governor_start_at_the_scenario_s_initial_q(noise):
+    """Wired by hand (README, "Using the systems in your own diagram"), the station starts at
+    robot.initial_q at rest (measured too, with its noise) and the governor's q_v at that
+    q: not at the plant's default q = 0."""
+    from erg_drake.scenario.derived import controller_plant_for
+    from erg_drake.scenario.load import load_scenario_text
+
+    q0 = [0.3, -0.5, 0.1, -2.0, 0.1, 1.8, 0.6]
+    faults = "faults: {noise_q: 0.0005, noise_v: 0.001}\n" if noise else ""
+    s = load_scenario_text(f"base: exp3_wall_with_dsm.yaml\nrobot: {{initial_q: {q0}}}\n{faults}")
+    builder = DiagramBuilder()
+    station = builder.AddSystem(make_station(s))
+    controller = builder.AddSystem(make_controller(s, controller_plant=controller_plant_for(s)))
+    q_r = builder.AddSystem(ConstantVectorSource(np.array(s.references[0].q)))
+    builder.Connect(station.GetOutputPort("state"), controller.GetInputPort("state"))
+    builder.Connect(station.GetOutputPort("obstacles"), controller.GetInputPort("obstacles"))
+    builder.Connect(q_r.get_output_port(), controller.GetInputPort("q_reference"))
+    builder.Connect(controller.GetOutputPort("actuation"), station.GetInputPort("actuation"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    context = simulator.get_context()
+    station_context = station.GetMyContextFromRoot(context)
+    x = station.GetOutputPort("true_state").Eval(station_context)
+    np.testing.assert_array_equal(x, np.concatenate([q0, np.zeros(7)]))
+    measured = station.GetOutputPort("state").Eval(station_context)
+    np.testing.assert_allclose(measured[:7], q0, atol=0.01 if noise else 0.0)
+    q_v = controller.GetOutputPort("q_applied").Eval(controller.GetMyContextFromRoot(context))
+    np.testing.assert_allclose(q_v, measured[:7], atol=0.0)

@@ -17,18 +17,30 @@ def readme_python(section: str) -> str:
     return re.search(r"```python\n(.*?)```", text[start:], re.S).group(1)
 
 
-def test_the_own_diagram_example_reaches_its_reference():
+def _printed_q(printed: str, label: str) -> np.ndarray:
+    match = re.search(re.escape(label) + r": \[([^\]]*)\]", printed)
+    assert match, f"no {label!r} line in {printed!r}"
+    return np.array([float(x) for x in match.group(1).split()])
+
+
+def test_the_own_diagram_example_starts_at_initial_q_and_reaches_its_reference():
+    """The hand-built diagram starts where the scenario says (robot.initial_q, not q = 0)
+    and its printed q after 3 s is at the first reference."""
     if not README.exists():
         pytest.skip("the package is not run from its checkout")
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         exec(readme_python("## Using the systems in your own diagram"), {})
     printed = out.getvalue()
-    q = np.array([float(x) for x in re.search(r"\[([^\]]*)\]", printed).group(1).split()])
     from erg_drake.resources import resolve_scenario_path
     from erg_drake.scenario.load import load_scenario
 
-    q_r = np.array(load_scenario(resolve_scenario_path("exp3_wall_with_dsm")).references[0].q)
+    scenario = load_scenario(resolve_scenario_path("exp3_wall_with_dsm"))
+    q0 = _printed_q(printed, "q at t = 0")
+    assert np.abs(q0 - np.array(scenario.robot.initial_q)).max() <= 5e-4, printed  # printed to 1e-3
+    assert np.abs(q0).max() > 0.5, printed  # not the plant's own default, q = 0
+    q_r = np.array(scenario.references[0].q)
+    q = _printed_q(printed, "q after 3 s")
     assert np.abs(q - q_r).max() < 0.02, printed
 
 
