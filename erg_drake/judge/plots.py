@@ -2,29 +2,30 @@
 
     erg-drake plot LOG.npz --out DIR          joints, DSM terms, limit usage, clearances
     erg-drake plot --timing LOG.npz ... --out DIR   compute time per update (Fig. 14)
+
+The files are drawn on `matplotlib.figure.Figure`s, not through pyplot: no backend is
+chosen or changed, so importing this module in a notebook leaves its inline figures alone
+(it used to switch the process to Agg). `draw_dsm` and `draw_clearance` draw the same
+panels into any Axes (a notebook's `plt.subplots`).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from erg_drake.model.chain import trajectory_points  # noqa: E402
-from erg_drake.obstacles.geometry import cylinder_distances, sphere_distances  # noqa: E402
-from erg_drake.obstacles.geometry import wall_clearance  # noqa: E402
-from erg_drake.judge.metrics import (  # noqa: E402
-    hardware_limits, hull_metrics, logged_body)
-from erg_drake.model.chain import ChainModel  # noqa: E402
-from erg_drake.model.robot import make_panda_plant  # noqa: E402
-from erg_drake.scenario.load import scenario_from_log  # noqa: E402
-from erg_drake.runlog import load_log  # noqa: E402
-from erg_drake.errors import InputError  # noqa: E402
-from erg_drake.files import check_output_dir  # noqa: E402
+from erg_drake.model.chain import trajectory_points
+from erg_drake.obstacles.geometry import cylinder_distances, sphere_distances
+from erg_drake.obstacles.geometry import wall_clearance
+from erg_drake.judge.metrics import hardware_limits, hull_metrics, logged_body
+from erg_drake.model.chain import ChainModel
+from erg_drake.model.robot import make_panda_plant
+from erg_drake.scenario.load import scenario_from_log
+from erg_drake.runlog import load_log
+from erg_drake.errors import InputError
+from erg_drake.files import check_output_dir
 
 
 def _title(log, what: str) -> str:
@@ -32,20 +33,20 @@ def _title(log, what: str) -> str:
     return f"{scenario_from_log(log).name}: {what}"
 
 
-def _save(fig, out: Path, name: str, title: str) -> Path:
+def _save(fig: Figure, out: Path, name: str, title: str) -> Path:
     fig.suptitle(title, fontsize=10)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{name}.png"
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
 def plot_joints(log, out: Path) -> Path:
     """q, q_v and q_r per joint (Figs. 4, 6, 8 top)."""
     limits = hardware_limits()
-    fig, axes = plt.subplots(7, 1, figsize=(8, 12), sharex=True)
+    fig = Figure(figsize=(8, 12))
+    axes = fig.subplots(7, 1, sharex=True)
     for j, ax in enumerate(axes):
         ax.axhspan(limits.q_max[j], limits.q_max[j] + 0.3, color="red", alpha=0.1)
         ax.axhspan(limits.q_min[j] - 0.3, limits.q_min[j], color="red", alpha=0.1)
@@ -66,29 +67,38 @@ def plot_joints(log, out: Path) -> Path:
 
 def plot_dsm(log, out: Path) -> Path:
     """Δ and every κΔ term (Figs. 4, 6, 8 bottom)."""
-    fig, ax = plt.subplots(figsize=(8, 4))
-    t = log["erg_t"]
-    updated = np.any(log["dsm_terms"] != 0, axis=1)  # the row before the first update is all 0
+    fig = Figure(figsize=(8, 4))
+    draw_dsm(fig.subplots(), log)
+    return _save(fig, out, "dsm", _title(log, "dynamic safety margin"))
+
+
+def draw_dsm(ax, log) -> None:
+    """Δ (the governor's dynamic safety margin, eq. 43) and every κΔ term of an ERG run's
+    log over time, into `ax`. The first sample is left out, as `erg-drake check` leaves it
+    out: it is the governor's initialization, logged before any update, whose zeros drew
+    Δ and every term (disabled ones too) at 0 at t = 0."""
+    ticks = slice(1, None) if len(log["erg_t"]) > 1 else slice(None)
+    t, dsm, terms = log["erg_t"][ticks], log["dsm"][ticks], log["dsm_terms"][ticks]
     for i, name in enumerate(log["dsm_names"]):
-        values = log["dsm_terms"][:, i]
-        if np.all(np.isinf(values[updated])):  # a term absent from the run (no wall, ...)
+        values = terms[:, i]
+        if np.all(np.isinf(values)):
             continue
         ax.plot(t, values, lw=1, label=f"κΔ {name}")
-    ax.plot(t, log["dsm"], color="k", lw=2, label="Δ (eq. 43)")
+    ax.plot(t, dsm, color="k", lw=2, label="Δ (eq. 43)")
     ax.axhline(0, color="red", lw=0.8)
-    top = np.nanmax(np.where(np.isfinite(log["dsm_terms"]), log["dsm_terms"], np.nan))
-    ax.set_ylim(min(-1, np.nanmin(log["dsm_terms"][np.isfinite(log["dsm_terms"])], initial=0)),
-                min(top, 5 * max(np.max(log["dsm"]), 1)))
+    top = np.nanmax(np.where(np.isfinite(terms), terms, np.nan))
+    ax.set_ylim(min(-1, np.nanmin(terms[np.isfinite(terms)], initial=0)),
+                min(top, 5 * max(np.max(dsm), 1)))
     ax.set_xlabel("t [s]")
     ax.set_ylabel("dynamic safety margin [-]")
     ax.legend(fontsize=8, ncol=3)
-    return _save(fig, out, "dsm", _title(log, "dynamic safety margin"))
 
 
 def plot_usage(log, out: Path) -> Path:
     """Commanded torque and joint speed over their limits (limit band at 1)."""
     limits = hardware_limits()
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig = Figure(figsize=(8, 6))
+    axes = fig.subplots(2, 1, sharex=True)
     for ax, values, limit, label in ((axes[0], log["tau"], limits.tau_max, "|τ_i| / τ_max,i"),
                                      (axes[1], log["v"], limits.qd_max, "|q̇_i| / q̇_max,i")):
         for j in range(values.shape[1]):
@@ -103,14 +113,21 @@ def plot_usage(log, out: Path) -> Path:
 
 def plot_clearance(log, out: Path) -> Path | None:
     """Minimum clearance per obstacle type over time (Figs. 7, 9): the robot's real hulls
-    (solid) and the body the controller keeps off obstacles (dashed)."""
+    (solid) and the body the controller keeps off obstacles (dashed); None without obstacles."""
+    fig = Figure(figsize=(8, 4))
+    if not draw_clearance(fig.subplots(), log):
+        return None
+    return _save(fig, out, "clearance", _title(log, "clearances"))
+
+
+def draw_clearance(ax, log) -> bool:
+    """plot_clearance's panel into `ax`; False (nothing drawn) when the run has no obstacles."""
     scenario = scenario_from_log(log)
     body = logged_body(log)
     points, _ = trajectory_points(ChainModel.from_body(make_panda_plant(), body), log["q"], log["v"])
     hull = hull_metrics(log, scenario)["series"]
     t = log["t"]
     index = np.clip(np.searchsorted(log["obstacle_t"], t, side="right") - 1, 0, None)
-    fig, ax = plt.subplots(figsize=(8, 4))
     drawn = False
     model = {}
     if len(log["walls"]):
@@ -124,13 +141,12 @@ def plot_clearance(log, out: Path) -> Path | None:
         ax.plot(t, values, color=color, ls="--", lw=0.8, label=f"{kind}, controller's body")
         drawn = True
     if not drawn:
-        plt.close(fig)
-        return None
+        return False
     ax.axhspan(-0.1, 0, color="red", alpha=0.15)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("minimum clearance [m]")
     ax.legend(fontsize=7)
-    return _save(fig, out, "clearance", _title(log, "clearances"))
+    return True
 
 
 def plot_braking(log, out: Path, joint: int = 3) -> Path:
@@ -139,7 +155,8 @@ def plot_braking(log, out: Path, joint: int = 3) -> Path:
     d = log["braking_diagnostics"]
     c = {n: i for i, n in enumerate(names)}
     t = log["braking_t"]
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig = Figure(figsize=(8, 8))
+    axes = fig.subplots(3, 1, sharex=True)
     axes[0].plot(t, np.minimum(d[:, c["t_col"]], 5), label="t_col = d_s / v_h")
     axes[0].plot(t, d[:, c["t_stop_available"]], label="t'_stop (eq. 4)")
     axes[0].set_ylabel("time [s]")
@@ -178,7 +195,8 @@ def plot_timing(logs: dict[str, dict], out) -> Path:
     names = list(logs)
     means = [1e3 * np.mean(logs[n]["erg_compute_s"][1:]) for n in names]
     stds = [1e3 * np.std(logs[n]["erg_compute_s"][1:]) for n in names]
-    fig, ax = plt.subplots(figsize=(max(4, 1.2 * len(names)), 4))
+    fig = Figure(figsize=(max(4, 1.2 * len(names)), 4))
+    ax = fig.subplots()
     ax.bar(names, means, yerr=stds, capsize=4, color="tab:blue")
     ax.axhline(10, color="red", lw=0.8, label="ERG period 10 ms")
     ax.set_ylabel("governor update [ms]")
