@@ -636,4 +636,21 @@ MUTATIONS = (
              ("tests/test_humans_systems.py::test_per_tick_rows_equal_tracked_primitives",),
              "_fill_rows (compiled) builds the source's rows; the test compares them with "
              "tracked_primitives, checked by hand in tests/test_humans_model.py"),
+    # -- the certification table's count and bound ---------------------------------------
+    Mutation("promise_broken_inclusive", "erg_drake/judge/promises.py",
+             "return not value <= limit + TOLERANCE",
+             "return value > limit + 0.1 * abs(limit) + TOLERANCE",
+             "a promise counted broken just beyond its limit (not 10 % beyond)",
+             ("tests/test_promises.py::test_the_report_counts_each_promise_with_its_bound",)),
+    Mutation("promise_people_in_static", "erg_drake/judge/promises.py",
+             "if c not in OBSTACLE_CONSTRAINTS[1:]}",
+             "if c not in OBSTACLE_CONSTRAINTS}",
+             "with people, the static promise leaves out only their spheres and cylinders, not walls",
+             ("tests/test_promises.py::test_the_static_promise_leaves_the_people_out_but_keeps_the_limits",)),
+    Mutation("clopper_pearson_two_sided", "erg_drake/sweep/report.py",
+             "return float(beta.ppf(confidence, broken + 1, runs - broken))",
+             "return float(beta.ppf((1 + confidence) / 2, broken + 1, runs - broken) * 0.5)",
+             "the one-sided 95 % Clopper-Pearson upper bound",
+             ("tests/test_promises.py::test_the_bound_is_the_rate_at_which_so_few_breaks_are_5_percent_likely[1-50]",),
+             "the test bisects the binomial CDF itself"),
 )

@@ -68,8 +68,10 @@ def test_each_mode_makes_its_own_promise_read_from_the_judge_s_contact_metrics(c
 
 def test_the_static_promise_leaves_the_people_out_but_keeps_the_limits(contact_metrics):
     m = dict(contact_metrics, sphere_clearance=-0.3, cylinder_clearance=-0.2)
-    with_person = promise_values(m, _scenario("exp6_plate_and_human", mode="ssm"))
-    assert with_person["static"][0] < 0.3 - 1e-9  # the person's primitives are not obstacles
+    person = load_scenario(diagrams_dir() / "hrc_pick_place_close.yaml")
+    assert promise_values(m, person)["static"][0] < 0.2 - 1e-9  # people are not obstacles
+    m_wall = dict(m, wall_clearance=-0.25)  # a wall is one, people or not
+    assert promise_values(m_wall, person)["static"][0] == pytest.approx(0.25)
     m["joint_range_margin"] = -0.01
     assert promise_values(m, _scenario("exp6_plate_and_human"))["static"][0] == \
         pytest.approx(max(0.01, m["torque_usage"] - 1, m["joint_speed_usage"] - 1))
@@ -82,7 +84,8 @@ def test_the_report_counts_each_promise_with_its_bound(tmp_path):
     journal = Journal(tmp_path / "results.jsonl")
     rows = [{"id": f"r{i}", "status": "ok", "task_time": 2.0 + i,
              "promise_static": 0.0, "promise_static_limit": 0.0,
-             "promise_ssm": 0.01 * i, "promise_ssm_limit": 0.05} for i in range(8)]
+             "promise_ssm": [0.0, 0.01, 0.02, 0.03, 0.04, 0.05, 0.0501, 0.07][i],
+             "promise_ssm_limit": 0.05} for i in range(8)]
     rows.append({"id": "f", "status": "failed", "error": "x"})
     for row in rows:
         journal.append(row)

@@ -9,12 +9,15 @@ machine's speed varies about 2× from run to run: a figure of one run is not a p
 the code). The payload hypothesis is reported as a ratio of medians and of p99.9 against
 the same case without it, in the same repeat. Targets (erg_drake issue on certification):
 p99.9 under 1 ms (a tenth of the 10 ms period) with at most one payload hypothesis, a
-hypothesis at most 2× the update without it. Printed, never asserted.
+hypothesis at most 2× the update without it. Every case first runs 0.1 s untimed (a
+process's first updates compile the kernels). Printed, never asserted.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
+import io
 import time
 
 import numpy as np
@@ -85,10 +88,13 @@ def _spread(values) -> str:
 def main(repeats: int = 3) -> int:
     chosen = cases()
     figures: dict[str, list[dict]] = {s.name: [] for s, _ in chosen}
+    for scenario, _ in chosen:  # warm-up: a process's first updates compile the kernels
+        run_scenario(dataclasses.replace(copy.deepcopy(scenario), duration=0.1), quiet=True,
+                     stream=io.StringIO())
     start = time.perf_counter()
     for _ in range(repeats):  # every case once per repeat: the machine's drift hits all alike
         for scenario, _ in chosen:
-            log = run_scenario(copy.deepcopy(scenario), quiet=True).log
+            log = run_scenario(copy.deepcopy(scenario), quiet=True, stream=io.StringIO()).log
             figures[scenario.name].append(_percentiles(np.asarray(log["erg_compute_s"])[1:]))
     print(f"governor update in the closed loop, {repeats} runs per case "
           f"({time.perf_counter() - start:.0f} s): ranges over the runs [ms]")
