@@ -653,4 +653,9 @@ MUTATIONS = (
              "the one-sided 95 % Clopper-Pearson upper bound",
              ("tests/test_promises.py::test_the_bound_is_the_rate_at_which_so_few_breaks_are_5_percent_likely[1-50]",),
              "the test bisects the binomial CDF itself"),
+    Mutation("governor_people_flag_ignored", "erg_drake/controllers/erg.py",
+             "people = bool(scenario.humans) if people is None else people",
+             "people = bool(scenario.humans)",
+             "a hand-wired person source gets the human-safety mode when the controller is told",
+             ("tests/test_diagram.py::test_a_hand_added_person_gets_the_human_safety_mode_when_the_controller_is_told",)),
 )

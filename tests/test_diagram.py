@@ -276,3 +276,25 @@ def test_a_hand_wired_station_and_governor_start_at_the_scenario_s_initial_q(noi
     np.testing.assert_allclose(measured[:7], q0, atol=0.01 if noise else 0.0)
     q_v = controller.GetOutputPort("q_applied").Eval(controller.GetMyContextFromRoot(context))
     np.testing.assert_allclose(q_v, measured[:7], atol=0.0)
+
+
+def test_a_hand_added_person_gets_the_human_safety_mode_when_the_controller_is_told():
+    """make_governor's people=: a controller built from a scenario without `humans:` applies
+    erg.human_safety to the people its obstacles input carries only when told (else the
+    paper's frozen obstacles); the default follows the scenario."""
+    from erg_drake import make_controller, make_governor
+    from erg_drake.resources import resolve_scenario_path
+    from erg_drake.scenario.derived import controller_plant_for
+    from erg_drake.scenario.load import load_scenario
+
+    exp3 = load_scenario(resolve_scenario_path("exp3_wall_with_dsm"))
+    plant = controller_plant_for(exp3)
+    assert make_governor(exp3, plant).core.params.human is None
+    told = make_governor(exp3, plant, people=True).core.params.human
+    assert told is not None and told.mode == exp3.erg.human_safety.mode == "ssm"
+    hrc = load_scenario(resolve_scenario_path("hrc_pick_place_close"))
+    assert make_governor(hrc, controller_plant_for(hrc)).core.params.human is not None
+    assert make_controller(exp3, controller_plant=plant, people=True).HasSubsystemNamed(names.GOVERNOR)
+    braking = load_scenario(resolve_scenario_path("braking_human_walking"))
+    with pytest.raises(ValueError, match="erg controller only"):
+        make_controller(braking, controller_plant=controller_plant_for(braking), people=True)

@@ -25,13 +25,18 @@ COMMAND_PORTS = {"pd": "actuation", "erg": "actuation", "braking_qp": "velocity_
 
 def make_controller(scenario: Scenario, *, controller_plant, aged_obstacles: bool = False,
                     pd_on_robot: bool = False, command_latency: float = 0.0,
-                    command_delay: float = 0.0):
+                    command_delay: float = 0.0, people: bool | None = None):
     """The scenario's controller subdiagram (named "controller"); `pd_on_robot` (pd, erg):
     the robot runs the PD+g on q_applied (drake-franka-driver's position mode), the
     commands used by it `command_latency` [s] after the update; `command_delay`
     (braking_qp) [s]: how long the robot may go on with a command after the state it was
-    computed from."""
+    computed from. `people` (erg): people who move reach the obstacles input although the
+    scenario has none (a person source of your own; see make_governor)."""
     kwargs = dict(controller_plant=controller_plant, aged_obstacles=aged_obstacles)
+    if people is not None:
+        if scenario.controller.type != "erg":
+            raise ValueError("people= applies to the erg controller only")
+        kwargs.update(people=people)
     if pd_on_robot:
         kwargs.update(pd_on_robot=True, command_latency=command_latency)
     if command_delay:

@@ -40,13 +40,19 @@ from erg_drake.schema import Scenario
 
 def make_governor(scenario: Scenario, controller_plant: MultibodyPlant,
                   kernels: Kernels | None = None,
-                  state_age_offset: float | None = None) -> ErgGovernor:
+                  state_age_offset: float | None = None,
+                  people: bool | None = None) -> ErgGovernor:
     """The ERG of the scenario's `erg:` block on the controller's model; `kernels`: the
     implementations (default: the scenario's `implementation` for all of them);
-    `state_age_offset` [s]: the governor takes a state_age input and adds this to it."""
+    `state_age_offset` [s]: the governor takes a state_age input and adds this to it;
+    `people`: whether people who move reach its obstacles input, so that the human-safety
+    mode (erg.human_safety) applies to their primitives — default: the scenario has
+    `humans:`. A diagram that wires its own person source to a scenario without people
+    must say people=True, else the person counts as Merckaert et al.'s frozen obstacle."""
     body = body_for(scenario)
+    people = bool(scenario.humans) if people is None else people
     params = GovernorParams.from_config(scenario.erg, panda_limits(controller_plant), body,
-                                        people=bool(scenario.humans))
+                                        people=people)
     hypotheses = [make_panda_plant(payload=name)
                   for name in dict.fromkeys(scenario.erg.payload_hypotheses)
                   if name != controller_payload_for(scenario)]  # the model is always rolled out
@@ -60,14 +66,15 @@ def make_governor(scenario: Scenario, controller_plant: MultibodyPlant,
 
 def make_erg_controller(scenario: Scenario, *, controller_plant: MultibodyPlant,
                         aged_obstacles: bool = False, pd_on_robot: bool = False,
-                        command_latency: float = 0.0) -> Diagram:
+                        command_latency: float = 0.0, people: bool | None = None) -> Diagram:
     """The erg controller subdiagram (module docstring). The governor ages nothing itself:
     `aged_obstacles` does not change it (AgedObstacles in the station makes old data
     conservative, erg_drake.obstacles.sensing). `command_latency` [s] (pd_on_robot): from
-    the send to the robot's use of a command."""
+    the send to the robot's use of a command. `people`: as make_governor's."""
     builder = DiagramBuilder()
     governor = builder.AddNamedSystem(names.GOVERNOR, make_governor(
-        scenario, controller_plant, state_age_offset=command_latency if pd_on_robot else None))
+        scenario, controller_plant, state_age_offset=command_latency if pd_on_robot else None,
+        people=people))
     q_applied = governor.GetOutputPort("q_applied")
     if pd_on_robot:
         builder.ExportInput(governor.get_state_input_port(), names.STATE_PORT)
