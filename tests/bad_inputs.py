@@ -53,7 +53,7 @@ BAD_INPUTS.update({
                          "obstacles.walls[0].normal: must be a unit normal, got length 0"),
     "wall_normal_not_unit": (ERG + "obstacles: {walls: [{normal: [2, 0, 0], offset: 0.55}]}\n",
                              "obstacles.walls[0].normal: must be a unit normal, got length 2"),
-    "wall_contains_robot": (ERG + f"obstacles: {{walls: [{{normal: {WALL}, offset: 0.05}}]}}\n",
+    "wall_contains_robot": (ERG + f"obstacles: {{walls: [{{normal: {WALL}, offset: 0.15}}]}}\n",
                             "obstacles.walls[0]: already intersects the robot at robot.initial_q"),
     "arm_cannot_hold_itself": (BASE + "robot: {payload_kg: 20.0}\n",
                                "robot.initial_q: gravity needs"),
@@ -67,6 +67,26 @@ BAD_INPUTS.update({
     "unknown_payload": (ERG + "robot: {payload: anvil}\n", "robot.payload: unknown payload 'anvil'"),
     "missing_motion_file": (ERG + "humans: [{file: nowhere.c3d}]\n", "humans[0].file: motion file not found: nowhere.c3d"),
     "missing_base": ("base: nowhere.yaml\n", "base: base scenario 'nowhere.yaml' not found"),
+})
+
+# The robot on its table (diagrams/table_reach_down.yaml): the world must leave room for the
+# fixed base, the start must clear what the simulated arm carries, walls need a controller
+# that keeps them.
+TABLE = "base: table_reach_down.yaml\n"
+BAD_INPUTS.update({
+    "table_through_the_base": (TABLE + "obstacles: {walls: [{normal: [0, 0, -1], offset: -0.05}]}\n",
+                               "obstacles.walls[0]: cuts the robot's fixed base (panda_link0) by 0.050 m"),
+    "wall_through_the_base": (TABLE + "robot: {initial_q: [0.0, 0.6, 0.0, -1.9, 0.0, 2.5, 0.785]}\n"
+                              "obstacles: {walls: [{normal: [0, 0, -1], offset: 0}, "
+                              "{normal: [-1, 0, 0], offset: 0.10}]}\n",
+                              "obstacles.walls[1]: cuts the robot's fixed base (panda_link0) by 0.054 m"),
+    "sphere_inside_the_base": (TABLE + "obstacles: {spheres: [{center: [-0.08, 0.0, 0.06], radius: 0.04}]}\n",
+                               "obstacles.spheres[0]: cuts the robot's fixed base (panda_link0)"),
+    "start_in_the_table_with_a_hand_the_model_lacks": (
+        TABLE + "robot: {initial_q: [0.0, 1.5, 0.0, -0.5, 0.0, 1.0, 0.785], controller_payload: none}\n",
+        "obstacles.walls[0]: already intersects the robot at robot.initial_q (clearance"),
+    "braking_qp_with_a_table": (TABLE + "controller: {type: braking_qp}\n",
+                                "obstacles.walls: the braking_qp controller keeps no walls"),
 })
 
 

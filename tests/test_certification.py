@@ -26,3 +26,16 @@ def test_a_slice_of_each_certification_family_keeps_every_promise(family, limit,
     table = {c["promise"]: c for c in certification(rows)}
     assert set(table) == promises
     assert all(c["broken"] == 0 for c in table.values()), table
+
+
+@pytest.mark.slow
+def test_a_sweep_finishes_every_case_while_its_workers_are_replaced(tmp_path, monkeypatch):
+    """pydrake leaks a few MB per diagram, so a long sweep's workers are replaced at a memory
+    bound (erg_drake.sweep.runner.WORKER_MEMORY): with the bound just above a worker's
+    footprint, several processes run the cases and none is lost or failed."""
+    import erg_drake.sweep.runner as runner
+
+    monkeypatch.setattr(runner, "WORKER_MEMORY", 470_000_000)
+    rows = run_sweep("certify_static", tmp_path, workers=2, limit=40, progress=False)
+    assert [r["status"] for r in rows] == ["ok"] * 40, [r.get("error") for r in rows]
+    assert len({r["worker"] for r in rows}) > 2  # host:pid: processes were replaced

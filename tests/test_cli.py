@@ -274,3 +274,25 @@ def test_ctrl_c_without_a_log_writes_nothing(tmp_path):
     assert code == 130
     assert lines == [f"interrupted: {diagrams_dir() / 'pd_steps.yaml'}: nothing written"], lines
     assert list(tmp_path.iterdir()) == []
+
+
+def test_check_into_a_pipe_whose_reader_left_is_quiet(tmp_path):
+    """`erg-drake check LOG | head -1`: the reader closes the pipe; no traceback."""
+    log = tmp_path / "r.npz"
+    assert main(["run", "pd_steps", "--duration", "0.1", "--log", str(log), "--quiet"]) == 0
+    exe = shutil.which("erg-drake")
+    command = [exe] if exe else [sys.executable, "-m", "erg_drake.cli"]
+    proc = subprocess.Popen(command + ["check", str(log)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.close()  # before it writes a line
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 0
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
+
+
+def test_a_hand_on_the_paper_body_is_named_as_not_kept_off_obstacles(tmp_path, capsys):
+    scenario = tmp_path / "paper_hand.yaml"
+    scenario.write_text("base: table_reach_down\nrobot: {body: paper}\n")
+    assert main(["run", str(scenario), "--duration", "0.05", "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "the paper chain ends at the flange, so the payload (franka_hand" in err, err

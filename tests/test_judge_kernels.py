@@ -167,3 +167,32 @@ def test_the_human_series_is_the_clearance_to_the_people_alone():
     assert np.all(m["series"]["sphere"] < m["series"]["human"] - 0.1)  # the static one is nearer
     alone = dict(log, sphere_people=np.array([-1, -1]))
     assert np.all(np.isinf(metrics.hull_metrics(alone, scenario)["series"]["human"]))
+
+
+def test_the_judge_reports_how_deep_the_moving_hulls_reach_into_the_fixed_base():
+    """Against the independent hull list: vertices of every moving part but panda_link1
+    (which stands on the base) inside the base's hull — a Delaunay test, not the face
+    planes — and the deepest one's distance to the hull's faces."""
+    from scipy.spatial import ConvexHull, Delaunay
+    from test_body import read_obj as base_part
+
+    payload = "franka_hand_0p7kg"
+    scenario = scenario_with(payload)
+    plant = make_panda_plant(payload=payload)
+    context = plant.CreateDefaultContext()
+    folded = np.array([[0.0, 1.66, 0.0, -2.43, 0.0, 1.5, 0.785],  # the wrist beside the base
+                       [1.5, 1.7, 0.0, -2.6, 0.0, 1.5, 0.785],
+                       [0.0, 1.7, 0.0, -2.7, 0.0, 3.0, 0.785]])
+    Q = np.vstack([Q0, folded])
+    base = base_part("link0")
+    inside, faces = Delaunay(base), ConvexHull(base).equations
+    expected = []
+    for q in Q:
+        V, frames = reference_vertices(plant, context, payload, q)
+        V = V[np.array([f != "panda_link1" for f in frames])]
+        deep = V[inside.find_simplex(V) >= 0]
+        expected.append(np.max(-(deep @ faces[:, :3].T + faces[:, 3]).max(axis=1), initial=0.0))
+    assert expected[0] == 0.0 and max(expected) > 0.01  # q0 clear; a fold reaches in
+    for k, q in enumerate(Q):
+        m = judged(scenario, q[None], np.zeros((1, 7)))
+        assert m["base_penetration"] == pytest.approx(expected[k], abs=1e-6), k

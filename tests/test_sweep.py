@@ -449,3 +449,14 @@ def test_every_field_in_the_sweep_reference_has_a_meaning():
     from erg_drake.sweep.spec_docs import markdown
 
     assert fields_without_meaning(markdown()) == [], "give these a docstring in erg_drake/sweep/spec.py"
+
+
+def test_a_shipped_sweep_s_name_is_found_beside_its_own_output_folder(tmp_path, monkeypatch):
+    """`erg-drake sweep static_safety --out static_safety` run again from the same folder:
+    the output folder of that name is not the sweep file."""
+    from erg_drake.sweep.spec import resolve_sweep_path
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "static_safety").mkdir()
+    assert resolve_sweep_path("static_safety") == diagrams_dir() / "sweeps" / "static_safety.yaml"
+    (tmp_path / "mine").mkdir()
+    assert resolve_sweep_path("mine") == Path("mine")  # not shipped: the folder, refused later

@@ -96,6 +96,7 @@ def realised_checks(log, scenario) -> list[Check]:
         note = "" if promised else " (DSM term off: not promised)"
         checks.append(Check(f"realised {text}{note}", f"{value:.4g}", bool(ok) if promised else None))
     checks += obstacle_checks(m, scenario, terms, moving)
+    checks.append(base_check(m))
     if moving:
         checks += contact_checks(m, scenario.erg.human_safety.mode)
     return checks
@@ -115,6 +116,16 @@ def _closest_text(m) -> str:
     touched = m["contact_parts"].replace(",", ", ") or "none"
     return (f"closest {m['closest_human_part'] or '-'} at {m['human_clearance']:.3g} m; "
             f"touched: {touched}")
+
+
+def base_check(m) -> Check:
+    """The moving hulls' deepest point inside the fixed base's hull (panda_link1, which
+    stands on it, left out): self-collision is not promised (neither paper keeps it), so
+    reported; the base is in no obstacle constraint because it cannot move."""
+    depth = m["base_penetration"]
+    where = f" ({m['base_penetration_part']})" if depth > 0 else ""
+    return Check("moving hulls inside the fixed base (self-collision: not promised, reported)",
+                 f"{max(depth, 0.0):.3g} m{where}", None)
 
 
 def contact_checks(m, mode: str) -> list[Check]:
@@ -194,6 +205,7 @@ def braking_checks(log) -> list[Check]:
         Check("QP fallbacks (reported)", f"{b['fallbacks']:.0f}", None),
         Check("final tracking error (reported)", f"{b['final_tracking_error'] * 1e3:.3g} mm", None),
         Check("realised limits (reported)", ", ".join(m["violations"]) or "none violated", None),
+        base_check(m),
         Check("at contact with the robot's hulls (a human primitive holds a vertex, reported)",
               f"{m['contact_time']:.3f} s; speed toward the person {m['contact_speed']:.3g} m/s "
               f"({m['contact_speed_part'] or '-'}); energy {m['contact_energy']:.3g} J "

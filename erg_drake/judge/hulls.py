@@ -31,6 +31,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from erg_drake.model.robot import FLANGE_FRAME, NO_PAYLOAD
 from erg_drake.model.body import FIXED_FRAMES
+from erg_drake.model.hull_files import read_obj
 from erg_drake.resources import models_dir
 
 ARM_HULLS = tuple(f"link{i}" for i in range(8))
@@ -39,20 +40,6 @@ FINGER_ORIGIN = np.array([0.0, 0.0, 0.0584])              # finger joints in pan
 FINGER_OPENINGS = (0.0, 0.04)                               # [m] per finger
 FLANGE_MASS_RADIUS, FLANGE_MASS_LENGTH = 0.04, 0.06         # [m], models/generate_panda_urdf.py
 RIM_POINTS = 64
-
-
-def read_obj(path) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (V, 3) and triangles (F, 3) of a Wavefront OBJ file (v and f lines)."""
-    vertices, faces = [], []
-    for line in open(path, encoding="utf-8"):
-        parts = line.split()
-        if not parts:
-            continue
-        if parts[0] == "v":
-            vertices.append([float(x) for x in parts[1:4]])
-        elif parts[0] == "f":
-            faces.append([int(p.split("/")[0]) - 1 for p in parts[1:4]])
-    return np.array(vertices, float), np.array(faces, dtype=np.int64).reshape(-1, 3)
 
 
 @dataclass(frozen=True)

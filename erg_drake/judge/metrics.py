@@ -20,6 +20,7 @@ from erg_drake.humans.model import body_region, energy_limit
 from erg_drake.judge.hulls import HullKinematics, effective_mass, face_miss_bound, moving_hulls
 from erg_drake.model.body import Body, paper_body
 from erg_drake.model.chain import ChainModel, kinetic_energy, trajectory_points
+from erg_drake.model.hull_files import base_hull, depth_in_base
 from erg_drake.model.robot import arm_limits, make_panda_plant
 from erg_drake.obstacles.geometry import nan_min, wall_clearance
 from erg_drake.scenario.load import scenario_from_log
@@ -194,9 +195,24 @@ def hull_metrics(log, scenario: Scenario) -> dict:
     human_series = np.full(len(t), np.inf)
     in_contact = np.zeros(len(t), dtype=bool)
     contacts = []  # (sample, vertex, primitive kind, primitive index, unit normal toward the person)
+    base_depth, base_part = 0.0, ""
+    # The fixed base is in no obstacle constraint, and nothing keeps the other links out of
+    # it (self-collision is not promised): measured here. panda_link1 sits on it by design.
+    not_adjacent = np.concatenate([np.full(len(v), frame != "panda_link1")
+                                   for frame, v in zip(hulls.frames, hulls.vertices)])
+    frame_of = np.repeat(np.arange(len(hulls.frames)), [len(v) for v in hulls.vertices])
+    base_vertices, _ = base_hull()
+    base_centre = base_vertices.mean(axis=0)
+    base_radius = float(np.max(np.linalg.norm(base_vertices - base_centre, axis=1)))
     for start in range(0, len(t), CHUNK):
         rows = slice(start, min(start + CHUNK, len(t)))
         V = kin.trajectory_positions(q[rows])                      # (c, V, 3)
+        near = (np.sum((V - base_centre) ** 2, axis=-1) < base_radius ** 2) & not_adjacent
+        if near.any():
+            depth = depth_in_base(V[near])
+            if depth.max() > base_depth:
+                base_depth = float(depth.max())
+                base_part = hulls.regions[int(frame_of[np.nonzero(near)[1][int(np.argmax(depth))]])]
         o_s, o_c = spheres[index[rows]], cylinders[index[rows]]    # (c, N, 4 or 7)
         contact = np.zeros(len(V), dtype=bool)
         _clearance_series(V, walls, o_s, o_c, series["wall"][rows], series["sphere"][rows],
@@ -215,6 +231,7 @@ def hull_metrics(log, scenario: Scenario) -> dict:
     out = {f"{kind}_clearance": float(np.min(values, initial=np.inf))
            for kind, values in series.items()}
     out["series"] = {**series, "human": human_series}
+    out["base_penetration"], out["base_penetration_part"] = base_depth, base_part
     dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
     out.update({"contact_time": float(np.sum(in_contact) * dt), "contact_speed": 0.0,
                 "contact_energy": 0.0, "contact_human_region": "", "contact_human_part": "",

@@ -143,11 +143,21 @@ def save_recording(meshcat: Meshcat, visualizer, path: str | Path) -> int:
 
 
 def reference_warnings(scenario: Scenario, log) -> list[str]:
-    """Joint references outside the joint range (a governor keeps the arm within it, short
+    """A payload the paper body leaves out (with obstacles); joint references outside the
+    joint range (a governor keeps the arm within it, short
     of them: a warning, not an error — an inadmissible reference is what a governor is
     for) and pose references the IK could not attain (out of reach), one line each:
     "scenario: field: out of reach from t0 to t1 s (closest x m, y rad away) ..."."""
     out = []
+    robot = scenario.robot
+    has_obstacles = any([scenario.obstacles.walls, scenario.obstacles.spheres,
+                         scenario.obstacles.cylinders, scenario.humans])
+    # The paper's own experiments carry a 6 cm flange mass and their `check` rows say the
+    # hulls are reported; a hand (fingers 10 cm past the flange) gets a line of its own.
+    if robot.body == "paper" and robot.payload.startswith("franka_hand") and has_obstacles:
+        out.append(f"{scenario.name}: robot.body: the paper chain ends at the flange, so the "
+                   f"payload ({robot.payload}) is not kept off obstacles: `check` reports its "
+                   f"clearance, nothing promises it (robot.body franka keeps it)")
     limits = arm_limits()
     for i, ref in enumerate(scenario.references):
         if ref.q is None:

@@ -16,7 +16,8 @@ from erg_drake.erg.human_safety import MODES as HUMAN_MODES
 from erg_drake.errors import InputError
 from erg_drake.humans.config import make_motion
 from erg_drake.kernels import COMPILED, IMPLEMENTATIONS
-from erg_drake.model.body import BODIES, paper_body, robot_body
+from erg_drake.model.body import BODIES, make_body, moving_part, paper_body, robot_body
+from erg_drake.model.hull_files import base_hull, depth_in_base
 from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.model.robot import (
     NO_PAYLOAD, NUM_JOINTS, arm_limits, first_outside_range, make_panda_plant,
@@ -165,6 +166,7 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
                          f"{f.obstacle_latency + f.obstacle_period:g} s (the age a capture "
                          f"reaches before the next arrives)")
     _validate_lcm(s, source)
+    _validate_fixed_base(s, source)
     _validate_initial_clearance(s, source, limits)
     _validate_initial_gravity(s, source, limits)
     if c.type == "erg":
@@ -268,6 +270,48 @@ def _validate_initial_gravity(s: Scenario, source: str, limits) -> None:
                          f"{s.robot.payload}, payload_kg {s.robot.payload_kg})")
 
 
+BASE_TOLERANCE = 0.005  # [m] how far a static obstacle may reach into the fixed base's hull
+
+
+def _validate_fixed_base(s: Scenario, source: str) -> None:
+    """The world must leave room for the robot's fixed base: panda_link0 is out of every
+    obstacle constraint (it cannot move), so a static obstacle cutting its hull by more than
+    BASE_TOLERANCE is a world the robot cannot stand in, not one it can be kept safe in. A
+    table under the robot is a wall with normal [0, 0, -1] and offset 0 (the base's hull
+    reaches 0.03 mm below its mounting plane)."""
+    if s.controller.type == "braking_qp" and s.obstacles.walls:
+        raise InputError(source, "obstacles.walls",
+                         "the braking_qp controller keeps no walls (Joseph et al.'s QP bounds "
+                         "the joint speeds by the braking capability and the separation from "
+                         "people only): they would not be kept; controller.type erg keeps them")
+    obstacles = ObstacleSet.from_config(s.obstacles)
+    if not any(obstacles.counts):
+        return
+    vertices, _ = base_hull()
+    depths = {"walls": [float(np.max(vertices @ w[:3] - w[3])) for w in obstacles.walls],
+              "spheres": [max(float(np.max(c[3] - np.linalg.norm(vertices - c[:3], axis=1))),
+                              float(depth_in_base(c[:3])) + c[3])
+                          for c in obstacles.spheres]}
+    along = np.linspace(0.0, 1.0, 41)[:, None]
+    cylinders = []
+    for c in obstacles.cylinders:
+        a, b, r = c[:3], c[3:6], c[6]
+        axis = (b - a) / max(float(np.linalg.norm(b - a)), 1e-12)
+        lam = np.clip((vertices - a) @ axis, 0.0, float(np.linalg.norm(b - a)))
+        to_axis = np.linalg.norm(vertices - (a + lam[:, None] * axis), axis=1)
+        cylinders.append(max(float(np.max(r - to_axis)),
+                             float(np.max(depth_in_base(a + along * (b - a)))) + r))
+    depths["cylinders"] = cylinders
+    for kind, values in depths.items():
+        for j, depth in enumerate(values):
+            if depth > BASE_TOLERANCE:
+                hint = (" (a table under the robot: normal [0, 0, -1], offset 0)"
+                        if kind == "walls" else "")
+                raise InputError(source, f"obstacles.{kind}[{j}]",
+                                 f"cuts the robot's fixed base (panda_link0) by {depth:.3f} m: "
+                                 f"the base stands there{hint}")
+
+
 def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:
     """Static obstacles must not already contain the initial configuration's links.
 
@@ -289,7 +333,17 @@ def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:
     obstacles = ObstacleSet.from_config(s.obstacles)
     if not any(obstacles.counts):
         return
-    body = robot_body(s.robot)
+    bodies = [("the robot's body", robot_body(s.robot))]
+    if (s.robot.body == "franka" and s.robot.controller_payload is not None
+            and s.robot.controller_payload != s.robot.payload):
+        # The controller's model lacks (or differs from) what the simulated arm carries.
+        bodies.append((f"the simulated payload {s.robot.payload}", moving_part(
+            make_body("franka", payload=s.robot.payload))))
+    for label, body in bodies:
+        _check_start_clearance(s, source, obstacles, body, label, margin)
+
+
+def _check_start_clearance(s, source, obstacles, body, label, margin) -> None:
     P, _ = point_jacobians(ChainModel.from_body(make_panda_plant(), body),
                            np.asarray(s.robot.initial_q, float))
     checks = (
@@ -305,7 +359,7 @@ def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:
         if values[j] < 0:
             raise InputError(source, f"obstacles.{kind}[{j}]",
                                 f"already intersects the robot at robot.initial_q "
-                                f"(clearance {values[j]:.3f} m to the robot's body, robot.body: {s.robot.body})")
+                                f"(clearance {values[j]:.3f} m to {label}, robot.body: {s.robot.body})")
         if values[j] < margin[kind]:
             raise InputError(source, f"obstacles.{kind}[{j}]",
                                 f"is {values[j]:.3f} m from the robot at robot.initial_q, inside "

@@ -183,7 +183,7 @@ def set_field(scenario: Scenario, path: str, value) -> None:
 def resolve_sweep_path(name) -> Path:
     """A sweep file as given, or the name of a shipped sweep in diagrams/sweeps/."""
     path = Path(name)
-    if path.exists():
+    if path.exists() and not path.is_dir():  # a folder (say, a sweep's output) is no sweep file
         return path
     shipped = diagrams_dir() / "sweeps" / path.name
     for candidate in (shipped, shipped.with_suffix(".yaml")):
