@@ -284,9 +284,22 @@ def _validate_fixed_base(s: Scenario, source: str) -> None:
                          "the braking_qp controller keeps no walls (Joseph et al.'s QP bounds "
                          "the joint speeds by the braking capability and the separation from "
                          "people only): they would not be kept; controller.type erg keeps them")
-    obstacles = ObstacleSet.from_config(s.obstacles)
-    if not any(obstacles.counts):
-        return
+    depths = fixed_base_depths(ObstacleSet.from_config(s.obstacles))
+    for kind, values in depths.items():
+        for j, depth in enumerate(values):
+            if depth > BASE_TOLERANCE:
+                hint = (" (a table under the robot: normal [0, 0, -1], offset 0)"
+                        if kind == "walls" else "")
+                raise InputError(source, f"obstacles.{kind}[{j}]",
+                                 f"cuts the robot's fixed base (panda_link0) by {depth:.3f} m: "
+                                 f"the base stands there{hint}")
+
+
+def fixed_base_depths(obstacles: ObstacleSet) -> dict[str, list[float]]:
+    """How deep [m] each static obstacle reaches into the fixed base's hull (<= 0: clear),
+    per kind: walls by their deepest base vertex; spheres and cylinders by their deepest
+    base vertex or their centre / axis inside the hull (a small one entirely inside covers
+    no vertex)."""
     vertices, _ = base_hull()
     depths = {"walls": [float(np.max(vertices @ w[:3] - w[3])) for w in obstacles.walls],
               "spheres": [max(float(np.max(c[3] - np.linalg.norm(vertices - c[:3], axis=1))),
@@ -302,14 +315,7 @@ def _validate_fixed_base(s: Scenario, source: str) -> None:
         cylinders.append(max(float(np.max(r - to_axis)),
                              float(np.max(depth_in_base(a + along * (b - a)))) + r))
     depths["cylinders"] = cylinders
-    for kind, values in depths.items():
-        for j, depth in enumerate(values):
-            if depth > BASE_TOLERANCE:
-                hint = (" (a table under the robot: normal [0, 0, -1], offset 0)"
-                        if kind == "walls" else "")
-                raise InputError(source, f"obstacles.{kind}[{j}]",
-                                 f"cuts the robot's fixed base (panda_link0) by {depth:.3f} m: "
-                                 f"the base stands there{hint}")
+    return depths
 
 
 def _validate_initial_clearance(s: Scenario, source: str, limits) -> None:

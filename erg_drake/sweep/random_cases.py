@@ -12,7 +12,8 @@ import copy
 
 import numpy as np
 
-from erg_drake.obstacles.geometry import cylinder_distances, sphere_distances
+from erg_drake.obstacles.geometry import ObstacleSet, cylinder_distances, sphere_distances
+from erg_drake.model.hull_files import base_hull
 from erg_drake.humans.config import human_model, make_motion
 from erg_drake.humans.model import tracked_primitives
 from erg_drake.model.chain import ChainModel, point_jacobians
@@ -21,7 +22,14 @@ from erg_drake.model.robot import make_panda_plant, panda_limits
 from erg_drake.resources import diagrams_dir
 from erg_drake.schema import (
     Cylinder, HumanApproach, HumanConfig, HumanStanding, Pose, Reference, Scenario, Sphere, Wall)
-from erg_drake.scenario.validate import validate
+from erg_drake.scenario.validate import fixed_base_depths, validate
+
+
+def _one(kind: str, row) -> ObstacleSet:
+    """An ObstacleSet of one sphere (kind "spheres") or cylinder row."""
+    rows = np.asarray(row, float)[None]
+    none = {"walls": np.zeros((0, 4)), "spheres": np.zeros((0, 4)), "cylinders": np.zeros((0, 7))}
+    return ObstacleSet(**{**none, kind: rows})
 
 
 def _flange(chain: ChainModel, q) -> np.ndarray:
@@ -61,18 +69,22 @@ def random_static_case(base: Scenario, seed: int, *, min_clearance: float = 0.03
         target = targets[rng.integers(len(targets))] if targets else reach
         return reach + rng.uniform(0.2, 1.0) * (target - reach) + rng.normal(size=3) * 0.08
 
+    base_vertices, _ = base_hull()
     walls = []
     for _ in range(rng.integers(0, 3)):
         normal = rng.normal(size=3)
         normal[2] *= 0.3  # mostly vertical walls, some tilted
         normal /= np.linalg.norm(normal)
         offset = float(np.max(P @ normal + body.point_radii)) + rng.uniform(min_clearance, 0.35)
+        # Clear of the fixed base too (no world cuts it: scenario.validate), the draw kept.
+        offset = max(offset, float(np.max(base_vertices @ normal)) + min_clearance)
         walls.append(Wall(normal=normal.tolist(), offset=offset))
 
-    def placed(make, distances):
+    def placed(make, distances, kind):
         for _ in range(100):
             rows = make()
-            if np.min(distances(P, rows[None], body)) >= min_clearance:
+            if (np.min(distances(P, rows[None], body)) >= min_clearance
+                    and fixed_base_depths(_one(kind, rows))[kind][0] <= -min_clearance):
                 return rows
         return None
 
@@ -80,7 +92,7 @@ def random_static_case(base: Scenario, seed: int, *, min_clearance: float = 0.03
     for _ in range(rng.integers(0, 3)):
         def make_sphere():
             return np.array([*aim(), rng.uniform(0.05, 0.15)])
-        rows = placed(make_sphere, sphere_distances)
+        rows = placed(make_sphere, sphere_distances, "spheres")
         if rows is not None:
             spheres.append(Sphere(center=rows[:3].tolist(), radius=float(rows[3])))
 
@@ -91,7 +103,7 @@ def random_static_case(base: Scenario, seed: int, *, min_clearance: float = 0.03
             axis = rng.normal(size=3)
             axis *= rng.uniform(0.1, 0.3) / np.linalg.norm(axis)
             return np.array([*(middle - axis), *(middle + axis), rng.uniform(0.03, 0.08)])
-        rows = placed(make_cylinder, cylinder_distances)
+        rows = placed(make_cylinder, cylinder_distances, "cylinders")
         if rows is not None:
             cylinders.append(Cylinder(p0=rows[:3].tolist(), p1=rows[3:6].tolist(),
                                       radius=float(rows[6])))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import logging
 import math
 import os
@@ -101,8 +102,10 @@ def run_case(text: str, run_id: str, timeout: typing.Optional[float] = None) -> 
     _RUNS_IN_PROCESS[0] += 1
     start = time.perf_counter()
     try:
+        # Warnings (references out of range or reach) stay in the log, not on the sweep's
+        # stderr: thousands of runs would bury the sweep's own messages.
         result = run_scenario(load_scenario_text(text, source=run_id), quiet=True,
-                              wall_timeout=timeout)
+                              wall_timeout=timeout, stream=io.StringIO())
         measured = {"sim_time_s": result.sim_time_s, "realtime_factor": result.realtime_factor,
                     **metrics_row(result.log)}
         status, error = "ok", ""
