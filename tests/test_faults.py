@@ -124,9 +124,6 @@ def test_enforced_constraints_follow_the_dsm_terms_and_the_body():
     assert enforced_constraints(load_scenario(diagrams_dir() / "exp1_obstacle_free.yaml")) == list(CONSTRAINTS)
     braking = load_scenario(diagrams_dir() / "braking_human_walking.yaml")
     braking.erg.terms.wall = False  # ERG terms do not matter to another controller
-    # With people, their spheres and cylinders are not obstacles kept off (for any controller).
-    assert enforced_constraints(braking) == [c for c in CONSTRAINTS if c not in ("sphere", "cylinder")]
-    braking.humans = []
     assert enforced_constraints(braking) == list(CONSTRAINTS)
     # A run whose hulls cross the wall while the paper chain does not, over the EE speed limit.
     m = {"torque_usage": 0.5, "joint_speed_usage": 0.5, "ee_linear_speed_usage": 1.1,

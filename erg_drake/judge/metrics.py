@@ -370,23 +370,15 @@ def enforced_constraints(scenario: Scenario) -> list[str]:
     """The run_metrics constraints the run's controller enforces.
 
     An ERG run enforces the constraints whose DSM term is on (exp. 2 turns the wall term
-    off, exp. 3 the EE speed term); for other controllers every constraint counts. With
-    people, the sphere and cylinder clearances are theirs as much as any static one's, and
-    collision avoidance is not promised for moving obstacles (Merckaert et al.; the people's
-    own promises are erg_drake.judge.promises'): those two are left out, as `check` does.
+    off, exp. 3 the EE speed term); for other controllers every constraint counts.
     """
     if scenario.controller.type != "erg":
-        enforced = list(CONSTRAINTS)
-    else:
-        terms = scenario.erg.terms
-        enforced = [c for c in CONSTRAINTS if getattr(terms, _ENFORCING_TERM[c])]
-    if scenario.humans:
-        enforced = [c for c in enforced if c not in PEOPLE_CONSTRAINTS]
-    return enforced
+        return list(CONSTRAINTS)
+    terms = scenario.erg.terms
+    return [c for c in CONSTRAINTS if getattr(terms, _ENFORCING_TERM[c])]
 
 
 OBSTACLE_CONSTRAINTS = ("wall", "sphere", "cylinder")
-PEOPLE_CONSTRAINTS = ("sphere", "cylinder")  # a person's primitives are spheres and cylinders
 
 
 def _depths(m: dict, clearance_prefix: str) -> dict[str, float]:

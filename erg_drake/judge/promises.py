@@ -7,8 +7,8 @@ scenario:
 
 - `static` (every governor or QP run): the constraints its controller enforces, as the
   largest depth by which one was exceeded (metrics.promised_depths; limit 0). Spheres and
-  cylinders are left out when people are present (metrics.enforced_constraints: their
-  primitives are moving obstacles, collision avoidance is not promised for them).
+  cylinders are left out when people are present (their primitives are moving obstacles:
+  collision avoidance is not promised for them, Merckaert et al. §IV).
 - `ssm` (erg with erg.human_safety.mode ssm and people): the largest speed of a hull vertex
   toward the person while a person's primitive holds it [m/s]; limit SSM_CONTACT_SPEED.
 - `pfl` (mode pfl and people): the largest contact energy ½ m_eff v_n² over its region's
@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 
 from erg_drake.judge.checks import BRAKING_REST_SPEED, SSM_CONTACT_SPEED, TOLERANCE
-from erg_drake.judge.metrics import promised_depths
+from erg_drake.judge.metrics import OBSTACLE_CONSTRAINTS, promised_depths
 from erg_drake.schema import Scenario
 
 PROMISES = ("static", "ssm", "pfl", "braking_rest")
@@ -39,7 +39,10 @@ def promise_values(metrics: dict, scenario: Scenario) -> dict[str, tuple[float, 
     kind = scenario.controller.type
     if kind == "pd":
         return {}
-    depths = promised_depths(metrics, scenario)  # with people: no sphere, cylinder
+    depths = promised_depths(metrics, scenario)
+    if scenario.humans:
+        depths = {c: d for c, d in depths.items()
+                  if c not in OBSTACLE_CONSTRAINTS[1:]}  # sphere, cylinder: the people
     finite = [d for d in depths.values() if math.isfinite(d)]
     out = {"static": (max([0.0] + finite), 0.0)}
     if not scenario.humans:

@@ -136,8 +136,7 @@ def sweep_report(out_dir, *, by: str | None = None, top: int = 15, plots: bool =
     title = f"sweep {meta.get('spec', out)}"
     lines = [title + (f": {meta['description']}" if meta.get("description") else ""),
              f"{len(rows)} runs" + (f" of {expected} cases" if expected is not None else "")
-             + f": {len(ok)} ok, {len(failed)} failed, {len(violating)} violating a constraint"
-             + f" ({sum(_enforced_count(r) > 0 for r in ok)} one their controller enforces)"]
+             + f": {len(ok)} ok, {len(failed)} failed, {len(violating)} violating a constraint"]
     if stale:
         lines.append(f"({stale} journal rows of cases no longer in the sweep file left out)")
 
