@@ -243,8 +243,11 @@ def _interrupt_a_run(tmp_path, extra):
     import time
     exe = shutil.which("erg-drake")
     command = [exe] if exe else [sys.executable, "-m", "erg_drake.cli"]
+    # SIGINT at its default in the child: a background job (CI under nohup) ignores it, and
+    # Python then installs no KeyboardInterrupt handler.
     proc = subprocess.Popen(command + ["run", "pd_steps", "--duration", "1000"] + extra,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     seen = b""
     deadline = time.monotonic() + 120
     while b"simulated   " not in seen and time.monotonic() < deadline:  # the progress line
