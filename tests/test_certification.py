@@ -26,30 +26,3 @@ def test_a_slice_of_each_certification_family_keeps_every_promise(family, limit,
     table = {c["promise"]: c for c in certification(rows)}
     assert set(table) == promises
     assert all(c["broken"] == 0 for c in table.values()), table
-
-
-@pytest.mark.slow
-def test_a_local_cluster_replaces_a_worker_that_leaks_and_loses_no_task(monkeypatch):
-    """pydrake leaks a few MB per diagram, so a long sweep's local workers are replaced at a
-    memory bound (erg_drake.sweep.runner.WORKER_MEMORY): tasks that each leak 60 MB on
-    workers bounded at 500 MB all return, from more processes than the cluster started."""
-    import erg_drake.sweep.runner as runner
-    from distributed import as_completed
-
-    def leaky(i):
-        import builtins
-        import os
-        import time
-        held = builtins.__dict__.setdefault("_erg_drake_test_leak", [])
-        block = bytearray(60_000_000)
-        block[::4096] = b"x" * len(block[::4096])  # touched: resident, not just reserved
-        held.append(block)
-        time.sleep(0.3)
-        return i, os.getpid()
-
-    monkeypatch.setattr(runner, "WORKER_MEMORY", 500_000_000)
-    with runner.dask_client(workers=2) as client:
-        futures = [client.submit(leaky, i, pure=False) for i in range(24)]
-        results = sorted(f.result() for f in as_completed(futures))
-    assert [i for i, _ in results] == list(range(24))
-    assert len({pid for _, pid in results}) > 2  # workers were replaced

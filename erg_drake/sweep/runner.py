@@ -136,7 +136,6 @@ class _Progress:
 @contextlib.contextmanager
 def dask_client(workers: typing.Optional[int] = None, scheduler: typing.Optional[str] = None):
     """A Client of an existing scheduler, else of a local cluster of worker processes."""
-    import dask
     from distributed import Client, LocalCluster
 
     logging.getLogger("distributed").setLevel(logging.ERROR)
@@ -145,38 +144,18 @@ def dask_client(workers: typing.Optional[int] = None, scheduler: typing.Optional
             yield client
         return
     n = workers or os.cpu_count() or 1
-    # pydrake leaks ~2.5 MB per diagram built and run (reference cycles through C++ that
-    # Python's collector cannot free: RobotLocomotion/drake#14387, #23161), so a 10,000-run
-    # sweep would exhaust the machine's memory. Each worker's nanny replaces its process once
-    # it holds WORKER_MEMORY (the run in flight goes to another worker: cases are
-    # deterministic); nothing pauses or spills, which a leak would only stall.
-    recycling = {"distributed.worker.memory.pause": False,
-                 "distributed.worker.memory.spill": False,
-                 "distributed.worker.memory.target": False,
-                 "distributed.worker.memory.terminate": 0.95,
-                 "distributed.scheduler.allowed-failures": 10}
-    logging.getLogger("distributed.scheduler").setLevel(logging.CRITICAL)  # "couldn't gather"
-    total = _total_memory()
-    memory = min(WORKER_MEMORY, int(0.8 * total / n)) if total else WORKER_MEMORY
+    # pydrake leaks ~2.4 MB per diagram built and run (reference cycles through C++ that
+    # Python's collector cannot free: RobotLocomotion/drake#14387, #23161): a worker of a
+    # 10,000-run sweep grows by ~12 GB. Run such a sweep in slices (--limit 3000, then
+    # 6000, ...: each invocation resumes with fresh workers). Replacing workers at a memory
+    # bound (Dask's nanny) lost tasks here and hung the sweep; not used.
     # The scheduler's HTTP server (health checks; no dashboard) on a free local port.
-    with dask.config.set(recycling), \
-            LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                         dashboard_address=None, silence_logs=logging.ERROR, memory_limit=memory,
-                         scheduler_kwargs={"dashboard": False,
-                                           "dashboard_address": "127.0.0.1:0"}) as cluster, \
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR,
+                      scheduler_kwargs={"dashboard": False,
+                                        "dashboard_address": "127.0.0.1:0"}) as cluster, \
             Client(cluster) as client:
         yield client
-
-
-WORKER_MEMORY = 2_500_000_000  # [bytes] per local worker process before it is replaced
-
-
-def _total_memory() -> int:
-    """The machine's memory [bytes] (0 where it cannot be read)."""
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return 0
 
 # Row columns written by the runner (variant axes must not take these names).
 
