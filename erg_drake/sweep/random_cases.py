@@ -238,6 +238,35 @@ def _clear_at_start(human: HumanConfig, points, body, clearance: float) -> bool:
     return min(d) >= clearance
 
 
+def _task_case(base: Scenario, seed: int, duration: float):
+    """The seeded start of a human case: (rng, a copy of `base` with `_task`'s references,
+    the task's name, its flange positions, the robot's body and its points at q0)."""
+    rng = np.random.default_rng(seed)
+    scenario = copy.deepcopy(base)
+    scenario.duration = duration
+    chain = ChainModel.from_body(make_panda_plant(), paper_body())
+    task, flanges = _task(rng, scenario, chain)
+    body = robot_body(scenario.robot)
+    points, _ = point_jacobians(ChainModel.from_body(make_panda_plant(), body),
+                                np.asarray(scenario.robot.initial_q, float))
+    return rng, scenario, task, flanges, body, points
+
+
+def _aimed_person(rng, flanges, points, body, speeds):
+    """(a `_scripted_person` aimed at a flange position of the task or between two, its
+    lead): peak speed uniform in `speeds`; drawn again (up to 20 times) while it starts
+    within 10 cm of the robot."""
+    for _ in range(20):
+        k = int(rng.integers(len(flanges)))
+        aim = flanges[k] if rng.random() < 0.6 else 0.5 * (flanges[k] + flanges[-1])
+        aim = aim + rng.uniform(-0.05, 0.05, 3)
+        lead = STUDY_LEADS[int(rng.integers(len(STUDY_LEADS)))]
+        person = _scripted_person(rng, aim, lead, rng.uniform(*speeds))
+        if _clear_at_start(person, points, body, 0.10):
+            break
+    return person, lead
+
+
 def random_human_task_case(base: Scenario, seed: int, *, duration: float = 10.0) -> Scenario:
     """`base` (an ERG scenario) with a task and one or two people reaching into its path.
 
@@ -248,14 +277,7 @@ def random_human_task_case(base: Scenario, seed: int, *, duration: float = 10.0)
     0.2–4 s in; or, in every eighth case, the recorded box lift at one of
     BOX_LIFT_PLACEMENTS. Placements whose primitives start within 10 cm of the robot are
     drawn again. The case's name says what it is: <base>_<seed>_<task>_<people>p_<leads>."""
-    rng = np.random.default_rng(seed)
-    scenario = copy.deepcopy(base)
-    scenario.duration = duration
-    chain = ChainModel.from_body(make_panda_plant(), paper_body())
-    task, flanges = _task(rng, scenario, chain)
-    body = robot_body(scenario.robot)
-    points, _ = point_jacobians(ChainModel.from_body(make_panda_plant(), body),
-                                np.asarray(scenario.robot.initial_q, float))
+    rng, scenario, task, flanges, body, points = _task_case(base, seed, duration)
     people, leads = [], []
     count = 2 if rng.random() < 0.35 else 1
     if seed % 8 == 7:
@@ -266,14 +288,7 @@ def random_human_task_case(base: Scenario, seed: int, *, duration: float = 10.0)
             xyz=[float(x), float(y), 0.0], time_offset=float(rng.uniform(0.0, 1.0))))
         leads.append(f"box-lift-{yaw}")
     while len(people) < count:
-        for _ in range(20):
-            k = int(rng.integers(len(flanges)))
-            aim = flanges[k] if rng.random() < 0.6 else 0.5 * (flanges[k] + flanges[-1])
-            aim = aim + rng.uniform(-0.05, 0.05, 3)
-            lead = STUDY_LEADS[int(rng.integers(len(STUDY_LEADS)))]
-            person = _scripted_person(rng, aim, lead, rng.uniform(1.6, 2.5))
-            if _clear_at_start(person, points, body, 0.10):
-                break
+        person, lead = _aimed_person(rng, flanges, points, body, (1.6, 2.5))
         people.append(person)
         leads.append(lead)
     scenario.humans = people
@@ -331,14 +346,7 @@ def random_certify_human_case(base: Scenario, seed: int, *, duration: float = 10
     (`_recorded_person`); in half the cases, sensing faults within their stated bounds
     (`_sensing_faults`). The name says what it is:
     <base>_<seed>_<task>_<people>p_<leads>[_sensing]."""
-    rng = np.random.default_rng(seed)
-    scenario = copy.deepcopy(base)
-    scenario.duration = duration
-    chain = ChainModel.from_body(make_panda_plant(), paper_body())
-    task, flanges = _task(rng, scenario, chain)
-    body = robot_body(scenario.robot)
-    points, _ = point_jacobians(ChainModel.from_body(make_panda_plant(), body),
-                                np.asarray(scenario.robot.initial_q, float))
+    rng, scenario, task, flanges, body, points = _task_case(base, seed, duration)
     v_h = scenario.erg.human_safety.speed
     people, leads = [], []
     count = 2 if rng.random() < 0.35 else 1
@@ -350,14 +358,7 @@ def random_certify_human_case(base: Scenario, seed: int, *, duration: float = 10
                 people.append(person)
                 leads.append(name.removeprefix("hrc_"))
                 continue
-        for _ in range(20):
-            k = int(rng.integers(len(flanges)))
-            aim = flanges[k] if rng.random() < 0.6 else 0.5 * (flanges[k] + flanges[-1])
-            aim = aim + rng.uniform(-0.05, 0.05, 3)
-            lead = STUDY_LEADS[int(rng.integers(len(STUDY_LEADS)))]
-            person = _scripted_person(rng, aim, lead, rng.uniform(1.0, v_h))
-            if _clear_at_start(person, points, body, 0.10):
-                break
+        person, lead = _aimed_person(rng, flanges, points, body, (1.0, v_h))
         people.append(person)
         leads.append(lead)
     scenario.humans = people
