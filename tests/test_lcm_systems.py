@@ -174,11 +174,14 @@ def test_a_command_later_than_its_schedule_is_withheld(mode):
     import time
 
     lcm, outbox, got, simulator, context = simulated_outbox(
-        period=STEP, control_mode=mode, max_status_age=0.005, clock="wall", max_lateness=0.0005)
+        period=STEP, control_mode=mode, max_status_age=0.005, clock="wall", max_lateness=0.05)
     outbox.GetInputPort("status_age").FixValue(context, [0.001])
     field = "joint_position" if mode == POSITION_MODE else "joint_velocity"
     sent = 0
-    for tick, late in enumerate((0.0, 0.002, 0.0, 0.01)):
+    # Late by 0.2 s / 0.5 s against a 50 ms bound: an on-time tick survives a loaded
+    # machine's stall of up to 50 ms between setting status_time and the send.
+    lateness = (0.0, 0.2, 0.0, 0.5)
+    for tick, late in enumerate(lateness):
         command = np.linspace(0.1, 0.7, N) + 0.01 * tick
         outbox.GetInputPort("command").FixValue(context, command)
         time.sleep(0.003)  # a status 1 ms old is newer than the last command + 1 ms
@@ -190,7 +193,7 @@ def test_a_command_later_than_its_schedule_is_withheld(mode):
         expected = command
         if late:
             expected = np.zeros(N) if mode == VELOCITY_MODE else None
-        assert withheld == sum(1 for x in (0.0, 0.002, 0.0, 0.01)[:tick + 1] if x)
+        assert withheld == sum(1 for x in lateness[:tick + 1] if x)
         if expected is None:
             assert len(got) == sent  # nothing new went out
         else:

@@ -65,7 +65,7 @@ def test_live_follows_the_sliders_and_stops_on_the_button(tmp_path):
         set_at = time.perf_counter()
         png = tmp_path / "live.png"
         dark = 0.0
-        for wait_ms in (6000, 15000, 30000):  # a loaded machine draws the page later
+        for wait_ms in (6000, 15000, 30000, 60000):  # a loaded machine draws the page later
             subprocess.run(
                 [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update",
