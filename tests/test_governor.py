@@ -149,6 +149,39 @@ def test_a_latched_failsafe_releases_once_the_arm_is_at_rest(exp1):
     assert moving.braking and np.isnan(moving.diagnostics[COLUMN["dsm"]])
 
 
+def test_a_braking_past_the_failsafe_horizon_holds_q_v_and_ends_on_a_verified_hold(exp1):
+    """On a plant heavier than the model the arm rests sagged below q_v, V never reaches
+    E_rest and the braking setpoint (re-anchored at the measured q) would creep down. Past
+    the failsafe's horizon the governor holds q_v instead (what the verified failsafe does
+    once at rest), and a hold whose failsafe passes ends the braking."""
+    core = governor_for(exp1).core
+    horizon = int(np.ceil(exp1.erg.failsafe.horizon / exp1.erg.period))
+    sag = np.array([0.0, 0.06, 0.0, 0.05, 0.0, 0.02, 0.0])  # q_v above a resting, sagged arm
+    creeping = np.array([0.0, 0.05, 0.0, 0.03, 0.0, 0.0, 0.0])  # [rad/s]: its creep
+    q, q_v = Q0 + sag, Q0
+    rest = core.rest_energy(q, ObstacleSet.empty())
+    setpoint, still = core.braking_step(q, creeping, q_v, rest)
+    assert still and np.max(np.abs(setpoint - q_v)) > 0.03  # re-anchored near the arm
+    within = core.update(q, creeping, q_v, Q1, ObstacleSet.empty(), braking=True,
+                         braking_ticks=horizon - 1)
+    assert within.braking
+    np.testing.assert_array_equal(within.q_v, setpoint)
+    # Past the horizon the q_v in force is held. Where the hold's failsafe fails (joint 1
+    # at 2 rad/s, 27 mrad from its limit), braking continues, holding.
+    fast_q, fast_v = q.copy(), creeping.copy()
+    fast_q[0], fast_v[0] = 2.87, 2.0
+    held = core.update(fast_q, fast_v, q_v, Q1, ObstacleSet.empty(), braking=True,
+                       braking_ticks=horizon)
+    assert held.braking
+    np.testing.assert_array_equal(held.q_v, q_v)
+    # Free of obstacles the hold passes: the braking ends there, that hold verified.
+    released = core.update(q, creeping, q_v, Q1, ObstacleSet.empty(), braking=True,
+                           braking_ticks=horizon)
+    assert not released.braking and released.diagnostics[COLUMN["braking"]] == 1
+    np.testing.assert_array_equal(released.q_v, q_v)
+    np.testing.assert_array_equal(released.expected[:14], np.concatenate([q, creeping]))
+
+
 @pytest.mark.parametrize("port", ["state", "q_target", "obstacles"])
 def test_non_finite_inputs_hold_q_v_and_are_counted(exp1, port):
     governor = governor_for(exp1)

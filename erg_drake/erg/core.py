@@ -198,10 +198,15 @@ class GovernorCore:
         return True
 
     def update(self, q, v, q_v, q_r, obstacles: ObstacleSet, braking: bool = False,
-               state_age: float = 0.0, expected=None, state_time=None) -> GovernorStep:
+               state_age: float = 0.0, expected=None, state_time=None,
+               braking_ticks: int = 0) -> GovernorStep:
         """One tick: q_v ← q_v + T_s Δ ρ, the step guarded (eq. 12; module docstring).
         `braking`: braking was being executed at the previous tick; it then continues
         until the arm is at rest (V <= E_rest), and the governor resumes from there.
+        `braking_ticks`: for how many ticks it has been executed. Past the failsafe's
+        horizon the plant is not the model (on the model the verified braking is at rest
+        by then): each tick then also tries holding the q_v in force, and a hold whose
+        failsafe passes ends the braking (`past_horizon`, `release_hold`).
         `state_age` [s]: how old (q, q̇) is (a robot heard over LCM, plus the command's way
         back): it is first advanced that long under the q_v in force. `state_time` [s]:
         when (q, q̇) was measured, on the clock of `expected` (None: one period after it).
@@ -227,7 +232,18 @@ class GovernorCore:
         if breach and not p.failsafe.braking:
             return self._braking_result(q_v, q_v, breach, deviation, state_age, braking=False)
         if braking or breach:
-            new_q_v, still_braking = self.braking_step(q, v, q_v, self.rest_energy(q, people))
+            rest = self.rest_energy(q, people)
+            new_q_v, still_braking = self.braking_step(q, v, q_v, rest)
+            if still_braking and braking and self.past_horizon(braking_ticks):
+                # The verified failsafe holds its q_v from here on (erg_drake.erg.failsafe).
+                new_q_v = q_v
+                if self.release_hold(q, v, q_v, static, people, rest):
+                    # This tick still executes the failsafe (its hold; the diagnostic says
+                    # so, Δ is not evaluated); the next steps from the verified hold.
+                    released = self._braking_result(q_v, q_v, breach, deviation, state_age)
+                    released.braking = False
+                    released.expected = np.concatenate([q, v, [start_time]])
+                    return released
             if still_braking:  # not yet at rest
                 return self._braking_result(q_v, new_q_v, breach, deviation, state_age)
         # With the reachable-set term, one rollout (with point speeds) serves the static
@@ -537,6 +553,33 @@ class GovernorCore:
             rest = min(rest, human_safety.rest_energy(strict, ObstacleSet.empty(), J,
                                                       mass_matrix(self._chain, q)))
         return self.braking_step(q, v, q_v, rest)
+
+    def past_horizon(self, braking_ticks: int) -> bool:
+        """Whether an executed braking has lasted the failsafe's horizon: the verified
+        failsafe is at rest by then on the exact model (V <= E_rest) and holds its q_v from
+        there on, so the governor holds it too, whatever V is.
+
+        On a plant heavier than the model the arm rests sagged by about K_P⁻¹Δg below q_v
+        and V never falls to E_rest; the braking setpoint, re-anchored at the measured q
+        every tick, would let it creep down at about Δg/((β/T)·M) (0.05 rad/s for 10 N·m).
+        A braking failsafe only (a holding one never brakes)."""
+        p = self.params
+        return (p.failsafe.braking
+                and braking_ticks * p.period >= p.failsafe.steps * p.prediction_dt)
+
+    def release_hold(self, q, v, q_v, static: ObstacleSet, people: ObstacleSet,
+                     rest: float) -> bool:
+        """Whether a braking held past its horizon ends: holding the q_v in force from
+        (q, q̇) passes the failsafe (that hold is then the verified failsafe followed),
+        against the failsafe's thresholds or, where the arm has sagged inside one, the
+        recovery thresholds (`recovery_thresholds`: no such margin shrinks)."""
+        thresholds = self.failsafe_thresholds(q, rest)
+        for limits in (thresholds,
+                       self.recovery_thresholds(q, v, q_v, static, rest, thresholds)):
+            if limits is not None and self._verified_failsafe(
+                    q, v, q_v, static, people, rest, limits) is not None:
+                return True
+        return False
 
     def braking_step(self, q, v, q_v, rest: float) -> tuple[np.ndarray, bool]:
         """(the executed failsafe's next q_v, whether it still brakes): q_v itself once

@@ -40,8 +40,9 @@ class ErgGovernor(LeafSystem):
     ObstacleSet, held constant over one prediction. Discrete state groups, updated every
     period: q_v (initialised to the measured q at initialization), the diagnostics (named
     by GOVERNOR_DIAGNOSTICS) and the wall-clock time of the last update [s], each the output
-    of the same name, `braking` (1 while braking is executed, until the arm is at rest:
-    erg_drake.erg.failsafe) and `expected`, [q0; q̇0; t0] the state the accepted failsafe
+    of the same name, `braking` (the ticks braking has been executed for, 0 when not:
+    until the arm is at rest, erg_drake.erg.failsafe, or past the failsafe's horizon a
+    verified hold) and `expected`, [q0; q̇0; t0] the state the accepted failsafe
     was verified from and when (GovernorCore.update: a state outside the envelope of what
     it predicts for the next measurement brakes, or holds q_v). With `state_age` (a robot
     heard over LCM), the input of that name [s] says how old `state` is and `state_time`
@@ -122,7 +123,8 @@ class ErgGovernor(LeafSystem):
         x = self._state_port.Eval(context)
         q_r = self._target_port.Eval(context)
         obstacles = self._obstacles_port.Eval(context)
-        braking = bool(context.get_discrete_state(self._braking_index).get_value()[0])
+        braking_ticks = int(context.get_discrete_state(self._braking_index).get_value()[0])
+        braking = braking_ticks > 0
         expected = context.get_discrete_state(self._expected_index).get_value()
         age = (0.0 if self._age_port is None
                else float(self._age_port.Eval(context)[0]) + self._age_offset)
@@ -145,7 +147,8 @@ class ErgGovernor(LeafSystem):
         if (np.all(np.isfinite(x)) and np.all(np.isfinite(q_r)) and obstacles.is_finite()
                 and np.isfinite(age)):
             step = self._core.update(x[:n], x[n:], q_v, q_r, obstacles, braking=braking,
-                                     state_age=age, expected=expected,
+                                     braking_ticks=braking_ticks, state_age=age,
+                                     expected=expected,
                                      state_time=measured if np.isfinite(measured) else None)
             q_v, diagnostics, braking = step.q_v, step.diagnostics, step.braking
             expected_next = step.expected
@@ -158,6 +161,7 @@ class ErgGovernor(LeafSystem):
                 diagnostics[_DIAG_BRAKING] = float(braking)
         discrete_state.set_value(self._q_v_index, q_v)
         discrete_state.set_value(self._diagnostics_index, diagnostics)
-        discrete_state.set_value(self._braking_index, [float(braking)])
+        discrete_state.set_value(self._braking_index,
+                                 [float(braking_ticks + 1) if braking else 0.0])
         discrete_state.set_value(self._expected_index, expected_next)
         discrete_state.set_value(self._compute_time_index, [time.perf_counter() - start])
