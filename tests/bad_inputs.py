@@ -65,6 +65,16 @@ BAD_INPUTS.update({
     "sphere_contains_robot": (ERG + "obstacles: {spheres: [{center: [0.3, 0.0, 0.6], radius: 0.1}]}\n",
                               "obstacles.spheres[0]: already intersects the robot"),
     "unknown_payload": (ERG + "robot: {payload: anvil}\n", "robot.payload: unknown payload 'anvil'"),
+    "negative_tool": (ERG + "robot: {tool_kg: -0.5}\n", "robot.tool_kg: must be finite and >= 0"),
+    "link_scale_length": (ERG + "robot: {link_mass_scale: [1, 1]}\n",
+                          "robot.link_mass_scale: expected 7 values, got 2"),
+    "link_scale_zero": (ERG + "robot: {link_mass_scale: [1, 1, 0, 1, 1, 1, 1]}\n",
+                        "robot.link_mass_scale: values must be > 0"),
+    "uncertainty_interval_reversed": (
+        ERG + "robot: {uncertainty: {extra_mass_kg: [1.0, 0.2]}}\n",
+        "robot.uncertainty.extra_mass_kg: expected [low, high] with low <= high"),
+    "uncertainty_link_error": (ERG + "robot: {uncertainty: {link_mass_error: 1.5}}\n",
+                               "robot.uncertainty.link_mass_error: must be in [0, 1)"),
     "missing_motion_file": (ERG + "humans: [{file: nowhere.c3d}]\n", "humans[0].file: motion file not found: nowhere.c3d"),
     "missing_base": ("base: nowhere.yaml\n", "base: base scenario 'nowhere.yaml' not found"),
 })

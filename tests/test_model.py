@@ -126,3 +126,37 @@ def test_urdf_limits_equal_the_data_file():
     limits = panda_limits(make_panda_plant())
     np.testing.assert_array_equal(limits.q_min, data["q_min"])
     np.testing.assert_array_equal(limits.tau_max, data["tau_max"])
+
+
+def test_a_mismatched_plant_carries_the_tool_and_the_scaled_links():
+    """PlantMismatch (the simulated plant only): a point mass at the flange-frame point adds
+    m·J_pᵀ·g to the gravity torques (J_p from Drake on the model, without the tool), and
+    the link factors scale the links' masses (Drake's total mass)."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from erg_drake.model.robot import PlantMismatch
+
+    payload, at = "franka_hand_0p7kg", np.array([0.02, -0.01, 0.1])
+    model = make_panda_plant(payload=payload)
+    tool = make_panda_plant(payload=payload, mismatch=PlantMismatch(tool_kg=0.8, tool_at=tuple(at)))
+    scales = (1.05, 0.95, 1.1, 1.0, 0.9, 1.02, 1.0)
+    links = make_panda_plant(payload=payload, mismatch=PlantMismatch(link_mass_scale=scales))
+    q = np.array([0.3, 0.6, -0.2, -1.9, 0.1, 2.5, 0.785])
+    contexts = []
+    for plant in (model, tool, links):
+        context = plant.CreateDefaultContext()
+        plant.SetPositions(context, q)
+        contexts.append(context)
+    J = model.CalcJacobianTranslationalVelocity(
+        contexts[0], JacobianWrtVariable.kV, model.GetFrameByName("panda_link8"), at,
+        model.world_frame(), model.world_frame())
+    expected = model.CalcGravityGeneralizedForces(contexts[0]) + 0.8 * J.T @ model.gravity_field().gravity_vector()
+    np.testing.assert_allclose(tool.CalcGravityGeneralizedForces(contexts[1]), expected, atol=1e-9)
+    masses = [model.GetBodyByName(f"panda_link{k}").default_mass() for k in range(1, 8)]
+    np.testing.assert_allclose(
+        links.CalcTotalMass(contexts[2]) - model.CalcTotalMass(contexts[0]),
+        sum((s - 1) * m for s, m in zip(scales, masses)), rtol=1e-9)
+    scaled = links.GetBodyByName("panda_link3").default_rotational_inertia().get_moments()
+    np.testing.assert_allclose(
+        scaled, 1.1 * model.GetBodyByName("panda_link3").default_rotational_inertia().get_moments(),
+        rtol=1e-9)

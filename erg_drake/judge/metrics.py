@@ -21,7 +21,7 @@ from erg_drake.judge.hulls import HullKinematics, effective_mass, face_miss_boun
 from erg_drake.model.body import Body, paper_body
 from erg_drake.model.chain import ChainModel, kinetic_energy, trajectory_points
 from erg_drake.model.hull_files import base_hull, depth_in_base
-from erg_drake.model.robot import arm_limits, make_panda_plant
+from erg_drake.model.robot import PlantMismatch, arm_limits, make_panda_plant
 from erg_drake.obstacles.geometry import nan_min, wall_clearance
 from erg_drake.scenario.load import scenario_from_log
 from erg_drake.schema import Scenario
@@ -36,8 +36,11 @@ def kinematic_model(frames: tuple[str, ...]) -> ChainModel:
 
 
 @functools.cache
-def dynamic_model(payload: str, payload_kg, frames: tuple[str, ...]) -> ChainModel:
-    return ChainModel.from_plant(make_panda_plant(payload=payload, payload_kg=payload_kg), frames)
+def dynamic_model(payload: str, payload_kg, frames: tuple[str, ...],
+                  mismatch=None) -> ChainModel:
+    """The simulated plant's dynamics (its payload and PlantMismatch)."""
+    return ChainModel.from_plant(make_panda_plant(payload=payload, payload_kg=payload_kg,
+                                                  mismatch=mismatch), frames)
 
 
 def hardware_limits():
@@ -323,7 +326,8 @@ def run_metrics(log) -> dict[str, float]:
     out.update({f"contact_energy_{region}": energy for region, energy in by_region.items()})
     out.update(model_clearances(log, points))
     robot = scenario.robot  # the simulated plant's payload
-    energy = kinetic_energy(dynamic_model(robot.payload, robot.payload_kg, frames), q, v)
+    energy = kinetic_energy(dynamic_model(robot.payload, robot.payload_kg, frames,
+                                          PlantMismatch.of(robot)), q, v)
     out["max_kinetic_energy"] = float(np.max(energy))
     # Merckaert et al.'s claim for moving obstacles: at contact the robot is (nearly) at rest.
     out["max_kinetic_energy_in_contact"] = float(np.max(energy[in_contact], initial=0.0))

@@ -16,7 +16,8 @@ import numpy as np
 import yaml
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.math import RigidTransform
+from pydrake.multibody.tree import ModelInstanceIndex, SpatialInertia
 
 from erg_drake.resources import models_dir
 
@@ -114,20 +115,26 @@ def add_panda(
     position_limits: bool = True,
     model_name_prefix: str = "",
     alpha: float | None = None,
+    mismatch: "PlantMismatch | None" = None,
 ) -> ModelInstanceIndex:
     """Adds the Panda, welded at its base, and a payload welded to the flange.
 
     With `position_limits=False` the joints get no position limits, so a simulated plant
     shows a joint-range violation instead of hiding it behind a hard stop (SAP) or a
     spring (TAMSI). `alpha` overrides the visual opacity (a translucent "ghost").
+    `mismatch`: a simulated plant that differs from the model (PlantMismatch).
     Returns the arm's model instance.
     """
     parser = Parser(plant=plant, model_name_prefix=model_name_prefix)
     parser.package_map().AddPackageXml(str(models_dir() / "package.xml"))
-    if alpha is None:
+    scales = None if mismatch is None else mismatch.link_mass_scale
+    if alpha is None and scales is None:
         (arm,) = parser.AddModels(str(urdf_path()))
     else:
-        (arm,) = parser.AddModelsFromString(_with_alpha(urdf_path().read_text(), alpha), "urdf")
+        text = urdf_path().read_text()
+        text = text if scales is None else _scaled_links(text, scales)
+        text = text if alpha is None else _with_alpha(text, alpha)
+        (arm,) = parser.AddModelsFromString(text, "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(BASE_FRAME, arm))
     if payload != NO_PAYLOAD:
         text = _payload_urdf_text(payload, payload_kg)
@@ -138,6 +145,12 @@ def add_panda(
             plant.GetBodyByName(payload, load).body_frame())
     elif payload_kg:
         raise ValueError("payload_kg needs a payload variant")
+    if mismatch is not None and mismatch.tool_kg > 0:
+        # A small solid sphere: its inertia about its centre is negligible at the arm.
+        tool = plant.AddRigidBody(f"{model_name_prefix}unknown_tool", arm,
+                                  SpatialInertia.SolidSphereWithMass(mismatch.tool_kg, 0.01))
+        plant.WeldFrames(plant.GetFrameByName(FLANGE_FRAME, arm), tool.body_frame(),
+                         RigidTransform(np.asarray(mismatch.tool_at, float)))
     if not position_limits:
         for index in plant.GetJointIndices(arm):
             joint = plant.get_joint(index)
@@ -151,12 +164,52 @@ def make_panda_plant(
     payload: str = NO_PAYLOAD,
     payload_kg: float | None = None,
     time_step: float = 0.0,
+    mismatch: "PlantMismatch | None" = None,
 ) -> MultibodyPlant:
-    """A finalized plant holding only the Panda: a controller's internal model."""
+    """A finalized plant holding only the Panda: a controller's internal model (or, with
+    `mismatch`, a simulated plant that differs from it)."""
     plant = MultibodyPlant(time_step=time_step)
-    add_panda(plant, payload=payload, payload_kg=payload_kg)
+    add_panda(plant, payload=payload, payload_kg=payload_kg, mismatch=mismatch)
     plant.Finalize()
     return plant
+
+
+@dataclass(frozen=True)
+class PlantMismatch:
+    """How a simulated plant differs from the controller's model beyond its payload: a
+    point mass `tool_kg` [kg] welded at `tool_at` [m] in the flange frame (an unknown tool),
+    and `link_mass_scale` multiplying link k's mass and rotational inertia (k = 1..7)."""
+
+    tool_kg: float = 0.0
+    tool_at: tuple[float, float, float] = (0.0, 0.0, 0.1)
+    link_mass_scale: tuple[float, ...] | None = None
+
+    @staticmethod
+    def of(robot) -> "PlantMismatch | None":
+        """From a scenario's `robot:` (erg_drake.schema.RobotConfig); None: none."""
+        scale = None if robot.link_mass_scale is None else tuple(map(float, robot.link_mass_scale))
+        if not robot.tool_kg and (scale is None or all(x == 1.0 for x in scale)):
+            return None
+        return PlantMismatch(tool_kg=float(robot.tool_kg),
+                             tool_at=tuple(map(float, robot.tool_at)), link_mass_scale=scale)
+
+
+def _scaled_links(urdf_text: str, scales) -> str:
+    """The arm's URDF with link k's mass and inertia multiplied by scales[k − 1]."""
+    parts = re.split(r'(<link name="panda_link(\d+)")', urdf_text)
+    out = [parts[0]]
+    for i in range(1, len(parts), 3):
+        head, k, body = parts[i], int(parts[i + 1]), parts[i + 2]
+        if 1 <= k <= len(scales):
+            f = float(scales[k - 1])
+            end = body.find("</inertial>")
+            inertial = re.sub(r'<mass value="([^"]+)"',
+                              lambda m: f'<mass value="{float(m.group(1)) * f:.10g}"', body[:end])
+            inertial = re.sub(r'(i[xyz]{2})="([^"]+)"',
+                              lambda m: f'{m.group(1)}="{float(m.group(2)) * f:.10g}"', inertial)
+            body = inertial + body[end:]
+        out += [head, body]
+    return "".join(out)
 
 
 def urdf_path() -> Path:

@@ -20,7 +20,7 @@ from erg_drake.model.body import BODIES, make_body, moving_part, paper_body, rob
 from erg_drake.model.hull_files import base_hull, depth_in_base
 from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.model.robot import (
-    NO_PAYLOAD, NUM_JOINTS, arm_limits, first_outside_range, make_panda_plant,
+    NO_PAYLOAD, NUM_JOINTS, PlantMismatch, arm_limits, first_outside_range, make_panda_plant,
     payload_names)
 from erg_drake.obstacles.geometry import (
     ObstacleSet, cylinder_distances, sphere_distances, wall_clearance)
@@ -39,6 +39,23 @@ def _vector(source, field, values, size=None, positive=False, nonnegative=False)
     if nonnegative and np.any(array < 0):
         raise InputError(source, field, f"values must be >= 0, got {list(values)}")
     return array
+
+
+def _validate_uncertainty(u, source) -> None:
+    field = "robot.uncertainty"
+    mass = _vector(source, f"{field}.extra_mass_kg", u.extra_mass_kg, 2, nonnegative=True)
+    if mass[0] > mass[1]:
+        raise InputError(source, f"{field}.extra_mass_kg",
+                         f"expected [low, high] with low <= high, got {list(u.extra_mass_kg)}")
+    _vector(source, f"{field}.extra_mass_centre", u.extra_mass_centre, 3)
+    for name in ("extra_mass_radius", "friction_scale", "noise_q", "noise_v",
+                 "actuation_delay_steps"):
+        value = getattr(u, name)
+        if not (np.isfinite(value) and value >= 0):
+            raise InputError(source, f"{field}.{name}", f"must be finite and >= 0, got {value!r}")
+    if not 0 <= u.link_mass_error < 1:
+        raise InputError(source, f"{field}.link_mass_error",
+                         f"must be in [0, 1), got {u.link_mass_error!r}")
 
 
 def _positive(source, field, value):
@@ -64,6 +81,13 @@ def validate(scenario: Scenario, source: str = "<scenario>") -> None:
             _positive(source, field, kg)
             if name == NO_PAYLOAD:
                 raise InputError(source, field, "set, but the payload is 'none'")
+    if not (np.isfinite(r.tool_kg) and r.tool_kg >= 0):
+        raise InputError(source, "robot.tool_kg", f"must be finite and >= 0, got {r.tool_kg!r}")
+    _vector(source, "robot.tool_at", r.tool_at, 3)
+    if r.link_mass_scale is not None:
+        _vector(source, "robot.link_mass_scale", r.link_mass_scale, NUM_JOINTS, positive=True)
+    if r.uncertainty is not None:
+        _validate_uncertainty(r.uncertainty, source)
     q0 = _vector(source, "robot.initial_q", r.initial_q, NUM_JOINTS)
     if r.body not in BODIES:
         raise InputError(source, "robot.body", f"unknown body {r.body!r} (known: {', '.join(BODIES)})")
@@ -258,7 +282,8 @@ def _validate_lcm(s: Scenario, source: str) -> None:
 def _validate_initial_gravity(s: Scenario, source: str, limits) -> None:
     """The simulated arm must be able to hold itself at robot.initial_q: no controller can
     keep a start whose gravity torque exceeds the limits (the arm falls from t = 0)."""
-    plant = make_panda_plant(payload=s.robot.payload, payload_kg=s.robot.payload_kg)
+    plant = make_panda_plant(payload=s.robot.payload, payload_kg=s.robot.payload_kg,
+                             mismatch=PlantMismatch.of(s.robot))
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, np.asarray(s.robot.initial_q, float))
     ratio = np.abs(plant.CalcGravityGeneralizedForces(context)) / limits.tau_max

@@ -21,7 +21,8 @@ from erg_drake.schema.erg import (  # noqa: F401
     Envelope, ErgConfig, ErgTerms, FailsafeConfig, GuardMargins, HumanSafetyConfig)
 from erg_drake.schema.faults import FaultsConfig  # noqa: F401
 from erg_drake.schema.lcm import DriverConfig, LcmConfig  # noqa: F401
-from erg_drake.schema.robot import PAPER_Q0, ControllerConfig, RobotConfig  # noqa: F401
+from erg_drake.schema.robot import (  # noqa: F401
+    PAPER_Q0, ControllerConfig, RobotConfig, UncertaintyConfig)
 from erg_drake.schema.world import (  # noqa: F401
     Cylinder, HumanApproach, HumanConfig, HumanKeyframe, HumanStanding, Obstacles, PlateConfig,
     PlateWaypoint, Pose, Reference, Sphere, Wall)

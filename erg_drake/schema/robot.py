@@ -14,6 +14,36 @@ PAPER_Q0 = [0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi 
 
 
 @dc.dataclass
+class UncertaintyConfig:
+    """A stated model uncertainty: the plants a lab with a Franka Hand and an unknown tool
+    of up to 1 kg would expect (robot.uncertainty). The random-plant study draws its
+    plants from it (sweep kind uncertain_static, and 2× beyond it to show where the
+    promises stop); the governor's failsafe is verified on the controller's model alone
+    (no tube over this set yet: analysis/robustness.md)."""
+
+    extra_mass_kg: list[float] = dc.field(default_factory=lambda: [0.0, 1.0])
+    """[kg] the plant's unknown tool (robot.tool_kg): a point mass in this interval."""
+    extra_mass_centre: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.1])
+    """[m] in the flange frame: where the tool sits (between the hand's fingers, 0.1 m
+    down the flange axis)."""
+    extra_mass_radius: float = 0.05
+    """[m] the tool's centre of mass anywhere within this of extra_mass_centre."""
+    link_mass_error: float = 0.05
+    """Each link's mass and inertia within this relative error (robot.link_mass_scale in
+    [1 − ε, 1 + ε]): the spread of Gaz et al.'s identified parameters over their feasible
+    set is of this order."""
+    friction_scale: float = 1.5
+    """Joint friction up to this × Gaz et al.'s identified model (faults.friction_scale in
+    [0, this]): friction changes with temperature and wear."""
+    actuation_delay_steps: int = 1
+    """Plant periods of actuation delay, up to (faults.actuation_delay_steps)."""
+    noise_q: float = 0.001
+    """σ of the measured q up to this [rad] (faults.noise_q)."""
+    noise_v: float = 0.01
+    """σ of the measured q̇ up to this [rad/s] (faults.noise_v)."""
+
+
+@dc.dataclass
 class RobotConfig:
     """The simulated Panda and the controller's model of it."""
 
@@ -37,6 +67,18 @@ class RobotConfig:
     position_limits: bool = False
     """Joint position limits in the simulated plant: off, so that a violation shows in the
     log instead of hiding behind a hard stop (SAP) or a spring (TAMSI)."""
+    tool_kg: float = 0.0
+    """The simulated plant only: a point mass the controller does not know, welded to the
+    flange at tool_at [kg] (a model-mismatch study draws it)."""
+    tool_at: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.1])
+    """Where tool_kg sits, in the flange frame [m] (default: between the Franka Hand's
+    fingers)."""
+    link_mass_scale: typing.Optional[list[float]] = None
+    """The simulated plant only: multiplies link k's mass and rotational inertia (7 factors,
+    k = 1..7); null: the model's."""
+    uncertainty: typing.Optional[UncertaintyConfig] = None
+    """The stated model uncertainty (UncertaintyConfig); null: its defaults where a study
+    draws plants."""
     reflex: bool = False
     """A Franka-like reflex: stop the run (exit 3, log kept) when the commanded torque, a
     joint speed or the EE speed exceeds its hardware limit."""

@@ -56,7 +56,7 @@ from erg_drake import names
 from erg_drake.braking.systems import JointVelocityInterface
 from erg_drake.humans.config import human_model, make_motion
 from erg_drake.humans.systems import HumanObstacleSource, HumanVisualizer
-from erg_drake.model.robot import add_panda, panda_limits
+from erg_drake.model.robot import PlantMismatch, add_panda, panda_limits
 from erg_drake.obstacles.geometry import ObstacleSet
 from erg_drake.obstacles.sensing import AgedObstacles, ObstacleSensor
 from erg_drake.obstacles.sources import StaticObstacleSource
@@ -117,7 +117,8 @@ def add_plant(builder: DiagramBuilder, scenario: Scenario):
     plant, scene_graph = AddMultibodyPlant(scenario.plant, builder)
     plant.set_name(names.PLANT)
     arm = add_panda(plant, payload=scenario.robot.payload, payload_kg=scenario.robot.payload_kg,
-                    position_limits=scenario.robot.position_limits)
+                    position_limits=scenario.robot.position_limits,
+                    mismatch=PlantMismatch.of(scenario.robot))
     plant.Finalize()
     plant.SetDefaultPositions(arm, np.asarray(scenario.robot.initial_q, float))
     return plant, scene_graph, arm

@@ -32,7 +32,9 @@ def _random_kinds():
     return {"static_obstacles": random_cases.random_static_case,
             "human_approach": random_cases.random_human_approach_case,
             "human_task": random_cases.random_human_task_case,
-            "certify_human": random_cases.random_certify_human_case}
+            "certify_human": random_cases.random_certify_human_case,
+            "uncertain_static": random_cases.random_uncertain_static_case,
+            "uncertain_static_outside": random_cases.random_uncertain_static_outside_case}
 
 
 @dc.dataclass

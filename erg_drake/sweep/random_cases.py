@@ -18,10 +18,11 @@ from erg_drake.humans.config import human_model, make_motion
 from erg_drake.humans.model import tracked_primitives
 from erg_drake.model.chain import ChainModel, point_jacobians
 from erg_drake.model.body import paper_body, robot_body
-from erg_drake.model.robot import make_panda_plant, panda_limits
+from erg_drake.model.robot import NUM_JOINTS, make_panda_plant, panda_limits
 from erg_drake.resources import diagrams_dir
 from erg_drake.schema import (
     Cylinder, HumanApproach, HumanConfig, HumanStanding, Pose, Reference, Scenario, Sphere, Wall)
+from erg_drake.schema.robot import UncertaintyConfig
 from erg_drake.scenario.validate import fixed_base_depths, validate
 
 
@@ -366,3 +367,50 @@ def random_certify_human_case(base: Scenario, seed: int, *, duration: float = 10
     scenario.name = f"{base.name}_{seed}_{task}_{len(people)}p_{'+'.join(leads)}{faults}"
     validate(scenario, source=scenario.name)
     return scenario
+
+
+def draw_plant(scenario: Scenario, rng, scale: float = 1.0) -> None:
+    """Gives `scenario`'s simulated plant (not the controller's model) a plant drawn from
+    robot.uncertainty (its defaults if null), each bound times `scale` (2: beyond the set):
+    an unknown tool uniform in the mass interval at a point uniform in its ball, every
+    link's mass and inertia uniform within ±ε, Gaz et al.'s friction times a factor
+    uniform in [0, friction_scale], an actuation delay of 0..actuation_delay_steps
+    periods and measurement noise with σ uniform up to noise_q, noise_v."""
+    u = scenario.robot.uncertainty or UncertaintyConfig()
+    r, f = scenario.robot, scenario.faults
+    low, high = (scale * x for x in u.extra_mass_kg)
+    r.tool_kg = float(rng.uniform(low, high))
+    direction = rng.normal(size=3)
+    offset = direction / np.linalg.norm(direction) * scale * u.extra_mass_radius \
+        * rng.uniform() ** (1 / 3)
+    r.tool_at = (np.asarray(u.extra_mass_centre, float) + offset).tolist()
+    error = min(scale * u.link_mass_error, 0.9)
+    r.link_mass_scale = rng.uniform(1 - error, 1 + error, NUM_JOINTS).tolist()
+    f.friction = True
+    f.friction_scale = float(rng.uniform(0.0, scale * u.friction_scale))
+    f.actuation_delay_steps = int(rng.integers(0, int(round(scale * u.actuation_delay_steps)) + 1))
+    f.noise_q = float(rng.uniform(0.0, scale * u.noise_q))
+    f.noise_v = float(rng.uniform(0.0, scale * u.noise_v))
+    f.noise_seed = int(rng.integers(1 << 30))
+
+
+def random_uncertain_static_case(base: Scenario, seed: int, *, scale: float = 1.0,
+                                 duration: float = 3.0) -> Scenario:
+    """random_static_case's case `seed` (the same obstacles and references) on a plant
+    drawn from robot.uncertainty (`draw_plant`; `scale` 2: beyond the set), the controller
+    keeping its model. The name says the tool's mass and the largest link error."""
+    scenario = random_static_case(base, seed, duration=duration)
+    rng = np.random.default_rng([seed, 25])
+    draw_plant(scenario, rng, scale)
+    link = max(abs(x - 1.0) for x in scenario.robot.link_mass_scale)
+    scenario.name = (f"{scenario.name}_plant{'_outside' if scale > 1 else ''}"
+                     f"_tool{scenario.robot.tool_kg:.2f}kg_links{link:.2f}")
+    validate(scenario, source=scenario.name)
+    return scenario
+
+
+def random_uncertain_static_outside_case(base: Scenario, seed: int, *,
+                                         duration: float = 3.0) -> Scenario:
+    """random_uncertain_static_case with every bound of the set doubled: where the
+    promises stop."""
+    return random_uncertain_static_case(base, seed, scale=2.0, duration=duration)

@@ -31,7 +31,8 @@ erg.payload_hypotheses takes a list); its name is a row column holding the varia
 name. Every variant of every axis meets every grid point; a grid path must not also be
 set by a variant. Random kinds: static_obstacles (random_static_case), human_approach
 (random_human_approach_case), human_task (random_human_task_case), certify_human
-(random_certify_human_case).
+(random_certify_human_case), uncertain_static and uncertain_static_outside
+(random_uncertain_static_case, a plant drawn from robot.uncertainty, and 2× beyond it).
 
 Every case is resolved to a full scenario before it is run; its run id is the first 12
 hex digits of the SHA-256 of that scenario's YAML (`dump_scenario`), so the same case

@@ -58,7 +58,8 @@ class SweepSpec:
     """Seeded random cases, each met by every variant and grid point; null: the base alone."""
 
 
-RANDOM_KIND_NAMES = ("static_obstacles", "human_approach", "human_task", "certify_human")
+RANDOM_KIND_NAMES = ("static_obstacles", "human_approach", "human_task", "certify_human",
+                     "uncertain_static", "uncertain_static_outside")
 
 ROW_KEYS = ("id", "case", "name", "status", "error")  # row columns a variant axis cannot be named
 SPEC_KEYS = tuple(f.name for f in dc.fields(SweepSpec))
