@@ -57,6 +57,7 @@ CAPABILITY = "erg_drake/braking/capability.py"
 TICK = "erg_drake/braking/compiled.py"
 BRAKING_SYSTEMS = "erg_drake/braking/systems.py"
 HUMANS_MODEL = "erg_drake/humans/model.py"
+CONTROLLERS_ERG = "erg_drake/controllers/erg.py"
 
 T_SM = "tests/test_safety_margin.py"
 T_FAILSAFE = "tests/test_failsafe.py"
@@ -70,6 +71,7 @@ T_LCM = "tests/test_lcm_systems.py"
 T_DRIVER = "tests/test_driver_model.py"
 T_CAP = "tests/test_braking_capability.py"
 T_TICK = "tests/test_braking_controller.py"
+T_UNCERTAINTY = "tests/test_uncertainty.py"
 T_BSYS = "tests/test_braking_systems.py"
 
 COMPILED_MARGINS = (f"{T_SM}::test_the_compiled_margins_give_the_hand_values",
@@ -195,6 +197,16 @@ MUTATIONS = (
              "                return False\n        return False",
              "a braking held past its horizon ends on a verified hold",
              (f"{T_GOVERNOR}::test_a_braking_past_the_failsafe_horizon_holds_q_v_and_ends_on_a_verified_hold",)),
+    Mutation("uncertainty_tool_vertex", CONTROLLERS_ERG,
+             "    if scenario.erg.verify_uncertainty:\n",
+             "    if False:\n",
+             "erg.verify_uncertainty rolls out the uncertainty set's tool vertices",
+             (f"{T_UNCERTAINTY}::test_the_tool_vertex_refuses_a_failsafe_the_heavier_plant_would_break",)),
+    Mutation("uncertainty_tool_at_its_point", "erg_drake/model/robot.py",
+             "                         RigidTransform(np.asarray(mismatch.tool_at, float)))",
+             "                         RigidTransform())",
+             "the unknown tool sits at its stated point in the flange frame",
+             ("tests/test_model.py::test_a_mismatched_plant_carries_the_tool_and_the_scaled_links",)),
     Mutation("hold_terminal_obstacles", FAILSAFE,
              "            & (delta @ arms <= obstacle_room))",
              "            )",

@@ -33,9 +33,9 @@ from erg_drake.controllers.pd import add_pd_gravity, export_input
 from erg_drake.erg.core import GovernorCore, GovernorParams
 from erg_drake.erg.systems import ErgGovernor
 from erg_drake.kernels import Kernels
-from erg_drake.model.robot import make_panda_plant, panda_limits
+from erg_drake.model.robot import PlantMismatch, make_panda_plant, panda_limits
 from erg_drake.scenario.derived import body_for, controller_payload_for
-from erg_drake.schema import Scenario
+from erg_drake.schema import Scenario, UncertaintyConfig
 
 
 def make_governor(scenario: Scenario, controller_plant: MultibodyPlant,
@@ -56,12 +56,28 @@ def make_governor(scenario: Scenario, controller_plant: MultibodyPlant,
     hypotheses = [make_panda_plant(payload=name)
                   for name in dict.fromkeys(scenario.erg.payload_hypotheses)
                   if name != controller_payload_for(scenario)]  # the model is always rolled out
+    if scenario.erg.verify_uncertainty:
+        hypotheses += uncertainty_vertices(scenario)
     core = GovernorCore(plant=controller_plant, body=body,
                         kp=scenario.controller.kp, kd=scenario.controller.kd, params=params,
                         kernels=Kernels.every(scenario.implementation) if kernels is None
                         else kernels, hypothesis_plants=hypotheses)
     return ErgGovernor(core=core, state_age=state_age_offset is not None,
                        state_age_offset=state_age_offset or 0.0)
+
+
+def uncertainty_vertices(scenario: Scenario) -> list[MultibodyPlant]:
+    """The controller's model carrying robot.uncertainty's lightest and heaviest unknown
+    tool (a tool of 0 kg is the model itself, rolled out anyway)."""
+    u = scenario.robot.uncertainty or UncertaintyConfig()
+    r = scenario.robot
+    payload_kg = r.controller_payload_kg
+    if payload_kg is None and r.controller_payload is None:
+        payload_kg = r.payload_kg
+    return [make_panda_plant(payload=controller_payload_for(scenario), payload_kg=payload_kg,
+                             mismatch=PlantMismatch(tool_kg=float(m),
+                                                    tool_at=tuple(u.extra_mass_centre)))
+            for m in dict.fromkeys(u.extra_mass_kg) if m > 0]
 
 
 def make_erg_controller(scenario: Scenario, *, controller_plant: MultibodyPlant,

@@ -23,7 +23,11 @@ Why "for all time", not only over a horizon:
   recursion. The failsafe verified at tick k, continued from tick k+1, brakes at once. If
     no candidate passes at k+1 (not even holding q_v one more period), the governor executes
     that verified failsafe (`braking` diagnostic): with the exact model the plant follows the
-    verified samples, so some verified failsafe is always being followed.
+    verified samples, so some verified failsafe is always being followed. Once the braking
+    has lasted the failsafe's horizon the governor holds its q_v (on the exact model the
+    verified failsafe is at rest by then and holds it too); on a heavier plant, whose V never
+    reaches E_rest, that stops the braking setpoint's creep (erg_drake.erg.core, past_horizon),
+    and a hold whose failsafe passes ends the braking.
 Holding (`braking` false: a robot side that holds the last command for ever, as
 drake-franka-driver's position mode does): the failsafe is "hold the new q_v for ever". It
 passes when the held rollout keeps every margin above its threshold until V <= E_rest about
@@ -34,7 +38,8 @@ needs no later tick: whenever no new q_v arrives (late, lost, the governor stopp
 robot is executing the last verified failsafe. The verification's rollouts per tick are
 capped (FailsafeParams.budget); a tick that spends it keeps q_v, verified the tick before.
 Assumptions: the exact model (a payload hypothesis is rolled out too, erg.payload_hypotheses,
-vertices only); the 2 ms prediction against the 1 kHz plant and the plant's one-tick delay
+vertices only; erg.verify_uncertainty rolls out robot.uncertainty's tool vertices, the rest
+of that set is covered by measured guard margins: analysis/uncertainty.md); the 2 ms prediction against the 1 kHz plant and the plant's one-tick delay
 before a new q_v acts, covered by the guard's margins (measured, not proven); static
 obstacles (moving people: erg_drake.erg.human_safety adds the reachable sets); the speed
 bound after the failsafe uses (M⁻¹)_ii at one configuration (the measured one; a holding

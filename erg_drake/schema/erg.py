@@ -204,6 +204,11 @@ class ErgConfig:
     """Payloads the plant may carry besides the controller's model (names as in
     robot.payload): Δ is the smallest over the model and a rollout of each, with the
     controller's gravity compensation. Each costs a rollout."""
+    verify_uncertainty: bool = False
+    """Also roll out the uncertainty set's tool vertices (robot.uncertainty, its defaults if
+    null: the model with the heaviest and the lightest unknown tool at its point) as plant
+    hypotheses, like payload_hypotheses: vertices, not a proof for the set between them
+    (analysis/uncertainty.md). Each costs a rollout."""
     step_guard: bool = True
     """Accept a step of q_v only if it passes the guard (halving the step up to
     max_step_halvings times, then trying to hold q_v)."""
