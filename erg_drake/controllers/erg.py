@@ -34,7 +34,7 @@ from erg_drake.erg.core import GovernorCore, GovernorParams
 from erg_drake.erg.systems import ErgGovernor
 from erg_drake.kernels import Kernels
 from erg_drake.model.robot import PlantMismatch, make_panda_plant, panda_limits
-from erg_drake.scenario.derived import body_for, controller_payload_for
+from erg_drake.scenario.derived import body_for, controller_payload_for, controller_plant_for
 from erg_drake.schema import Scenario, UncertaintyConfig
 
 
@@ -70,13 +70,8 @@ def uncertainty_vertices(scenario: Scenario) -> list[MultibodyPlant]:
     """The controller's model carrying robot.uncertainty's lightest and heaviest unknown
     tool (a tool of 0 kg is the model itself, rolled out anyway)."""
     u = scenario.robot.uncertainty or UncertaintyConfig()
-    r = scenario.robot
-    payload_kg = r.controller_payload_kg
-    if payload_kg is None and r.controller_payload is None:
-        payload_kg = r.payload_kg
-    return [make_panda_plant(payload=controller_payload_for(scenario), payload_kg=payload_kg,
-                             mismatch=PlantMismatch(tool_kg=float(m),
-                                                    tool_at=tuple(u.extra_mass_centre)))
+    return [controller_plant_for(scenario, PlantMismatch(tool_kg=float(m),
+                                                         tool_at=tuple(u.extra_mass_centre)))
             for m in dict.fromkeys(u.extra_mass_kg) if m > 0]
 
 

@@ -17,13 +17,15 @@ def controller_payload_for(scenario: Scenario) -> str:
     return r.payload if r.controller_payload is None else r.controller_payload
 
 
-def controller_plant_for(scenario: Scenario) -> MultibodyPlant:
-    """The controller's own model: the simulated payload unless the scenario says otherwise."""
+def controller_plant_for(scenario: Scenario, mismatch=None) -> MultibodyPlant:
+    """The controller's own model: the simulated payload unless the scenario says otherwise
+    (with `mismatch`, a PlantMismatch, that model carrying it: a plant hypothesis)."""
     r = scenario.robot
     payload_kg = r.controller_payload_kg
     if payload_kg is None and r.controller_payload is None:  # the simulated payload's mass
         payload_kg = r.payload_kg
-    return make_panda_plant(payload=controller_payload_for(scenario), payload_kg=payload_kg)
+    return make_panda_plant(payload=controller_payload_for(scenario), payload_kg=payload_kg,
+                            mismatch=mismatch)
 
 
 def body_for(scenario: Scenario) -> Body:
